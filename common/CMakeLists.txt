@@ -1,0 +1,37 @@
+# navrl_common: configuration, DDS transport, weights codec, message layouts and the
+# small utilities every process uses.
+
+# The named DDS profiles are compiled in (DESIGN.md §10); editing the XML rebuilds this.
+file(READ ${NAVRL_DEPLOY_DIR}/dds/local.xml NAVRL_LOCAL_XML)
+file(READ ${NAVRL_DEPLOY_DIR}/dds/multihost.xml NAVRL_MULTIHOST_XML)
+configure_file(dds/embedded_profiles.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cpp
+               @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${NAVRL_DEPLOY_DIR}/dds/local.xml ${NAVRL_DEPLOY_DIR}/dds/multihost.xml)
+
+add_library(navrl_common STATIC
+    config/fields.cpp
+    config/config_io.cpp
+    config/config.cpp
+    dds/topics.cpp
+    dds/participant.cpp
+    dds/endpoint.cpp
+    ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cpp
+    messages/experience_layout.cpp
+    messages/weights_codec.cpp
+    util/hash.cpp
+    util/stop.cpp
+    util/subprocess.cpp
+    dds/bench_dds.cpp
+    cli/common_commands.cpp
+    cli/app.cpp)
+target_include_directories(navrl_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(navrl_common
+    PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11
+    PRIVATE navrl_warnings yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads)
+
+# The navrl executable: git-style subcommands registered by each folder's library.
+add_executable(navrl cli/navrl_main.cpp)
+target_link_libraries(navrl PRIVATE navrl_common navrl_actors navrl_learner navrl_warnings)
+set_target_properties(navrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+install(TARGETS navrl RUNTIME DESTINATION bin)

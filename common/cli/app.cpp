@@ -1,0 +1,103 @@
+#include "cli/app.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include "config/config_io.h"
+#include "dds/participant.h"
+#include "messages/weights_codec.h"
+#include "util/stop.h"
+
+namespace navrl::cli {
+
+CLI::App& CommandRegistry::group(const std::string& name, const std::string& description) {
+  if (auto it = groups_.find(name); it != groups_.end()) return *it->second;
+  CLI::App* g = root_.add_subcommand(name, description);
+  g->require_subcommand(1);
+  groups_[name] = g;
+  return *g;
+}
+
+CLI::App& CommandRegistry::add(CLI::App* parent, const std::string& name,
+                               const std::string& description,
+                               std::function<int(const Config&)> run, bool print) {
+  CLI::App& owner = parent ? *parent : root_;
+  CLI::App* sub = owner.add_subcommand(name, description);
+  auto options = std::make_unique<CommonOptions>();
+  sub->add_option("--config", options->sources.files,
+                  "YAML config file(s), applied in order over the embedded defaults")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--set", options->sources.overrides,
+                  "override one key, e.g. --set dds.domain_id=3 (repeatable)");
+  sub->add_option("--dds-profile", options->sources.dds_profile,
+                  "DDS transport: local, multihost, builtin or a Fast DDS XML file");
+  sub->add_option("--discovery", options->discovery,
+                  "host:port of a fast-discovery-server (also env NAVRL_DISCOVERY)");
+  entries_.push_back(Entry{sub, std::move(options), std::move(run), print});
+  return *sub;
+}
+
+int CommandRegistry::run_parsed(std::ostream& log) {
+  for (Entry& e : entries_) {
+    if (!e.app->parsed()) continue;
+    const Config config = resolve_config(*e.options);
+    if (e.print_config) print_config(config, log);
+    return e.run(config);
+  }
+  log << root_.help();
+  return 2;
+}
+
+Config resolve_config(const CommonOptions& options) {
+  ConfigSources sources = options.sources;
+  std::string discovery = options.discovery;
+  if (discovery.empty()) {
+    if (const char* env = std::getenv("NAVRL_DISCOVERY"); env && *env) discovery = env;
+  }
+  if (!discovery.empty()) sources.overrides.push_back("dds.discovery=" + discovery);
+  return load_config(sources);
+}
+
+void print_config(const Config& config, std::ostream& log) {
+  log << "# effective configuration\n" << to_yaml(config) << std::flush;
+}
+
+int run_main(int argc, char** argv, const std::vector<Registration>& registrations) {
+  CLI::App app{"navrl: trains depth-camera navigation policies for quadrotors with "
+               "distributed actors and a PPO learner over Fast DDS"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "navrl 0.1.0");
+  CommandRegistry registry(app);
+  for (Registration r : registrations) r(registry);
+  install_stop_signal_handlers();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  try {
+    return registry.run_parsed(std::cerr);
+  } catch (const config::ConfigError& e) {
+    std::cerr << "navrl: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "navrl: error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+std::string self_executable() {
+  return std::filesystem::read_symlink("/proc/self/exe").string();
+}
+
+}  // namespace navrl::cli

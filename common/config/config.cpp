@@ -1,0 +1,127 @@
+#include "config/config.h"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "config/config_io.h"
+
+namespace navrl {
+
+void RunConfig::describe(config::Fields& f) {
+  f.add("run_id", run_id, config::any(), "prefix of every DDS topic; [A-Za-z0-9_-], 1-64 chars");
+  f.add("seed", seed, config::range(0, 9.0e15), "root seed of every RNG");
+  f.add("run_dir", run_dir, config::any(), "directory for the run's outputs");
+}
+
+void DdsConfig::describe(config::Fields& f) {
+  f.add("domain_id", domain_id, config::range(0, 232), "DDS domain id");
+  f.add("profile", profile, config::one_of_or_path({"local", "multihost", "builtin"}),
+        "transport profile: local, multihost, builtin or an XML file");
+  f.add("participant_profile", participant_profile, config::any(),
+        "participant profile name in the XML (empty: the file's default)");
+  f.add("discovery", discovery, config::any(),
+        "host:port of a fast-discovery-server (empty: multicast discovery)");
+  f.add("weights_max_bytes", weights_max_bytes, config::range(1024, 2147483647.0),
+        "largest weights blob accepted [bytes]");
+  f.add("experience_writer_depth", experience_writer_depth, config::range(1, 4096),
+        "unacknowledged experience chunks per actor before write blocks");
+  f.add("experience_reader_depth", experience_reader_depth, config::range(1, 65536),
+        "experience chunks buffered by the learner");
+  f.add("depth_writer_depth", depth_writer_depth, config::range(1, 1024),
+        "depth frames kept by an actor's writer");
+  f.add("depth_reader_depth", depth_reader_depth, config::range(1, 65536),
+        "depth frames buffered by the learner");
+  f.add("write_block_timeout_ms", write_block_timeout_ms, config::range(1, 600000),
+        "longest a blocked write waits [ms]");
+  f.add("heartbeat_period_ms", heartbeat_period_ms, config::range(10, 60000),
+        "reliable writers' heartbeat period [ms]");
+}
+
+void Config::describe(config::Fields& f) {
+  f.section("run", run);
+  f.section("dds", dds);
+}
+
+namespace {
+bool valid_run_id(const std::string& id) {
+  if (id.empty() || id.size() > 64) return false;
+  for (char c : id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+bool valid_host_port(const std::string& s) {
+  const auto colon = s.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == s.size()) return false;
+  const std::string port = s.substr(colon + 1);
+  if (port.find_first_not_of("0123456789") != std::string::npos || port.size() > 5) return false;
+  const int p = std::stoi(port);
+  return p >= 1 && p <= 65535;
+}
+}  // namespace
+
+void Config::validate() const {
+  using config::ConfigError;
+  if (!valid_run_id(run.run_id)) {
+    throw ConfigError("config error: key 'run.run_id': value '" + run.run_id +
+                      "' is not allowed; expected 1-64 characters of [A-Za-z0-9_-]");
+  }
+  if (run.run_dir.empty()) {
+    throw ConfigError("config error: key 'run.run_dir': value '' is not allowed; expected a "
+                      "directory path");
+  }
+  if (!dds.discovery.empty() && !valid_host_port(dds.discovery)) {
+    throw ConfigError("config error: key 'dds.discovery': value '" + dds.discovery +
+                      "' is not allowed; expected host:port with port in [1, 65535]");
+  }
+  const bool named = dds.profile == "local" || dds.profile == "multihost" ||
+                     dds.profile == "builtin";
+  if (!named && !std::filesystem::is_regular_file(dds.profile)) {
+    throw ConfigError("config error: key 'dds.profile': file '" + dds.profile +
+                      "' does not exist; expected local, multihost, builtin or an existing "
+                      "Fast DDS XML profiles file");
+  }
+  if (dds.experience_reader_depth < dds.experience_writer_depth) {
+    throw ConfigError("config error: key 'dds.experience_reader_depth': value '" +
+                      std::to_string(dds.experience_reader_depth) +
+                      "' is out of range; expected >= dds.experience_writer_depth (" +
+                      std::to_string(dds.experience_writer_depth) + ")");
+  }
+}
+
+Config load_config(const ConfigSources& sources) {
+  Config cfg;
+  config::Fields fields;
+  cfg.describe(fields);
+  // Fast DDS' own variable names a profiles file for every participant of the process.
+  if (const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE"); env && *env) {
+    cfg.dds.profile = env;
+  }
+  for (const std::string& file : sources.files) config::apply_yaml_file(file, fields);
+  for (const std::string& o : sources.overrides) config::apply_override(o, fields);
+  if (!sources.dds_profile.empty()) {
+    config::apply_override("dds.profile=" + sources.dds_profile, fields);
+  }
+  cfg.validate();
+  return cfg;
+}
+
+std::string to_yaml(Config config) {
+  config::Fields fields;
+  config.describe(fields);
+  return config::to_yaml(fields);
+}
+
+void save_config(const Config& config, const std::string& path) {
+  const std::filesystem::path p(path);
+  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+  std::ofstream out(p);
+  out << "# effective navrl configuration\n" << to_yaml(config);
+  if (!out) throw std::runtime_error("cannot write config to '" + path + "'");
+}
+
+}  // namespace navrl

@@ -1,0 +1,170 @@
+#include "dds/endpoint.h"
+
+#include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
+#include <fastdds/dds/core/status/BaseStatus.hpp>
+#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
+#include <algorithm>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+#include <thread>
+#include <vector>
+
+#include "util/stop.h"
+
+namespace navrl::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+constexpr auto kPoll = std::chrono::milliseconds(20);
+
+std::string retcode_text(const ReturnCode& rc) {
+  switch (rc()) {
+    case ReturnCode::RETCODE_OK: return "RETCODE_OK";
+    case ReturnCode::RETCODE_ERROR: return "RETCODE_ERROR";
+    case ReturnCode::RETCODE_TIMEOUT: return "RETCODE_TIMEOUT (history full, readers too slow)";
+    case ReturnCode::RETCODE_OUT_OF_RESOURCES: return "RETCODE_OUT_OF_RESOURCES";
+    case ReturnCode::RETCODE_NOT_ENABLED: return "RETCODE_NOT_ENABLED";
+    case ReturnCode::RETCODE_BAD_PARAMETER: return "RETCODE_BAD_PARAMETER";
+    case ReturnCode::RETCODE_PRECONDITION_NOT_MET: return "RETCODE_PRECONDITION_NOT_MET";
+    default: return "RETCODE " + std::to_string(rc());
+  }
+}
+
+// Polls `ready` until it holds, the timeout passes or a stop is requested.
+template <class Ready>
+bool poll_until(Ready ready, std::chrono::milliseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (!ready()) {
+    if (stop_requested() || std::chrono::steady_clock::now() >= until) return false;
+    std::this_thread::sleep_for(kPoll);
+  }
+  return true;
+}
+}  // namespace
+
+WriterBase::WriterBase(Participant& p, TopicKind kind, const fdds::TypeSupport& type)
+    : participant_(p), topic_name_(dds::topic_name(p.run_id(), kind)) {
+  fdds::Topic& topic = p.topic(kind, type);
+  writer_ = p.publisher().create_datawriter(&topic, writer_qos(kind, p.config()));
+  if (!writer_) throw DdsError("cannot create a DDS writer on '" + topic_name_ + "'");
+}
+
+WriterBase::~WriterBase() { participant_.publisher().delete_datawriter(writer_); }
+
+int WriterBase::matched_readers() const {
+  fdds::PublicationMatchedStatus status;
+  writer_->get_publication_matched_status(status);
+  return status.current_count;
+}
+
+bool WriterBase::wait_for_readers(int n, std::chrono::milliseconds timeout) const {
+  return poll_until([&] { return matched_readers() >= n; }, timeout);
+}
+
+bool WriterBase::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (!stop_requested()) {
+    if (writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 20000000)) == ReturnCode::RETCODE_OK) {
+      return true;
+    }
+    if (std::chrono::steady_clock::now() >= until) return false;
+  }
+  return false;
+}
+
+bool WriterBase::write_untyped(void* sample) {
+  const ReturnCode rc = writer_->write(sample, fdds::HANDLE_NIL);
+  if (rc == ReturnCode::RETCODE_OK) {
+    ++written_;
+    return true;
+  }
+  ++failures_;
+  last_error_ = retcode_text(rc);
+  return false;
+}
+
+ReaderBase::ReaderBase(Participant& p, TopicKind kind, const fdds::TypeSupport& type)
+    : participant_(p), topic_name_(dds::topic_name(p.run_id(), kind)) {
+  fdds::Topic& topic = p.topic(kind, type);
+  reader_ = p.subscriber().create_datareader(&topic, reader_qos(kind, p.config()));
+  if (!reader_) throw DdsError("cannot create a DDS reader on '" + topic_name_ + "'");
+}
+
+ReaderBase::~ReaderBase() { participant_.subscriber().delete_datareader(reader_); }
+
+int ReaderBase::matched_writers() const {
+  fdds::SubscriptionMatchedStatus status;
+  reader_->get_subscription_matched_status(status);
+  return status.current_count;
+}
+
+bool ReaderBase::wait_for_writers(int n, std::chrono::milliseconds timeout) const {
+  return poll_until([&] { return matched_writers() >= n; }, timeout);
+}
+
+bool ReaderBase::wait_for_data(std::chrono::milliseconds timeout) const {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (!stop_requested()) {
+    if (reader_->get_unread_count() > 0) return true;
+    const auto left = until - std::chrono::steady_clock::now();
+    if (left <= std::chrono::nanoseconds(0)) return false;
+    const auto slice = std::min<std::chrono::nanoseconds>(left, kPoll);
+    reader_->wait_for_unread_message(
+        eprosima::fastrtps::Duration_t(0, static_cast<std::uint32_t>(slice.count())));
+  }
+  return false;
+}
+
+std::uint64_t ReaderBase::lost_samples() const {
+  fdds::SampleLostStatus status;
+  reader_->get_sample_lost_status(status);
+  return static_cast<std::uint64_t>(status.total_count);
+}
+
+bool ReaderBase::take_untyped(void* sample, fdds::SampleInfo* info) {
+  fdds::SampleInfo local;
+  fdds::SampleInfo& i = info ? *info : local;
+  while (reader_->take_next_sample(sample, &i) == ReturnCode::RETCODE_OK) {
+    if (i.valid_data) return true;
+  }
+  return false;
+}
+
+struct ReaderWaitSet::Impl {
+  fdds::WaitSet waitset;
+  std::vector<ReaderBase*> readers;
+};
+
+ReaderWaitSet::ReaderWaitSet() : impl_(new Impl) {}
+
+ReaderWaitSet::~ReaderWaitSet() {
+  for (ReaderBase* r : impl_->readers) {
+    impl_->waitset.detach_condition(r->reader_->get_statuscondition());
+  }
+  delete impl_;
+}
+
+void ReaderWaitSet::add(ReaderBase& reader) {
+  fdds::StatusCondition& condition = reader.reader_->get_statuscondition();
+  condition.set_enabled_statuses(fdds::StatusMask::data_available());
+  impl_->waitset.attach_condition(condition);
+  impl_->readers.push_back(&reader);
+}
+
+bool ReaderWaitSet::wait(std::chrono::milliseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (!stop_requested()) {
+    for (ReaderBase* r : impl_->readers) {
+      if (r->reader_->get_unread_count() > 0) return true;
+    }
+    const auto left = until - std::chrono::steady_clock::now();
+    if (left <= std::chrono::nanoseconds(0)) return false;
+    const auto slice = std::min<std::chrono::nanoseconds>(left, kPoll);
+    fdds::ConditionSeq active;
+    impl_->waitset.wait(active, eprosima::fastrtps::Duration_t(0, static_cast<std::uint32_t>(slice.count())));
+  }
+  return false;
+}
+
+}  // namespace navrl::dds

@@ -1,0 +1,43 @@
+#pragma once
+// Shapes, checksums and validation of ExperienceChunk and DepthFrame. The tensor layout is
+// documented once, in idl/experience_chunk.idl; this code follows it field by field.
+// Validation returns a reason instead of throwing: a bad sample is counted and dropped by
+// the receiver, never fatal (STYLE.md §4).
+
+#include <cstdint>
+#include <string>
+
+#include "depth_frame.h"
+#include "experience_chunk.h"
+
+namespace navrl::messages {
+
+inline constexpr std::uint32_t kStateDim = 13;   // thesis eq. 4.2/4.3
+inline constexpr std::uint32_t kActionDim = 3;   // u (body-x), w (body-z), yaw rate
+
+struct ChunkShape {
+  std::uint32_t num_steps = 8;    // T
+  std::uint32_t num_envs = 64;    // B
+  std::uint32_t obs_dim = 77;     // 13 state + 64 latent
+  std::uint32_t act_dim = kActionDim;
+};
+
+// Sets the shape fields and sizes every tensor of the chunk (values zeroed).
+void resize_chunk(msg::ExperienceChunk& chunk, const ChunkShape& shape);
+ChunkShape shape_of(const msg::ExperienceChunk& chunk);
+// CRC-32 over the tensors in IDL order.
+std::uint32_t chunk_checksum(const msg::ExperienceChunk& chunk);
+// Fills chunk.checksum(); call after the tensors are final.
+void seal_chunk(msg::ExperienceChunk& chunk);
+// "" when the chunk is well formed: tensor sizes agree with T, B, obs_dim, act_dim (and
+// with `expected` if given), all floats finite, flags 0/1, checksum matches.
+std::string check_chunk(const msg::ExperienceChunk& chunk, const ChunkShape* expected = nullptr);
+std::size_t chunk_payload_bytes(const ChunkShape& shape);
+
+void resize_depth_frame(msg::DepthFrame& frame, std::uint32_t width, std::uint32_t height);
+std::uint32_t depth_checksum(const msg::DepthFrame& frame);
+void seal_depth_frame(msg::DepthFrame& frame);
+// "" when width*height matches the data, max_range_mm > 0 and the checksum matches.
+std::string check_depth_frame(const msg::DepthFrame& frame);
+
+}  // namespace navrl::messages

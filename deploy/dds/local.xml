@@ -1,0 +1,34 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- navrl "local" profile: processes on one host (DESIGN.md §8).
+     Fast DDS 2.9's default shared-memory transport has a 512 KiB segment and crawls on
+     MB-sized weights; this one has a 32 MiB segment and 16 MiB messages, so a 6 MB blob
+     crosses in one message. UDPv4 stays on for processes in other hosts or namespaces.
+     Compiled into navrl (dds.profile=local); use this file with
+     FASTRTPS_DEFAULT_PROFILES_FILE or dds.profile=PATH to change it without rebuilding. -->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>navrl_shm</transport_id>
+      <type>SHM</type>
+      <segment_size>33554432</segment_size>
+      <maxMessageSize>16777216</maxMessageSize>
+    </transport_descriptor>
+    <transport_descriptor>
+      <transport_id>navrl_udp</transport_id>
+      <type>UDPv4</type>
+      <sendBufferSize>4194304</sendBufferSize>
+      <receiveBufferSize>4194304</receiveBufferSize>
+    </transport_descriptor>
+  </transport_descriptors>
+
+  <participant profile_name="navrl_local" is_default_profile="true">
+    <rtps>
+      <name>navrl</name>
+      <userTransports>
+        <transport_id>navrl_shm</transport_id>
+        <transport_id>navrl_udp</transport_id>
+      </userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>
+    </rtps>
+  </participant>
+</profiles>

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package navrl needs to build, test and run.
+# This is the only install recipe: the README, .ci/run and docker/Dockerfile all call it.
+# Idempotent: apt-get skips what is already installed.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake ninja-build pkg-config ccache git
+  # DDS (DESIGN.md §8)
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  # math, physics, vision, optimisation
+  libeigen3-dev libode-dev libopencv-dev libceres-dev
+  # learning and rendering
+  libtorch-dev libembree-dev
+  # config, CLI, storage
+  libyaml-cpp-dev libcli11-dev libsqlite3-dev libhdf5-dev libssl-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # multi-host test harness (network namespaces) and process tools
+  iproute2 procps
+)
+
+if [ "$(id -u)" -ne 0 ]; then
+  sudo_cmd=sudo
+else
+  sudo_cmd=
+fi
+
+export DEBIAN_FRONTEND=noninteractive
+$sudo_cmd apt-get update -q
+$sudo_cmd apt-get install -y -q --no-install-recommends "${packages[@]}"
+echo "install-deps: all ${#packages[@]} packages present"

@@ -1,0 +1,7 @@
+# navrl_learner: PPO, normalizers, VAE trainer, curriculum, checkpoints, metrics, learner
+# process (DESIGN.md §2).
+add_library(navrl_learner STATIC
+    learner_endpoints.cpp
+    commands.cpp)
+target_include_directories(navrl_learner PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(navrl_learner PUBLIC navrl_common PRIVATE navrl_warnings)
