@@ -1,1 +1,29 @@
-# tests
+# GoogleTest unit tests mirror the source tree; integration tests start real processes.
+include(GoogleTest)
+
+add_executable(navrl_common_tests
+    common/config/config_test.cpp
+    common/messages/idl_roundtrip_test.cpp
+    common/messages/weights_codec_test.cpp
+    common/messages/experience_layout_test.cpp
+    common/dds/topics_test.cpp
+    common/dds/endpoint_test.cpp)
+target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main)
+gtest_discover_tests(navrl_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The actor side of the two-process transport test.
+add_executable(navrl_test_actor_peer integration/actor_peer_main.cpp)
+target_link_libraries(navrl_test_actor_peer PRIVATE navrl_actors navrl_warnings)
+
+add_executable(navrl_integration_tests integration/dds_two_process_test.cpp)
+target_link_libraries(navrl_integration_tests PRIVATE navrl_learner navrl_warnings GTest::gtest_main)
+target_compile_definitions(navrl_integration_tests PRIVATE
+    NAVRL_TEST_ACTOR_PEER="$<TARGET_FILE:navrl_test_actor_peer>")
+add_dependencies(navrl_integration_tests navrl_test_actor_peer)
+gtest_discover_tests(navrl_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The navrl binary as a user runs it: --help of every subcommand, exit codes, bench dds.
+add_test(NAME cli_smoke
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke_test.sh $<TARGET_FILE:navrl>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_smoke PROPERTIES TIMEOUT 300)

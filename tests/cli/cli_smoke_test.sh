@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# The navrl binary as users run it: every subcommand's --help, exit codes of bad input,
+# the effective config, and a short two-process `bench dds` with its JSON keys.
+# usage: cli_smoke_test.sh PATH/TO/navrl SOURCE_DIR
+set -u
+navrl=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+passes=0
+
+check() {  # check NAME EXPECTED_EXIT COMMAND... ; output in $tmp/out
+  local name=$1 want=$2
+  shift 2
+  "$@" >"$tmp/out" 2>&1
+  local got=$?
+  if [ "$got" -ne "$want" ]; then
+    echo "FAIL $name: exit $got, expected $want"
+    sed 's/^/    /' "$tmp/out" | tail -20
+    failures=$((failures + 1))
+  else
+    passes=$((passes + 1))
+  fi
+}
+
+expect_output() {  # expect_output NAME TEXT
+  if ! grep -qF -- "$2" "$tmp/out"; then
+    echo "FAIL $1: output lacks '$2'"
+    sed 's/^/    /' "$tmp/out" | tail -20
+    failures=$((failures + 1))
+  else
+    passes=$((passes + 1))
+  fi
+}
+
+check "navrl --help" 0 "$navrl" --help
+expect_output "help lists config" "config"
+expect_output "help lists bench" "bench"
+check "navrl --version" 0 "$navrl" --version
+
+# Every subcommand (and nested subcommand) listed in help answers --help with exit 0.
+for sub in $("$navrl" --help | awk '/^Subcommands:/{on=1;next} on&&NF{print $1}'); do
+  check "navrl $sub --help" 0 "$navrl" "$sub" --help
+  for nested in $("$navrl" "$sub" --help | awk '/^Subcommands:/{on=1;next} on&&NF{print $1}'); do
+    check "navrl $sub $nested --help" 0 "$navrl" "$sub" "$nested" --help
+  done
+done
+
+check "no subcommand" 2 "$navrl"
+check "unknown subcommand" 2 "$navrl" frobnicate
+check "unknown flag" 2 "$navrl" config --no-such-flag
+
+# Configuration errors exit 2 and name the key, the value and what is allowed.
+check "unknown key" 2 "$navrl" config --set dds.domian_id=1
+expect_output "unknown key message" "unknown key 'dds.domian_id'"
+check "wrong type" 2 "$navrl" config --set run.seed=abc
+expect_output "wrong type message" "value 'abc' has the wrong type; expected an integer"
+check "out of range" 2 "$navrl" config --set dds.domain_id=999
+expect_output "out of range message" "expected an integer in [0, 232]"
+printf 'dds:\n  profile: nowhere\n' >"$tmp/bad.yaml"
+check "bad value in file" 2 "$navrl" config --config "$tmp/bad.yaml"
+expect_output "bad value file named" "bad.yaml"
+check "missing config file" 2 "$navrl" config --config "$tmp/absent.yaml"
+
+# The effective config prints, saves and reloads.
+check "config show" 0 "$navrl" config --set run.run_id=smoke --output "$tmp/eff.yaml"
+expect_output "config shows override" 'run_id: "smoke"'
+check "config reload" 0 "$navrl" config --config "$tmp/eff.yaml"
+expect_output "config reload keeps value" 'run_id: "smoke"'
+check "discovery flag" 0 "$navrl" config --discovery 127.0.0.1:11811
+expect_output "discovery flag applied" 'discovery: "127.0.0.1:11811"'
+check "deploy profile file" 0 "$navrl" config --dds-profile "$src/deploy/dds/local.xml"
+
+# A short bench between two processes; the JSON has the documented keys.
+check "bench dds" 0 "$navrl" bench dds --weights 3 --chunks 100 --frames 50 \
+  --latency-samples 10 --json "$tmp/bench.json" --set run.run_id="smoke$$"
+expect_output "bench table" "weights 6 MB"
+for key in weights_mb_per_s weights_mb_per_s_default experience_chunks_per_s depth_frames_per_s; do
+  if grep -q "\"$key\": [0-9]" "$tmp/bench.json"; then
+    passes=$((passes + 1))
+  else
+    echo "FAIL bench json lacks $key"
+    cat "$tmp/bench.json"
+    failures=$((failures + 1))
+  fi
+done
+
+echo "cli_smoke: $passes passed, $failures failed"
+[ "$failures" -eq 0 ]

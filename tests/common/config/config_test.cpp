@@ -1,0 +1,188 @@
+#include "config/config.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "config/config_io.h"
+
+namespace navrl {
+namespace {
+
+using config::ConfigError;
+
+// Expects `fn` to throw ConfigError whose message contains every one of `parts`.
+template <class Fn>
+void expect_config_error(Fn fn, std::initializer_list<const char*> parts) {
+  try {
+    fn();
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    for (const char* p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
+  }
+}
+
+std::string temp_file(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / (name + std::to_string(getpid()));
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+ConfigSources sets(std::initializer_list<std::string> s) {
+  ConfigSources src;
+  src.overrides = s;
+  return src;
+}
+
+class ConfigTest : public ::testing::Test {
+ protected:
+  void SetUp() override { unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE"); }
+};
+
+TEST_F(ConfigTest, DefaultsAreValid) {
+  const Config c = load_config({});
+  EXPECT_EQ(c.run.run_id, "navrl");
+  EXPECT_EQ(c.dds.profile, "local");
+  EXPECT_EQ(c.dds.experience_writer_depth, 64);
+}
+
+TEST_F(ConfigTest, OverrideSetsNestedKey) {
+  const Config c = load_config(sets({"dds.domain_id=7", "run.run_id=exp-1", "run.seed=42"}));
+  EXPECT_EQ(c.dds.domain_id, 7);
+  EXPECT_EQ(c.run.run_id, "exp-1");
+  EXPECT_EQ(c.run.seed, 42);
+}
+
+TEST_F(ConfigTest, LaterSourcesWin) {
+  ConfigSources src;
+  src.files = {temp_file("a.yaml", "dds:\n  domain_id: 3\n  heartbeat_period_ms: 50\n"),
+               temp_file("b.yaml", "dds:\n  domain_id: 4\n")};
+  src.overrides = {"dds.domain_id=5"};
+  const Config c = load_config(src);
+  EXPECT_EQ(c.dds.domain_id, 5);            // --set beats files
+  EXPECT_EQ(c.dds.heartbeat_period_ms, 50); // untouched by later sources
+}
+
+TEST_F(ConfigTest, UnknownKeyInFileNamesKeyAndKnownKeys) {
+  const auto f = temp_file("unknown.yaml", "dds:\n  domian_id: 3\n");
+  expect_config_error([&] { load_config(ConfigSources{{f}, {}, ""}); },
+                      {"unknown key 'dds.domian_id'", "domain_id", f.c_str()});
+}
+
+TEST_F(ConfigTest, UnknownSectionIsAnError) {
+  expect_config_error([] { config::Fields f; Config c; c.describe(f);
+                           config::apply_yaml_text("ppo_typo:\n  lr: 1\n", "test", f); },
+                      {"unknown key 'ppo_typo'", "run, dds"});
+}
+
+TEST_F(ConfigTest, UnknownKeyInOverride) {
+  expect_config_error([] { load_config(sets({"run.sed=3"})); },
+                      {"--set run.sed=3", "unknown key 'run.sed'", "seed"});
+}
+
+TEST_F(ConfigTest, WrongTypeNamesValueAndExpectation) {
+  expect_config_error([] { load_config(sets({"dds.domain_id=three"})); },
+                      {"'dds.domain_id'", "'three'", "wrong type", "an integer in [0, 232]"});
+  expect_config_error([] { load_config(sets({"dds.domain_id=1.5"})); }, {"wrong type"});
+  const auto f = temp_file("list.yaml", "dds:\n  domain_id: [1, 2]\n");
+  expect_config_error([&] { load_config(ConfigSources{{f}, {}, ""}); }, {"got a list"});
+}
+
+TEST_F(ConfigTest, OutOfRangeNamesAllowedRange) {
+  expect_config_error([] { load_config(sets({"dds.domain_id=233"})); },
+                      {"'dds.domain_id'", "'233'", "out of range", "[0, 232]"});
+  expect_config_error([] { load_config(sets({"dds.heartbeat_period_ms=0"})); },
+                      {"out of range", "[10, 60000]"});
+}
+
+TEST_F(ConfigTest, ChoiceOutsideListIsRejected) {
+  expect_config_error([] { load_config(sets({"dds.profile=fast"})); },
+                      {"'fast'", "local, multihost, builtin, or a file path"});
+}
+
+TEST_F(ConfigTest, MissingProfileFileIsRejected) {
+  expect_config_error([] { load_config(sets({"dds.profile=/nonexistent/p.xml"})); },
+                      {"/nonexistent/p.xml", "does not exist"});
+}
+
+TEST_F(ConfigTest, SectionGivenAScalar) {
+  expect_config_error([] { load_config(sets({"dds=3"})); }, {"'dds' is a section"});
+  const auto f = temp_file("sec.yaml", "dds: 3\n");
+  expect_config_error([&] { load_config(ConfigSources{{f}, {}, ""}); }, {"'dds' is a section"});
+}
+
+TEST_F(ConfigTest, MalformedInputs) {
+  expect_config_error([] { load_config(sets({"dds.domain_id"})); }, {"expected key.path=value"});
+  expect_config_error([] { load_config(sets({"dds.domain_id="})); }, {"no value given"});
+  const auto bad = temp_file("bad.yaml", "dds: {domain_id: 3\n");
+  expect_config_error([&] { load_config(ConfigSources{{bad}, {}, ""}); }, {"not valid YAML"});
+  expect_config_error([] { load_config(ConfigSources{{"/nonexistent.yaml"}, {}, ""}); },
+                      {"cannot open config file '/nonexistent.yaml'"});
+  const auto top = temp_file("top.yaml", "- 1\n- 2\n");
+  expect_config_error([&] { load_config(ConfigSources{{top}, {}, ""}); }, {"top level"});
+}
+
+TEST_F(ConfigTest, CrossFieldChecks) {
+  expect_config_error([] { load_config(sets({"run.run_id=has space"})); }, {"'run.run_id'"});
+  expect_config_error([] { load_config(sets({"dds.discovery=hostonly"})); }, {"host:port"});
+  expect_config_error([] { load_config(sets({"dds.experience_reader_depth=8"})); },
+                      {"experience_reader_depth", ">= dds.experience_writer_depth"});
+  EXPECT_EQ(load_config(sets({"dds.discovery=10.0.0.2:11811"})).dds.discovery, "10.0.0.2:11811");
+}
+
+TEST_F(ConfigTest, BooleansAndQuotedStrings) {
+  config::Fields f;
+  struct S {
+    bool flag = false;
+    std::string name;
+    double x = 0;
+    void describe(config::Fields& fs) {
+      fs.add("flag", flag, "");
+      fs.add("name", name, config::any(), "");
+      fs.add("x", x, config::range(-1, 1), "");
+    }
+  } s;
+  f.section("s", s);
+  config::apply_override("s.flag=true", f);
+  config::apply_override("s.name='a b'", f);
+  config::apply_override("s.x=-0.25", f);
+  EXPECT_TRUE(s.flag);
+  EXPECT_EQ(s.name, "a b");
+  EXPECT_DOUBLE_EQ(s.x, -0.25);
+  EXPECT_THROW(config::apply_override("s.flag=maybe", f), ConfigError);
+  EXPECT_THROW(config::apply_override("s.x=nan", f), ConfigError);
+  EXPECT_THROW(config::apply_override("s.x=2", f), ConfigError);
+}
+
+TEST_F(ConfigTest, DefaultsRoundTripThroughYaml) {
+  const Config defaults = load_config({});
+  const std::string yaml = to_yaml(defaults);
+  const auto path = temp_file("roundtrip.yaml", yaml);
+  const Config reloaded = load_config(ConfigSources{{path}, {}, ""});
+  EXPECT_EQ(to_yaml(reloaded), yaml);
+}
+
+TEST_F(ConfigTest, ChangedValuesRoundTripThroughSavedFile) {
+  const Config changed = load_config(sets({"run.run_id=rt", "dds.domain_id=9", "run.seed=123"}));
+  const auto path = (std::filesystem::temp_directory_path() / "navrl-rt" / "config.yaml").string();
+  save_config(changed, path);
+  const Config reloaded = load_config(ConfigSources{{path}, {}, ""});
+  EXPECT_EQ(reloaded.run.run_id, "rt");
+  EXPECT_EQ(reloaded.dds.domain_id, 9);
+  EXPECT_EQ(to_yaml(reloaded), to_yaml(changed));
+}
+
+TEST_F(ConfigTest, FastDdsEnvironmentVariableSelectsProfileFile) {
+  const auto xml = temp_file("p.xml", "<profiles/>");
+  setenv("FASTRTPS_DEFAULT_PROFILES_FILE", xml.c_str(), 1);
+  EXPECT_EQ(load_config({}).dds.profile, xml);
+  ConfigSources src;
+  src.dds_profile = "builtin";  // --dds-profile wins
+  EXPECT_EQ(load_config(src).dds.profile, "builtin");
+  unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+}
+
+}  // namespace
+}  // namespace navrl

@@ -1,0 +1,82 @@
+#include "messages/experience_layout.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace navrl::messages {
+namespace {
+
+msg::ExperienceChunk good_chunk() {
+  msg::ExperienceChunk c;
+  resize_chunk(c, ChunkShape{8, 64, 77, 3});
+  for (std::size_t i = 0; i < c.obs().size(); ++i) c.obs()[i] = 0.001f * static_cast<float>(i % 997);
+  seal_chunk(c);
+  return c;
+}
+
+TEST(ExperienceLayout, TensorSizesFollowTheIdl) {
+  const msg::ExperienceChunk c = good_chunk();
+  EXPECT_EQ(c.obs().size(), 8u * 64 * 77);
+  EXPECT_EQ(c.action().size(), 8u * 64 * 3);
+  EXPECT_EQ(c.action_log_std().size(), 3u);
+  EXPECT_EQ(c.last_obs().size(), 64u * 77);
+  EXPECT_EQ(c.last_value().size(), 64u);
+  // 8*64*(77+3+3+3) + 3 + 64*78 floats, plus two 8*64 byte flag tensors.
+  EXPECT_EQ(chunk_payload_bytes(shape_of(c)), (8u * 64 * 86 + 3 + 64 * 78) * 4 + 2 * 8 * 64);
+}
+
+TEST(ExperienceLayout, WellFormedChunkPasses) {
+  const msg::ExperienceChunk c = good_chunk();
+  const ChunkShape expected{8, 64, 77, 3};
+  EXPECT_EQ(check_chunk(c, &expected), "");
+}
+
+TEST(ExperienceLayout, CorruptedPayloadFailsChecksum) {
+  msg::ExperienceChunk c = good_chunk();
+  c.obs()[1234] += 1.0f;
+  EXPECT_NE(check_chunk(c).find("checksum"), std::string::npos);
+}
+
+TEST(ExperienceLayout, NonFiniteValueIsRejected) {
+  msg::ExperienceChunk c = good_chunk();
+  c.reward()[7] = std::nanf("");
+  seal_chunk(c);  // the sender computed the checksum over the NaN
+  EXPECT_NE(check_chunk(c).find("'reward' has a non-finite"), std::string::npos);
+}
+
+TEST(ExperienceLayout, WrongShapeIsRejected) {
+  msg::ExperienceChunk c = good_chunk();
+  c.value().pop_back();
+  seal_chunk(c);
+  EXPECT_NE(check_chunk(c).find("'value' has 511 elements, expected 512"), std::string::npos);
+  const msg::ExperienceChunk d = good_chunk();
+  const ChunkShape other{8, 32, 77, 3};
+  EXPECT_NE(check_chunk(d, &other).find("expected T=8 B=32"), std::string::npos);
+  msg::ExperienceChunk e = good_chunk();
+  e.num_envs(0);
+  EXPECT_NE(check_chunk(e).find("zero dimension"), std::string::npos);
+}
+
+TEST(ExperienceLayout, FlagsMustBeBinary) {
+  msg::ExperienceChunk c = good_chunk();
+  c.terminated()[0] = 2;
+  seal_chunk(c);
+  EXPECT_NE(check_chunk(c).find("0 or 1"), std::string::npos);
+}
+
+TEST(DepthFrameLayout, ChecksAndChecksum) {
+  msg::DepthFrame f;
+  resize_depth_frame(f, 480, 270);
+  f.max_range_mm(10000);
+  f.depth_mm()[5] = 1234;
+  seal_depth_frame(f);
+  EXPECT_EQ(check_depth_frame(f), "");
+  f.depth_mm()[6] = 1;
+  EXPECT_NE(check_depth_frame(f).find("checksum"), std::string::npos);
+  f.depth_mm().pop_back();
+  EXPECT_NE(check_depth_frame(f).find("expected 129600"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace navrl::messages
