@@ -298,7 +298,8 @@ std::vector<Row> bench_profile(const Config& base, const std::string& profile, c
       sample.sequence_number(i);
       t_write[i] = steady_ns();
       if (!writer.write(sample)) {
-        std::cerr << "bench dds: " << writer.topic_name() << " write failed: " << writer.last_error() << "\n";
+        std::cerr << "bench dds: " << writer.topic_name() << " write " << i << " failed after "
+                  << (steady_ns() - t_write[i]) / 1000000 << " ms: " << writer.last_error() << "\n";
       }
       const bool one_at_a_time = i < kWarmup || i >= kWarmup + burst;
       if (one_at_a_time || i == kWarmup + burst - 1) writer.wait_for_acknowledgments(ms(30000));

@@ -74,7 +74,18 @@ bool WriterBase::wait_for_acknowledgments(std::chrono::milliseconds timeout) con
 }
 
 bool WriterBase::write_untyped(void* sample) {
-  const ReturnCode rc = writer_->write(sample, fdds::HANDLE_NIL);
+  // With a full KEEP_ALL history Fast DDS 2.9 returns RETCODE_TIMEOUT well before
+  // max_blocking_time (measured here: after 3-30 ms instead of 1 s, once per ~64 writes at
+  // full speed). A failed write adds nothing to the history, so retry until the configured
+  // blocking time has really passed: write() blocks up to write_block_timeout_ms, as
+  // documented, and backpressure never silently turns into lost experience.
+  const auto until = std::chrono::steady_clock::now() +
+                     std::chrono::milliseconds(participant_.config().write_block_timeout_ms);
+  ReturnCode rc = writer_->write(sample, fdds::HANDLE_NIL);
+  while (rc == ReturnCode::RETCODE_TIMEOUT && std::chrono::steady_clock::now() < until &&
+         !stop_requested()) {
+    rc = writer_->write(sample, fdds::HANDLE_NIL);
+  }
   if (rc == ReturnCode::RETCODE_OK) {
     ++written_;
     return true;
