@@ -1,13 +1,13 @@
 #include "actors/commands.h"
 
+#include "actors/sim_commands.h"
 #include "cli/app.h"
 
 namespace navrl::actors {
 
 void register_commands(cli::CommandRegistry& registry) {
-  // None yet: `navrl actor`, `navrl dataset`, `navrl eval`, `navrl render` and
-  // `navrl bench sim` are added here by the simulation, dataset and training issues.
-  (void)registry;
+  register_sim_commands(registry);
+  // `navrl actor`, `navrl dataset` and `navrl eval` join here with their issues.
 }
 
 }  // namespace navrl::actors

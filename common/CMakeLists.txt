@@ -6,8 +6,13 @@ file(READ ${NAVRL_DEPLOY_DIR}/dds/local.xml NAVRL_LOCAL_XML)
 file(READ ${NAVRL_DEPLOY_DIR}/dds/multihost.xml NAVRL_MULTIHOST_XML)
 configure_file(dds/embedded_profiles.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cpp
                @ONLY)
+file(READ ${NAVRL_DEPLOY_DIR}/presets/fast.yaml NAVRL_PRESET_FAST)
+file(READ ${NAVRL_DEPLOY_DIR}/presets/thesis.yaml NAVRL_PRESET_THESIS)
+configure_file(config/embedded_presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_presets.cpp
+               @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
-             ${NAVRL_DEPLOY_DIR}/dds/local.xml ${NAVRL_DEPLOY_DIR}/dds/multihost.xml)
+             ${NAVRL_DEPLOY_DIR}/dds/local.xml ${NAVRL_DEPLOY_DIR}/dds/multihost.xml
+             ${NAVRL_DEPLOY_DIR}/presets/fast.yaml ${NAVRL_DEPLOY_DIR}/presets/thesis.yaml)
 
 add_library(navrl_common STATIC
     config/fields.cpp
@@ -17,8 +22,16 @@ add_library(navrl_common STATIC
     dds/participant.cpp
     dds/endpoint.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cpp
+    ${CMAKE_CURRENT_BINARY_DIR}/embedded_presets.cpp
     messages/experience_layout.cpp
     messages/weights_codec.cpp
+    sim/task.cpp
+    sim/quadrotor.cpp
+    sim/mesh.cpp
+    sim/layout.cpp
+    sim/scene.cpp
+    sim/ode_world.cpp
+    sim/depth_camera.cpp
     util/hash.cpp
     util/stop.cpp
     util/subprocess.cpp
@@ -28,7 +41,8 @@ add_library(navrl_common STATIC
 target_include_directories(navrl_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(navrl_common
     PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11
-    PRIVATE navrl_warnings yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads)
+    PRIVATE navrl_warnings yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
+            embree)
 
 # The navrl executable: git-style subcommands registered by each folder's library.
 add_executable(navrl cli/navrl_main.cpp)

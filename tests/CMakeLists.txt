@@ -7,8 +7,18 @@ add_executable(navrl_common_tests
     common/messages/weights_codec_test.cpp
     common/messages/experience_layout_test.cpp
     common/dds/topics_test.cpp
-    common/dds/endpoint_test.cpp)
+    common/dds/endpoint_test.cpp
+    common/sim/task_test.cpp
+    common/sim/quadrotor_test.cpp
+    common/sim/mesh_test.cpp
+    common/sim/layout_test.cpp
+    common/sim/depth_camera_test.cpp)
 target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main)
+target_compile_definitions(navrl_common_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(navrl_actors_tests actors/env_test.cpp)
+target_link_libraries(navrl_actors_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
+gtest_discover_tests(navrl_actors_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 gtest_discover_tests(navrl_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # The actor side of the two-process transport test.

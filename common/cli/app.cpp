@@ -30,6 +30,9 @@ CLI::App& CommandRegistry::add(CLI::App* parent, const std::string& name,
   sub->add_option("--config", options->sources.files,
                   "YAML config file(s), applied in order over the embedded defaults")
       ->check(CLI::ExistingFile);
+  sub->add_option("--preset", options->sources.preset,
+                  "fast (128x72 depth, the default) or thesis (480x270)")
+      ->check(CLI::IsMember({"fast", "thesis"}));
   sub->add_option("--set", options->sources.overrides,
                   "override one key, e.g. --set dds.domain_id=3 (repeatable)");
   sub->add_option("--dds-profile", options->sources.dds_profile,

@@ -9,6 +9,8 @@
 namespace navrl {
 
 void RunConfig::describe(config::Fields& f) {
+  f.add("preset", preset, config::one_of({"fast", "thesis"}),
+        "preset applied over the defaults: fast or thesis (also --preset)");
   f.add("run_id", run_id, config::any(), "prefix of every DDS topic; [A-Za-z0-9_-], 1-64 chars");
   f.add("seed", seed, config::range(0, 9.0e15), "root seed of every RNG");
   f.add("run_dir", run_dir, config::any(), "directory for the run's outputs");
@@ -38,9 +40,39 @@ void DdsConfig::describe(config::Fields& f) {
         "reliable writers' heartbeat period [ms]");
 }
 
+void SimConfig::describe(config::Fields& f) {
+  using config::range;
+  f.add("dynamics", dynamics, config::one_of({"rigid_body", "kinematic"}),
+        "rigid_body (ODE + controller) or kinematic (thesis velocity override)");
+  f.add("u_max_mps", u_max_mps, range(0.1, 10), "forward velocity at action 1 [m/s]");
+  f.add("w_max_mps", w_max_mps, range(0.1, 5), "vertical velocity at action 1 [m/s]");
+  f.add("r_max_radps", r_max_radps, range(0.1, 5), "yaw rate at action 1 [rad/s]");
+  f.add("physics_dt_s", physics_dt_s, range(0.001, 0.01), "physics and control period [s]");
+  f.add("substeps", substeps, range(1, 200), "physics steps per RL step");
+  f.add("camera_width", camera_width, range(16, 1920), "depth image width [px]");
+  f.add("camera_height", camera_height, range(9, 1080), "depth image height [px]");
+  f.add("camera_hfov_rad", camera_hfov_rad, range(0.2, 3.0), "horizontal field of view [rad]");
+  f.add("camera_min_range_m", camera_min_range_m, range(0.0, 5), "nearer reads 0 [m]");
+  f.add("camera_max_range_m", camera_max_range_m, range(1, 100), "no return reads 1 [m]");
+  f.add("camera_x_m", camera_x_m, range(-1, 1), "camera x in the body frame [m]");
+  f.add("camera_z_m", camera_z_m, range(-1, 1), "camera z in the body frame [m]");
+  f.add("camera_pitch_rad", camera_pitch_rad, range(-1.5, 1.5), "camera pitch, + down [rad]");
+  f.add("normalize_position", normalize_position, "scale p_GB_B by X/16 (DESIGN.md §4)");
+  f.add("state_action_noise_std", state_action_noise_std, range(0, 1),
+        "multiplicative N(1, std) noise on states and actions");
+  f.add("depth_noise_std", depth_noise_std, range(0, 1), "additive N(0, std) depth noise");
+  f.add("level", level, range(0, 7), "curriculum level");
+  f.add("layout", layout, config::any(),
+        "fixed layout name (easy, medium, hard, hard-swapped, large) or YAML file");
+  f.add("envs_dir", envs_dir, config::any(), "directory of the named layouts");
+  f.add("spawn_z_min_m", spawn_z_min_m, range(0.2, 2.8), "lowest spawn/goal height [m]");
+  f.add("spawn_z_max_m", spawn_z_max_m, range(0.2, 2.8), "highest spawn/goal height [m]");
+}
+
 void Config::describe(config::Fields& f) {
   f.section("run", run);
   f.section("dds", dds);
+  f.section("sim", sim);
 }
 
 namespace {
@@ -85,6 +117,16 @@ void Config::validate() const {
                       "' does not exist; expected local, multihost, builtin or an existing "
                       "Fast DDS XML profiles file");
   }
+  if (sim.spawn_z_min_m > sim.spawn_z_max_m) {
+    throw ConfigError("config error: key 'sim.spawn_z_min_m': value '" +
+                      std::to_string(sim.spawn_z_min_m) + "' is out of range; expected <= " +
+                      "sim.spawn_z_max_m (" + std::to_string(sim.spawn_z_max_m) + ")");
+  }
+  if (sim.camera_min_range_m >= sim.camera_max_range_m) {
+    throw ConfigError("config error: key 'sim.camera_min_range_m': value '" +
+                      std::to_string(sim.camera_min_range_m) +
+                      "' is out of range; expected < sim.camera_max_range_m");
+  }
   if (dds.experience_reader_depth < dds.experience_writer_depth) {
     throw ConfigError("config error: key 'dds.experience_reader_depth': value '" +
                       std::to_string(dds.experience_reader_depth) +
@@ -93,18 +135,46 @@ void Config::validate() const {
   }
 }
 
-Config load_config(const ConfigSources& sources) {
+namespace generated {
+extern const std::string kPresetFastYaml;
+extern const std::string kPresetThesisYaml;
+}  // namespace generated
+
+const std::string& preset_yaml(const std::string& name) {
+  if (name == "fast") return generated::kPresetFastYaml;
+  if (name == "thesis") return generated::kPresetThesisYaml;
+  throw config::ConfigError("config error: preset '" + name +
+                            "' is not allowed; expected one of fast, thesis");
+}
+
+namespace {
+// Defaults, then the preset's YAML, then the user's sources (which may name another preset).
+Config load_with_preset(const ConfigSources& sources, const std::string& preset) {
   Config cfg;
   config::Fields fields;
   cfg.describe(fields);
+  config::apply_yaml_text(preset_yaml(preset), "preset '" + preset + "'", fields);
+  cfg.run.preset = preset;
   // Fast DDS' own variable names a profiles file for every participant of the process.
   if (const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE"); env && *env) {
     cfg.dds.profile = env;
   }
   for (const std::string& file : sources.files) config::apply_yaml_file(file, fields);
   for (const std::string& o : sources.overrides) config::apply_override(o, fields);
+  if (!sources.preset.empty()) config::apply_override("run.preset=" + sources.preset, fields);
   if (!sources.dds_profile.empty()) {
     config::apply_override("dds.profile=" + sources.dds_profile, fields);
+  }
+  return cfg;
+}
+}  // namespace
+
+Config load_config(const ConfigSources& sources) {
+  Config cfg = load_with_preset(sources, sources.preset.empty() ? "fast" : sources.preset);
+  // A file or --set named another preset: start over from that preset's values, so
+  // "run.preset: thesis" in a file means the same as --preset thesis.
+  if (cfg.run.preset != (sources.preset.empty() ? "fast" : sources.preset)) {
+    cfg = load_with_preset(sources, cfg.run.preset);
   }
   cfg.validate();
   return cfg;

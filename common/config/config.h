@@ -12,6 +12,7 @@
 namespace navrl {
 
 struct RunConfig {
+  std::string preset = "fast";   // the preset applied over the defaults (deploy/presets/)
   std::string run_id = "navrl";  // topic prefix: runs with different ids never mix
   std::int64_t seed = 1;         // root of every RNG (STYLE.md §9)
   std::string run_dir = "runs/latest";
@@ -39,9 +40,39 @@ struct DdsConfig {
   void describe(config::Fields& f);
 };
 
+// The actors' worlds (DESIGN.md §4-§5, thesis chapters 5-6). Presets (deploy/presets/)
+// change the camera resolution and env counts.
+struct SimConfig {
+  std::string dynamics = "rigid_body";  // rigid_body | kinematic (thesis' velocity override)
+  double u_max_mps = 2.0;               // action 0 scale: body-x velocity
+  double w_max_mps = 1.0;               // action 1 scale: vertical velocity
+  double r_max_radps = 1.0;             // action 2 scale: yaw rate
+  double physics_dt_s = 0.01;           // controller and ODE period
+  int substeps = 20;                    // physics steps per RL step (0.2 s)
+  int camera_width = 128;               // fast preset; thesis 480
+  int camera_height = 72;               // fast preset; thesis 270
+  double camera_hfov_rad = 1.5;
+  double camera_min_range_m = 0.2;
+  double camera_max_range_m = 10.0;
+  double camera_x_m = 0.10;             // p_BC, camera position in B
+  double camera_z_m = 0.03;
+  double camera_pitch_rad = 0.0;        // positive looks down
+  bool normalize_position = true;       // p_GB_B / (X / 16), DESIGN.md §4
+  double state_action_noise_std = 0.0;  // multiplicative N(1, std) (thesis §7.2.2: 0.2)
+  double depth_noise_std = 0.0;         // additive N(0, std) on depth (thesis §7.2.3: 0.05)
+  int level = 0;                        // curriculum level 0-7
+  std::string layout;                   // a layout name or YAML file; "" = curriculum level
+  std::string envs_dir = "deploy/envs"; // where named layouts live
+  double spawn_z_min_m = 1.0;           // spawn/goal heights (thesis §9.2.1)
+  double spawn_z_max_m = 2.0;
+
+  void describe(config::Fields& f);
+};
+
 struct Config {
   RunConfig run;
   DdsConfig dds;
+  SimConfig sim;
 
   void describe(config::Fields& f);
   // Cross-field and format checks the per-field limits cannot express; throws ConfigError.
@@ -50,14 +81,18 @@ struct Config {
 
 // Where the configuration comes from, in the order it is applied.
 struct ConfigSources {
+  std::string preset;                  // --preset fast|thesis ("" = run.preset, default fast)
   std::vector<std::string> files;      // --config FILE.yaml (repeatable)
   std::vector<std::string> overrides;  // --set a.b.c=value (repeatable)
   std::string dds_profile;             // --dds-profile (wins over files and --set)
 };
 
-// Embedded defaults, then FASTRTPS_DEFAULT_PROFILES_FILE, files, overrides; validated.
+// Embedded defaults, the preset, FASTRTPS_DEFAULT_PROFILES_FILE, files, overrides;
+// validated.
 Config load_config(const ConfigSources& sources);
 std::string to_yaml(Config config);
+// The compiled-in text of a preset ("fast", "thesis"); throws ConfigError for other names.
+const std::string& preset_yaml(const std::string& name);
 // Writes the effective config next to a run's outputs (creates the directory).
 void save_config(const Config& config, const std::string& path);
 

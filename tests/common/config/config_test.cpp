@@ -30,6 +30,12 @@ std::string temp_file(const std::string& name, const std::string& text) {
   return path.string();
 }
 
+ConfigSources from_files(std::initializer_list<std::string> f) {
+  ConfigSources src;
+  src.files = f;
+  return src;
+}
+
 ConfigSources sets(std::initializer_list<std::string> s) {
   ConfigSources src;
   src.overrides = s;
@@ -67,7 +73,7 @@ TEST_F(ConfigTest, LaterSourcesWin) {
 
 TEST_F(ConfigTest, UnknownKeyInFileNamesKeyAndKnownKeys) {
   const auto f = temp_file("unknown.yaml", "dds:\n  domian_id: 3\n");
-  expect_config_error([&] { load_config(ConfigSources{{f}, {}, ""}); },
+  expect_config_error([&] { load_config(from_files({f})); },
                       {"unknown key 'dds.domian_id'", "domain_id", f.c_str()});
 }
 
@@ -87,7 +93,7 @@ TEST_F(ConfigTest, WrongTypeNamesValueAndExpectation) {
                       {"'dds.domain_id'", "'three'", "wrong type", "an integer in [0, 232]"});
   expect_config_error([] { load_config(sets({"dds.domain_id=1.5"})); }, {"wrong type"});
   const auto f = temp_file("list.yaml", "dds:\n  domain_id: [1, 2]\n");
-  expect_config_error([&] { load_config(ConfigSources{{f}, {}, ""}); }, {"got a list"});
+  expect_config_error([&] { load_config(from_files({f})); }, {"got a list"});
 }
 
 TEST_F(ConfigTest, OutOfRangeNamesAllowedRange) {
@@ -110,18 +116,18 @@ TEST_F(ConfigTest, MissingProfileFileIsRejected) {
 TEST_F(ConfigTest, SectionGivenAScalar) {
   expect_config_error([] { load_config(sets({"dds=3"})); }, {"'dds' is a section"});
   const auto f = temp_file("sec.yaml", "dds: 3\n");
-  expect_config_error([&] { load_config(ConfigSources{{f}, {}, ""}); }, {"'dds' is a section"});
+  expect_config_error([&] { load_config(from_files({f})); }, {"'dds' is a section"});
 }
 
 TEST_F(ConfigTest, MalformedInputs) {
   expect_config_error([] { load_config(sets({"dds.domain_id"})); }, {"expected key.path=value"});
   expect_config_error([] { load_config(sets({"dds.domain_id="})); }, {"no value given"});
   const auto bad = temp_file("bad.yaml", "dds: {domain_id: 3\n");
-  expect_config_error([&] { load_config(ConfigSources{{bad}, {}, ""}); }, {"not valid YAML"});
-  expect_config_error([] { load_config(ConfigSources{{"/nonexistent.yaml"}, {}, ""}); },
+  expect_config_error([&] { load_config(from_files({bad})); }, {"not valid YAML"});
+  expect_config_error([] { load_config(from_files({"/nonexistent.yaml"})); },
                       {"cannot open config file '/nonexistent.yaml'"});
   const auto top = temp_file("top.yaml", "- 1\n- 2\n");
-  expect_config_error([&] { load_config(ConfigSources{{top}, {}, ""}); }, {"top level"});
+  expect_config_error([&] { load_config(from_files({top})); }, {"top level"});
 }
 
 TEST_F(ConfigTest, CrossFieldChecks) {
@@ -160,7 +166,7 @@ TEST_F(ConfigTest, DefaultsRoundTripThroughYaml) {
   const Config defaults = load_config({});
   const std::string yaml = to_yaml(defaults);
   const auto path = temp_file("roundtrip.yaml", yaml);
-  const Config reloaded = load_config(ConfigSources{{path}, {}, ""});
+  const Config reloaded = load_config(from_files({path}));
   EXPECT_EQ(to_yaml(reloaded), yaml);
 }
 
@@ -168,10 +174,29 @@ TEST_F(ConfigTest, ChangedValuesRoundTripThroughSavedFile) {
   const Config changed = load_config(sets({"run.run_id=rt", "dds.domain_id=9", "run.seed=123"}));
   const auto path = (std::filesystem::temp_directory_path() / "navrl-rt" / "config.yaml").string();
   save_config(changed, path);
-  const Config reloaded = load_config(ConfigSources{{path}, {}, ""});
+  const Config reloaded = load_config(from_files({path}));
   EXPECT_EQ(reloaded.run.run_id, "rt");
   EXPECT_EQ(reloaded.dds.domain_id, 9);
   EXPECT_EQ(to_yaml(reloaded), to_yaml(changed));
+}
+
+TEST_F(ConfigTest, PresetsChangeTheCameraAndCanComeFromAFile) {
+  EXPECT_EQ(load_config({}).sim.camera_width, 128);  // fast is the default
+  ConfigSources thesis;
+  thesis.preset = "thesis";
+  const Config t = load_config(thesis);
+  EXPECT_EQ(t.run.preset, "thesis");
+  EXPECT_EQ(t.sim.camera_width, 480);
+  EXPECT_EQ(t.sim.camera_height, 270);
+  // A file naming the preset means the same as --preset.
+  EXPECT_EQ(load_config(from_files({temp_file("preset.yaml", "run:\n  preset: thesis\n")}))
+                .sim.camera_width,
+            480);
+  // Files still override the preset's values.
+  ConfigSources both = from_files({temp_file("cam.yaml", "sim:\n  camera_width: 200\n")});
+  both.preset = "thesis";
+  EXPECT_EQ(load_config(both).sim.camera_width, 200);
+  expect_config_error([] { load_config(sets({"run.preset=huge"})); }, {"'huge'", "fast, thesis"});
 }
 
 TEST_F(ConfigTest, FastDdsEnvironmentVariableSelectsProfileFile) {

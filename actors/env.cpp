@@ -1,0 +1,142 @@
+#include "actors/env.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include "config/config_io.h"
+#include "sim/scene.h"
+#include "util/clock.h"
+
+namespace navrl::actors {
+
+namespace {
+// A relative envs_dir is looked up from the working directory, then beside the executable
+// (build tree: build/bin/navrl -> deploy/envs; install: bin/navrl -> share/navrl/envs).
+std::string resolve_envs_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  if (fs::path(dir).is_absolute() || fs::is_directory(dir)) return dir;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (const fs::path& p : {exe.parent_path() / ".." / ".." / dir,
+                              exe.parent_path() / ".." / "share" / "navrl" / "envs"}) {
+      if (fs::is_directory(p)) return fs::weakly_canonical(p).string();
+    }
+  }
+  return dir;
+}
+}  // namespace
+
+EnvParams make_env_params(const SimConfig& s) {
+  EnvParams p;
+  p.physics.mode = s.dynamics == "kinematic" ? sim::DynamicsMode::kKinematic
+                                             : sim::DynamicsMode::kRigidBody;
+  p.physics.dt_s = s.physics_dt_s;
+  p.physics.substeps = s.substeps;
+  p.camera.width = s.camera_width;
+  p.camera.height = s.camera_height;
+  p.camera.hfov_rad = s.camera_hfov_rad;
+  p.camera.min_range_m = s.camera_min_range_m;
+  p.camera.max_range_m = s.camera_max_range_m;
+  p.mount.p_BC = Eigen::Vector3d(s.camera_x_m, 0.0, s.camera_z_m);
+  p.mount.pitch_rad = s.camera_pitch_rad;
+  p.action_scale = sim::ActionScale{s.u_max_mps, s.w_max_mps, s.r_max_radps};
+  p.curriculum.spawn_z_min_m = s.spawn_z_min_m;
+  p.curriculum.spawn_z_max_m = s.spawn_z_max_m;
+  p.normalize_position = s.normalize_position;
+  p.state_action_noise_std = s.state_action_noise_std;
+  p.depth_noise_std = s.depth_noise_std;
+  p.level = s.level;
+  if (!s.layout.empty()) {
+    p.fixed_layout = true;
+    try {
+      const bool is_file = s.layout.find_first_of("/.") != std::string::npos;
+      p.layout = is_file ? sim::load_layout(s.layout) : sim::load_named_layout(s.layout, resolve_envs_dir(s.envs_dir));
+    } catch (const std::exception& e) {
+      throw config::ConfigError("config error: key 'sim.layout': value '" + s.layout +
+                                "' cannot be used: " + e.what());
+    }
+  }
+  return p;
+}
+
+Env::Env(const EnvParams& params, const sim::EmbreeDevice& device)
+    : params_(params),
+      world_(params.quad, params.gains),
+      scene_(device),
+      camera_(device, params.camera, params.mount),
+      depth_(static_cast<std::size_t>(params.camera.width) * params.camera.height, 1.0f) {}
+
+double Env::position_scale() const {
+  // DESIGN.md §4: positions scaled by the environment size relative to the 16 m first level.
+  return params_.normalize_position ? layout_.size_x_m / 16.0 : 1.0;
+}
+
+void Env::reset(std::uint64_t seed) {
+  rng_.seed(seed);
+  layout_ = params_.fixed_layout ? params_.layout : sim::generate_level(params_.level, rng_, params_.curriculum);
+  const sim::TriangleMesh mesh = sim::build_scene_mesh(layout_);
+  world_.set_scene(mesh);
+  scene_.set_mesh(mesh);
+  world_.reset_drone(layout_.p_WB_spawn, layout_.spawn_yaw_rad);
+  body_ = world_.state();
+  info_ = StepInfo{};
+  info_.goal_distance_m = (body_.p_WB - layout_.p_WG).norm();
+  episode_return_ = 0;
+  trajectory_.clear();
+  trajectory_.push_back(body_.p_WB.cast<float>());
+  const std::uint64_t t0 = steady_ns();
+  camera_.render(scene_, body_.p_WB, body_.q_WB, depth_.data());
+  render_ns_ += steady_ns() - t0;
+  observe();
+}
+
+void Env::observe() {
+  state_obs_ = sim::build_state_observation(body_, layout_.p_WG, position_scale());
+  if (params_.state_action_noise_std > 0) {
+    // Thesis §7.2.2: multiplicative N(1, sigma) on every state.
+    std::normal_distribution<float> n(1.0f, static_cast<float>(params_.state_action_noise_std));
+    for (float& x : state_obs_) x *= n(rng_);
+  }
+  if (params_.depth_noise_std > 0) {
+    // Thesis §7.2.3: additive N(0, sigma) on the normalised depth, kept in [0, 1].
+    std::normal_distribution<float> n(0.0f, static_cast<float>(params_.depth_noise_std));
+    for (float& d : depth_) d = std::clamp(d + n(rng_), 0.0f, 1.0f);
+  }
+}
+
+const StepInfo& Env::step(const float* action3) {
+  float action[3] = {action3[0], action3[1], action3[2]};
+  if (params_.state_action_noise_std > 0) {
+    std::normal_distribution<float> n(1.0f, static_cast<float>(params_.state_action_noise_std));
+    for (float& a : action) a *= n(rng_);
+  }
+  const sim::VelocityCommand cmd = sim::scale_action(action, params_.action_scale);
+
+  const std::uint64_t t0 = steady_ns();
+  const bool contact = world_.step(cmd, params_.physics);
+  body_ = world_.state();
+  const std::uint64_t t1 = steady_ns();
+  camera_.render(scene_, body_.p_WB, body_.q_WB, depth_.data());
+  const std::uint64_t t2 = steady_ns();
+  physics_ns_ += t1 - t0;
+  render_ns_ += t2 - t1;
+
+  // d_obst from the clean image: noise models corrupt the observation, not the physics.
+  const double d_obst = sim::min_obstacle_distance(depth_.data(), params_.camera);
+  info_.reward = sim::compute_reward(body_, layout_.p_WG, d_obst, contact, params_.reward);
+  info_.d_obst_m = d_obst;
+  info_.contact = contact;
+  info_.step += 1;
+  info_.goal_distance_m = (body_.p_WB - layout_.p_WG).norm();
+  const bool collision = contact || d_obst <= params_.reward.d_collision_m;
+  const sim::Bounds bounds{layout_.size_x_m / 2, layout_.size_y_m / 2, 0.0, layout_.height_m};
+  info_.end = sim::check_episode_end(collision, sim::out_of_bounds(body_.p_WB, bounds),
+                                     info_.step, layout_.max_steps);
+  episode_return_ += info_.reward.total;
+  trajectory_.push_back(body_.p_WB.cast<float>());
+  observe();
+  return info_;
+}
+
+}  // namespace navrl::actors

@@ -1,0 +1,100 @@
+#pragma once
+// One navigation env: an ODE world with a quadrotor, an Embree depth camera and the task of
+// sim/task.h. Single-threaded and batch-agnostic (STYLE.md §8); actors/env_pool.h steps
+// many of them over preallocated buffers.
+//
+// Episode: reset(seed) draws a world (curriculum level or fixed layout) from the seed,
+// places the drone at rest at the spawn; each step(action) scales the action (DESIGN.md §4),
+// runs 0.2 s of physics, renders depth and evaluates reward and episode end.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "config/config.h"
+#include "sim/depth_camera.h"
+#include "sim/layout.h"
+#include "sim/ode_world.h"
+#include "sim/quadrotor.h"
+#include "sim/task.h"
+
+namespace navrl::actors {
+
+// Everything an env needs, resolved once from the configuration.
+struct EnvParams {
+  sim::QuadrotorParams quad;
+  sim::ControllerGains gains;
+  sim::PhysicsParams physics;
+  sim::CameraModel camera;
+  sim::CameraMount mount;
+  sim::ActionScale action_scale;
+  sim::RewardParams reward;
+  sim::CurriculumParams curriculum;
+  bool normalize_position = true;
+  double state_action_noise_std = 0.0;
+  double depth_noise_std = 0.0;
+  int level = 0;
+  bool fixed_layout = false;  // true: every episode uses `layout` (spawn/goal as in the file)
+  sim::WorldLayout layout;
+};
+
+// Throws config::ConfigError for a layout that cannot be loaded.
+EnvParams make_env_params(const SimConfig& sim);
+
+struct StepInfo {
+  sim::RewardTerms reward;
+  sim::EpisodeEnd end;
+  double d_obst_m = 0;         // nearest obstacle seen by the camera [m]
+  bool contact = false;        // ODE contact during the step
+  double goal_distance_m = 0;  // |p_WB - p_WG| after the step [m]
+  int step = 0;                // steps taken in this episode
+};
+
+class Env {
+ public:
+  Env(const EnvParams& params, const sim::EmbreeDevice& device);
+
+  void reset(std::uint64_t seed);
+  const StepInfo& step(const float* action3);
+  // Changes the curriculum level used by the next reset (no effect for fixed layouts).
+  void set_level(int level) { params_.level = level; }
+
+  const std::array<float, sim::kStateObsDim>& state_obs() const { return state_obs_; }
+  const std::vector<float>& depth() const { return depth_; }
+  const sim::BodyState& body() const { return body_; }
+  const sim::WorldLayout& layout() const { return layout_; }
+  const StepInfo& info() const { return info_; }
+  double episode_return() const { return episode_return_; }
+  // p_WB at reset and after every step (for EpisodeEnd messages and top-down plots).
+  const std::vector<Eigen::Vector3f>& trajectory() const { return trajectory_; }
+  const EnvParams& params() const { return params_; }
+  const sim::DepthScene& scene() const { return scene_; }
+  const sim::DepthCamera& camera() const { return camera_; }
+
+  // Time spent in physics+control and in rendering since construction [ns].
+  std::uint64_t physics_ns() const { return physics_ns_; }
+  std::uint64_t render_ns() const { return render_ns_; }
+
+ private:
+  void observe();
+  double position_scale() const;
+
+  EnvParams params_;
+  sim::OdeWorld world_;
+  sim::DepthScene scene_;
+  sim::DepthCamera camera_;
+  sim::WorldLayout layout_;
+  std::mt19937_64 rng_;
+  sim::BodyState body_;
+  std::array<float, sim::kStateObsDim> state_obs_{};
+  std::vector<float> depth_;
+  StepInfo info_;
+  double episode_return_ = 0;
+  std::vector<Eigen::Vector3f> trajectory_;
+  std::uint64_t physics_ns_ = 0;
+  std::uint64_t render_ns_ = 0;
+};
+
+}  // namespace navrl::actors

@@ -1,0 +1,173 @@
+// `navrl render` and `navrl bench sim`.
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <random>
+#include <sstream>
+
+#include "actors/env_pool.h"
+#include "actors/sim_commands.h"
+#include "actors/topdown.h"
+#include "cli/app.h"
+#include "util/clock.h"
+#include "util/stop.h"
+
+namespace navrl::actors {
+namespace {
+
+void write_png(const std::string& path, const cv::Mat& img) {
+  if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write PNG '" + path + "'");
+  std::cerr << "navrl: wrote " << path << "\n";
+}
+
+int run_render(const Config& cfg, std::uint64_t seed, const std::string& out_dir) {
+  std::filesystem::create_directories(out_dir);
+  const EnvParams params = make_env_params(cfg.sim);
+  const sim::EmbreeDevice device;
+  Env env(params, device);
+  env.reset(seed);
+  const sim::WorldLayout& layout = env.layout();
+  const std::string stem = params.fixed_layout ? layout.name : "level" + std::to_string(params.level) + "_seed" + std::to_string(seed);
+  cv::Mat depth = colorize_depth(env.depth().data(), params.camera.width, params.camera.height);
+  // Small presets are upscaled so a person can see them; nearest keeps pixels honest.
+  if (depth.cols < 480) {
+    cv::resize(depth, depth, cv::Size(), 480.0 / depth.cols, 480.0 / depth.cols, cv::INTER_NEAREST);
+  }
+  write_png((std::filesystem::path(out_dir) / (stem + "_depth.png")).string(), depth);
+  write_png((std::filesystem::path(out_dir) / (stem + "_topdown.png")).string(), draw_topdown(layout));
+  save_config(cfg, (std::filesystem::path(out_dir) / "config.yaml").string());
+  std::cout << "layout " << stem << ": " << layout.obstacles.size() << " obstacles in "
+            << layout.size_x_m << " x " << layout.size_y_m << " m, spawn ("
+            << layout.p_WB_spawn.transpose() << "), goal (" << layout.p_WG.transpose()
+            << "), d_obst at spawn "
+            << sim::min_obstacle_distance(env.depth().data(), params.camera) << " m\n";
+  return 0;
+}
+
+struct SimBenchRow {
+  std::string preset, dynamics;
+  int width = 0, height = 0;
+  double steps_per_s = 0, physics_ms = 0, render_ms = 0, render_fps = 0;
+  int episodes = 0;
+};
+
+SimBenchRow bench_one(const Config& base, const std::string& preset, const std::string& dynamics,
+                      int num_envs, int steps) {
+  ConfigSources src;
+  src.preset = preset;
+  Config cfg = load_config(src);
+  cfg.sim = base.sim;
+  const Config preset_cfg = load_config(src);
+  cfg.sim.camera_width = preset_cfg.sim.camera_width;
+  cfg.sim.camera_height = preset_cfg.sim.camera_height;
+  cfg.sim.dynamics = dynamics;
+  cfg.sim.level = 5;
+  cfg.sim.layout.clear();
+  EnvPool pool(make_env_params(cfg.sim), num_envs, static_cast<std::uint64_t>(base.run.seed), 0);
+  pool.reset_all();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  std::vector<float> actions(3 * static_cast<std::size_t>(num_envs));
+  const std::uint64_t physics0 = pool.physics_ns(), render0 = pool.render_ns();
+  const std::uint64_t t0 = steady_ns();
+  SimBenchRow row;
+  for (int t = 0; t < steps && !stop_requested(); ++t) {
+    // Mostly forward flight with random turns: episodes last, like a learning policy's.
+    for (int i = 0; i < num_envs; ++i) {
+      actions[3 * i] = 0.5f + 0.5f * u(rng);
+      actions[3 * i + 1] = 0.3f * u(rng);
+      actions[3 * i + 2] = u(rng);
+    }
+    pool.step(actions.data());
+    row.episodes += static_cast<int>(pool.finished().size());
+  }
+  const double wall_s = static_cast<double>(steady_ns() - t0) * 1e-9;
+  const double env_steps = static_cast<double>(steps) * num_envs;
+  row.preset = preset;
+  row.dynamics = dynamics;
+  row.width = cfg.sim.camera_width;
+  row.height = cfg.sim.camera_height;
+  row.steps_per_s = env_steps / wall_s;
+  row.physics_ms = static_cast<double>(pool.physics_ns() - physics0) * 1e-6 / env_steps;
+  row.render_ms = static_cast<double>(pool.render_ns() - render0) * 1e-6 / env_steps;
+  row.render_fps = 1000.0 / row.render_ms;
+  return row;
+}
+
+int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string& json) {
+  std::vector<SimBenchRow> rows;
+  for (const char* preset : {"fast", "thesis"}) {
+    for (const char* dynamics : {"rigid_body", "kinematic"}) {
+      std::cerr << "bench sim: " << preset << " " << dynamics << " ...\n";
+      rows.push_back(bench_one(cfg, preset, dynamics, num_envs, steps));
+    }
+  }
+  std::cout << "level-5 worlds, " << num_envs << " envs, " << steps
+            << " steps each, one thread, no inference\n";
+  std::cout << std::left << std::setw(8) << "preset" << std::setw(12) << "dynamics" << std::right
+            << std::setw(10) << "image" << std::setw(14) << "env-steps/s" << std::setw(14)
+            << "physics [ms]" << std::setw(13) << "render [ms]" << std::setw(13) << "render fps"
+            << std::setw(10) << "episodes" << "\n"
+            << std::fixed;
+  for (const SimBenchRow& r : rows) {
+    std::cout << std::left << std::setw(8) << r.preset << std::setw(12) << r.dynamics
+              << std::right << std::setw(10) << (std::to_string(r.width) + "x" + std::to_string(r.height))
+              << std::setprecision(0) << std::setw(14) << r.steps_per_s << std::setprecision(3)
+              << std::setw(14) << r.physics_ms << std::setw(13) << r.render_ms << std::setprecision(0)
+              << std::setw(13) << r.render_fps << std::setw(10) << r.episodes << "\n";
+  }
+  if (!json.empty()) {
+    auto find = [&](const std::string& p, const std::string& d) -> const SimBenchRow& {
+      for (const SimBenchRow& r : rows) {
+        if (r.preset == p && r.dynamics == d) return r;
+      }
+      throw std::logic_error("missing bench row");
+    };
+    std::ostringstream js;
+    js << std::setprecision(6) << "{\n"
+       << "  \"render_fps_thesis\": " << find("thesis", "rigid_body").render_fps << ",\n"
+       << "  \"render_fps_fast\": " << find("fast", "rigid_body").render_fps << ",\n"
+       << "  \"steps_per_s_fast_rigid\": " << find("fast", "rigid_body").steps_per_s << ",\n"
+       << "  \"steps_per_s_fast_kinematic\": " << find("fast", "kinematic").steps_per_s << ",\n"
+       << "  \"steps_per_s_thesis_rigid\": " << find("thesis", "rigid_body").steps_per_s << ",\n"
+       << "  \"steps_per_s_thesis_kinematic\": " << find("thesis", "kinematic").steps_per_s << ",\n"
+       << "  \"physics_ms_per_step\": " << find("fast", "rigid_body").physics_ms << ",\n"
+       << "  \"physics_ms_per_step_kinematic\": " << find("fast", "kinematic").physics_ms << "\n}\n";
+    const std::filesystem::path p(json);
+    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+    std::ofstream(p) << js.str();
+    std::cerr << "bench sim: wrote " << json << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_sim_commands(cli::CommandRegistry& registry) {
+  auto seed = std::make_shared<std::uint64_t>(0);
+  auto out = std::make_shared<std::string>("runs/render");
+  CLI::App& render = registry.add(
+      nullptr, "render", "write a depth PNG from the spawn and a top-down map PNG of a world",
+      [=](const Config& cfg) { return run_render(cfg, *seed, *out); });
+  render.add_option("--seed", *seed, "world seed (curriculum levels)");
+  render.add_option("--output-dir,-o", *out, "where the PNGs go");
+  render.footer("World: --set sim.level=L (0-7) or --set sim.layout=easy|medium|hard|"
+                "hard-swapped|large|FILE.yaml");
+
+  CLI::App& bench = registry.group("bench", "benchmarks that print a table (and --json)");
+  auto envs = std::make_shared<int>(8);
+  auto steps = std::make_shared<int>(100);
+  auto json = std::make_shared<std::string>();
+  CLI::App& sim = registry.add(&bench, "sim",
+                               "env-steps/s per core, physics vs rendering, both presets and modes",
+                               [=](const Config& cfg) { return run_bench_sim(cfg, *envs, *steps, *json); });
+  sim.add_option("--envs", *envs, "envs per pool")->check(CLI::Range(1, 1024));
+  sim.add_option("--steps", *steps, "pool steps per configuration")->check(CLI::Range(1, 1000000));
+  sim.add_option("--json", *json, "also write a flat JSON object");
+}
+
+}  // namespace navrl::actors

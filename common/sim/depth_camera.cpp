@@ -1,0 +1,163 @@
+#include "sim/depth_camera.h"
+
+#include <embree3/rtcore.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace navrl::sim {
+namespace {
+
+void error_callback(void*, RTCError code, const char* text) {
+  // Called from inside Embree's C API, so no exception may cross it: report and go on.
+  std::fprintf(stderr, "navrl: Embree error %d: %s\n", static_cast<int>(code), text ? text : "");
+}
+
+RTCDevice dev(const EmbreeDevice& d) { return static_cast<RTCDevice>(d.handle()); }
+
+}  // namespace
+
+EmbreeDevice::EmbreeDevice() {
+  // One thread per process: actors are pinned to one core each (DESIGN.md §1).
+  RTCDevice d = rtcNewDevice("threads=1,set_affinity=0");
+  if (!d) throw std::runtime_error("Embree: cannot create a device (rtcNewDevice failed)");
+  rtcSetDeviceErrorFunction(d, error_callback, nullptr);
+  device_ = d;
+  if (rtcGetDeviceProperty(d, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED)) packet_width_ = 8;
+}
+
+EmbreeDevice::~EmbreeDevice() { rtcReleaseDevice(static_cast<RTCDevice>(device_)); }
+
+DepthScene::DepthScene(const EmbreeDevice& device) : device_(device) {
+  scene_ = rtcNewScene(dev(device_));
+  rtcCommitScene(static_cast<RTCScene>(scene_));
+}
+
+DepthScene::~DepthScene() { rtcReleaseScene(static_cast<RTCScene>(scene_)); }
+
+void DepthScene::set_mesh(const TriangleMesh& mesh_W) {
+  rtcReleaseScene(static_cast<RTCScene>(scene_));
+  RTCScene scene = rtcNewScene(dev(device_));
+  rtcSetSceneFlags(scene, RTC_SCENE_FLAG_NONE);
+  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);  // static per episode: trace fast
+  if (!mesh_W.triangles.empty()) {
+    RTCGeometry geom = rtcNewGeometry(dev(device_), RTC_GEOMETRY_TYPE_TRIANGLE);
+    // Embree may read 16 bytes at the last vertex: allocate one float3 extra.
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+        mesh_W.vertices.size() + 1));
+    for (std::size_t i = 0; i < mesh_W.vertices.size(); ++i) {
+      v[3 * i + 0] = mesh_W.vertices[i].x();
+      v[3 * i + 1] = mesh_W.vertices[i].y();
+      v[3 * i + 2] = mesh_W.vertices[i].z();
+    }
+    auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+        mesh_W.triangles.size()));
+    for (std::size_t i = 0; i < mesh_W.triangles.size(); ++i) {
+      for (int k = 0; k < 3; ++k) t[3 * i + k] = static_cast<unsigned>(mesh_W.triangles[i][k]);
+    }
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(scene, geom);
+    rtcReleaseGeometry(geom);
+  }
+  rtcCommitScene(scene);
+  scene_ = scene;
+}
+
+Eigen::Quaterniond CameraMount::q_BC() const {
+  // Pitch down = rotation about +y_B by +pitch (x forward tilts toward -z).
+  return Eigen::Quaterniond(Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitY()));
+}
+
+DepthCamera::DepthCamera(const EmbreeDevice& device, const CameraModel& model,
+                         const CameraMount& mount)
+    : device_(device), model_(model), mount_(mount) {
+  rays_C_.resize(static_cast<std::size_t>(model.width) * model.height);
+  for (int r = 0; r < model.height; ++r) {
+    for (int c = 0; c < model.width; ++c) {
+      rays_C_[static_cast<std::size_t>(r) * model.width + c] = model.ray_C(r, c).cast<float>();
+    }
+  }
+}
+
+void DepthCamera::render(const DepthScene& scene, const Eigen::Vector3d& p_WB,
+                         const Eigen::Quaterniond& q_WB, float* out) const {
+  const Eigen::Quaterniond q_WC = q_WB * mount_.q_BC();
+  render_from(scene, p_WB + q_WB * mount_.p_BC, q_WC, out);
+}
+
+void DepthCamera::render_from(const DepthScene& scene, const Eigen::Vector3d& p_WC,
+                              const Eigen::Quaterniond& q_WC, float* out) const {
+  auto* rtc_scene = static_cast<RTCScene>(scene.handle());
+  const Eigen::Matrix3f R = q_WC.toRotationMatrix().cast<float>();
+  const Eigen::Vector3f o = p_WC.cast<float>();
+  const float max_range = static_cast<float>(model_.max_range_m);
+  const float min_range = static_cast<float>(model_.min_range_m);
+  const std::size_t n = rays_C_.size();
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // neighbouring pixels: coherent rays
+
+  // z-depth = t * ray_C.x (t along the unit ray); a hit beyond max range counts as none, so
+  // the ray stops at the max-range plane: tfar = max_range / ray_C.x.
+  auto depth_of = [&](std::size_t i, float t_hit) {
+    if (!(t_hit < std::numeric_limits<float>::infinity())) return 1.0f;
+    const float z = t_hit * rays_C_[i].x();
+    if (z < min_range) return 0.0f;
+    return std::min(z / max_range, 1.0f);
+  };
+
+  std::size_t i = 0;
+  if (device_.packet_width() >= 8) {
+    alignas(32) int valid[8];
+    alignas(32) RTCRayHit8 rh;
+    for (; i + 8 <= n; i += 8) {
+      for (int k = 0; k < 8; ++k) {
+        const Eigen::Vector3f d = R * rays_C_[i + k];
+        valid[k] = -1;
+        rh.ray.org_x[k] = o.x();
+        rh.ray.org_y[k] = o.y();
+        rh.ray.org_z[k] = o.z();
+        rh.ray.dir_x[k] = d.x();
+        rh.ray.dir_y[k] = d.y();
+        rh.ray.dir_z[k] = d.z();
+        rh.ray.tnear[k] = 0.0f;
+        rh.ray.tfar[k] = max_range / rays_C_[i + k].x();
+        rh.ray.mask[k] = 0xFFFFFFFF;
+        rh.ray.flags[k] = 0;
+        rh.ray.time[k] = 0.0f;
+        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      }
+      rtcIntersect8(valid, rtc_scene, &context, &rh);
+      for (int k = 0; k < 8; ++k) {
+        const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+        out[i + k] = depth_of(i + k, hit ? rh.ray.tfar[k] : std::numeric_limits<float>::infinity());
+      }
+    }
+  }
+  for (; i < n; ++i) {
+    const Eigen::Vector3f d = R * rays_C_[i];
+    RTCRayHit rh;
+    rh.ray.org_x = o.x();
+    rh.ray.org_y = o.y();
+    rh.ray.org_z = o.z();
+    rh.ray.dir_x = d.x();
+    rh.ray.dir_y = d.y();
+    rh.ray.dir_z = d.z();
+    rh.ray.tnear = 0.0f;
+    rh.ray.tfar = max_range / rays_C_[i].x();
+    rh.ray.mask = 0xFFFFFFFF;
+    rh.ray.flags = 0;
+    rh.ray.time = 0.0f;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(rtc_scene, &context, &rh);
+    const bool hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+    out[i] = depth_of(i, hit ? rh.ray.tfar : std::numeric_limits<float>::infinity());
+  }
+}
+
+}  // namespace navrl::sim

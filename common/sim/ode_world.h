@@ -1,0 +1,53 @@
+#pragma once
+// One ODE world per env (DESIGN.md §4): the drone's rigid body with a sphere collision
+// geom, the static scene as a trimesh, and the RL step as `substeps` physics steps of the
+// controller + motor model (rigid_body) or the thesis' velocity override (kinematic).
+// Single-threaded: Debian's ODE has no thread-local storage, so never step two OdeWorlds
+// from two threads at once. RAII over every ODE handle.
+
+#include <memory>
+
+#include "sim/mesh.h"
+#include "sim/quadrotor.h"
+
+namespace navrl::sim {
+
+enum class DynamicsMode { kRigidBody, kKinematic };
+
+struct PhysicsParams {
+  DynamicsMode mode = DynamicsMode::kRigidBody;
+  double dt_s = 0.01;  // physics and controller period (100 Hz)
+  int substeps = 20;   // per RL step: 20 x 10 ms = 0.2 s (thesis §6.2.1's dt)
+};
+
+class OdeWorld {
+ public:
+  OdeWorld(const QuadrotorParams& quad, const ControllerGains& gains);
+  ~OdeWorld();
+  OdeWorld(const OdeWorld&) = delete;
+  OdeWorld& operator=(const OdeWorld&) = delete;
+
+  // Replaces the static geometry (a mesh in W; it is copied).
+  void set_scene(const TriangleMesh& scene_W);
+  // Puts the drone at rest at the pose, motors at hover thrust.
+  void reset_drone(const Eigen::Vector3d& p_WB, double yaw_rad);
+  void set_state(const BodyState& s);
+
+  // One RL step; true if the drone touched the scene during it.
+  bool step(const VelocityCommand& cmd, const PhysicsParams& physics);
+  // One physics step with given rotor thrust commands (tests: free fall, open loop).
+  bool step_open_loop(const RotorThrusts& command, double dt_s);
+
+  BodyState state() const;
+  const RotorThrusts& rotor_thrusts() const { return thrusts_; }
+
+ private:
+  bool physics_step(const RotorThrusts& command, double dt_s);
+  struct Handles;
+  std::unique_ptr<Handles> h_;
+  QuadrotorParams quad_;
+  ControllerGains gains_;
+  RotorThrusts thrusts_{};
+};
+
+}  // namespace navrl::sim

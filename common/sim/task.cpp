@@ -1,0 +1,148 @@
+#include "sim/task.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
+namespace navrl::sim {
+namespace {
+
+// Clip to [-1, 1]; NaN (a broken network output, STYLE.md §4) becomes the neutral command 0.
+double clip_unit(float a) {
+  if (std::isnan(a)) return 0.0;
+  return std::clamp(static_cast<double>(a), -1.0, 1.0);
+}
+
+}  // namespace
+
+std::array<float, kStateObsDim> build_state_observation(const BodyState& s,
+                                                        const Eigen::Vector3d& p_WG,
+                                                        double position_scale) {
+  // Normalising guards against integrator drift; for a unit quaternion it only rounds.
+  Eigen::Quaterniond q_WB = s.q_WB.normalized();
+  // q and -q are the same rotation; fixing w >= 0 keeps the observation single-valued.
+  if (q_WB.w() < 0) q_WB.coeffs() = -q_WB.coeffs();
+  const Eigen::Matrix3d R_BW = q_WB.toRotationMatrix().transpose();
+
+  // Thesis eq. 4.2/4.3: position and velocity relative to the goal, expressed in B. G is
+  // parallel to W and stationary, so v_GB = v_WB and only the offset p_WB - p_WG changes.
+  const Eigen::Vector3d p_GB_B = R_BW * (s.p_WB - p_WG) / position_scale;
+  const Eigen::Vector3d v_GB_B = R_BW * s.v_WB_W;
+
+  std::array<float, kStateObsDim> obs{};
+  for (int i = 0; i < 3; ++i) {
+    obs[0 + i] = static_cast<float>(p_GB_B[i]);
+    obs[3 + i] = static_cast<float>(v_GB_B[i]);
+    obs[10 + i] = static_cast<float>(s.w_WB_B[i]);
+  }
+  obs[6] = static_cast<float>(q_WB.w());
+  obs[7] = static_cast<float>(q_WB.x());
+  obs[8] = static_cast<float>(q_WB.y());
+  obs[9] = static_cast<float>(q_WB.z());
+  return obs;
+}
+
+RewardTerms compute_reward(const BodyState& s, const Eigen::Vector3d& p_WG, double d_obst_m,
+                           bool contact, const RewardParams& params) {
+  const Eigen::Matrix3d R_WB = s.q_WB.normalized().toRotationMatrix();
+  const Eigen::Vector3d v_B = R_WB.transpose() * s.v_WB_W;  // u, v, w of thesis eq. 4.3
+  const double u = v_B.x();                                 // forward [m/s]
+  const double w = v_B.z();                                 // vertical [m/s]
+  const double r = s.w_WB_B.z();                            // yaw rate [rad/s]
+  // World-z component of the body z axis, R_WB e_z (DESIGN.md §5 replacement of eq. 5.3).
+  const double up_z = R_WB(2, 2);
+
+  RewardTerms t;
+  t.r_pos = params.k_pos / (1.0 + (s.p_WB - p_WG).norm());                    // eq. 5.1
+  t.r_vel = params.k_vel / (1.0 + v_B.norm());                                // eq. 5.2
+  t.r_up = params.k_up / (1.0 + (1.0 - up_z) * (1.0 - up_z));                 // eq. 5.3'
+  t.r_spin = params.k_spin / (1.0 + r * r);                                   // eq. 5.4
+  const double u_back = std::min(u, 0.0);                                     // eq. 5.5
+  t.p_vel = params.alpha_vert * w * w + params.alpha_back * u_back * u_back;  // eq. 5.5
+  const double intrusion_m = std::max(0.0, params.d_eps_m - d_obst_m);        // eq. 5.6
+  t.p_depth = params.mu_dist * intrusion_m * intrusion_m;                     // eq. 5.6
+  const bool collided = contact || d_obst_m <= params.d_collision_m;          // eq. 5.7
+  t.p_collision = collided ? params.k_collision : 0.0;                        // eq. 5.7
+  // Eq. 5.8: the stay-still / upright / no-spin terms matter only near the goal, so they are
+  // weighted by R_pos.
+  t.total = t.r_pos + t.r_pos * (t.r_vel + t.r_up + t.r_spin) + t.p_vel + t.p_depth + t.p_collision;
+  return t;
+}
+
+double CameraModel::focal_px() const { return 0.5 * width / std::tan(0.5 * hfov_rad); }
+
+Eigen::Vector3d CameraModel::ray_C(int row, int col) const {
+  // Pixel centres sit half a pixel in; columns run from +y_C (left), rows from +z_C (top).
+  const double u = col + 0.5;
+  const double v = row + 0.5;
+  return Eigen::Vector3d(focal_px(), 0.5 * width - u, 0.5 * height - v).normalized();
+}
+
+double min_obstacle_distance(const float* depth, const CameraModel& cam) {
+  // A pixel of normalised value d back-projects to the point (z/f) (f, dx, dy) with
+  // z = d max_range, whose norm is z sqrt(f^2 + dx^2 + dy^2) / f (thesis §5.1.1: the minimum
+  // norm over the point cloud). Minimising d^2 (f^2 + dx^2 + dy^2) instead and scaling once
+  // at the end saves a square root per pixel.
+  const double f = cam.focal_px();
+  const double f2 = f * f;
+  const double cx = 0.5 * cam.width;
+  const double cy = 0.5 * cam.height;
+  constexpr double kNoReturn = std::numeric_limits<double>::infinity();
+  double best_sq = kNoReturn;  // min of d^2 (f^2 + dx^2 + dy^2) over pixels with a return
+  bool below_min_range = false;
+  for (int row = 0; row < cam.height; ++row) {
+    const double dy = cy - (row + 0.5);
+    const double f2_dy2 = f2 + dy * dy;
+    const float* line = depth + static_cast<std::ptrdiff_t>(row) * cam.width;
+    for (int col = 0; col < cam.width; ++col) {
+      const float d = line[col];
+      if (!(d < 1.0f)) continue;  // no return (1.0; noise may push it above); NaN: no data
+      if (d <= 0.0f) {            // nearer than the sensor's min range (or noise below it)
+        below_min_range = true;
+        continue;
+      }
+      const double dx = cx - (col + 0.5);
+      const double dd = static_cast<double>(d);
+      best_sq = std::min(best_sq, dd * dd * (f2_dy2 + dx * dx));
+    }
+  }
+  double best_m = cam.max_range_m;  // nothing seen
+  if (best_sq < kNoReturn) best_m = cam.max_range_m * std::sqrt(best_sq) / f;
+  if (below_min_range) best_m = std::min(best_m, cam.min_range_m);
+  return best_m;
+}
+
+bool out_of_bounds(const Eigen::Vector3d& p_WB, const Bounds& b) {
+  // Written as "not inside" so that a non-finite position (a diverged simulation) ends the
+  // episode instead of running on.
+  const bool inside = std::abs(p_WB.x()) <= b.x_half_m && std::abs(p_WB.y()) <= b.y_half_m &&
+                      p_WB.z() >= b.z_min_m && p_WB.z() <= b.z_max_m;
+  return !inside;
+}
+
+EpisodeEnd check_episode_end(bool collision, bool out_of_bounds, int step, int max_steps) {
+  EpisodeEnd e;
+  if (collision) {
+    e.outcome = Outcome::kCollision;
+    e.terminated = true;
+  } else if (out_of_bounds) {
+    e.outcome = Outcome::kOutOfBounds;
+    e.terminated = true;
+  } else if (step >= max_steps) {
+    // The state is not terminal, only the episode budget ran out: the learner bootstraps.
+    e.outcome = Outcome::kTimeout;
+    e.truncated = true;
+  }
+  return e;
+}
+
+VelocityCommand scale_action(const float* action3, const ActionScale& scale) {
+  VelocityCommand c;
+  c.u_mps = clip_unit(action3[0]) * scale.u_max_mps;
+  c.w_mps = clip_unit(action3[1]) * scale.w_max_mps;
+  c.r_radps = clip_unit(action3[2]) * scale.r_max_radps;
+  return c;
+}
+
+}  // namespace navrl::sim

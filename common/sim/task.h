@@ -1,0 +1,117 @@
+#pragma once
+// The navigation task as pure functions (STYLE.md §5): observation (thesis eq. 4.2/4.3),
+// reward (thesis eq. 5.1-5.8, table 5.1, with DESIGN.md §5's R_up), d_obst from depth, and
+// termination. None of them needs a world, a renderer or DDS.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "sim/frames.h"
+
+namespace navrl::sim {
+
+inline constexpr int kStateObsDim = 13;
+
+// Observation state s_t (13 floats), goal frame G, thesis eq. 4.2/4.3:
+//   [0:3)  p_GB_B  body position relative to the goal, expressed in B [m] (divided by
+//                  `position_scale`, see below)
+//   [3:6)  v_GB_B  linear velocity expressed in B [m/s]
+//   [6:10) q_GB    orientation (w, x, y, z); G is parallel to W so q_GB = q_WB, sign chosen
+//                  with w >= 0
+//   [10:13) w_GB_B angular velocity expressed in B [rad/s]
+// position_scale: 1 for the thesis; the environment length X [m] / 16 when the size
+// normalisation (DESIGN.md §4, beyond thesis §9.2.3) is on, so that positions in a 30 m
+// world look like those of the 16 m world the policy first learned in.
+std::array<float, kStateObsDim> build_state_observation(const BodyState& s,
+                                                        const Eigen::Vector3d& p_WG,
+                                                        double position_scale);
+
+// Reward parameters, thesis table 5.1.
+struct RewardParams {
+  double k_pos = 2.0;
+  double k_vel = 1.0;
+  double k_up = 1.0;
+  double k_spin = 1.0;
+  double k_collision = -2.0;
+  double alpha_vert = -0.1;
+  double alpha_back = -0.01;
+  double mu_dist = -0.1;
+  double d_eps_m = 1.0;        // safety margin of P_depth [m]
+  double d_collision_m = 0.2;  // d_obst below this is a collision [m]
+};
+
+// Every term of eq. 5.8 for one step, for the step info / metrics.
+struct RewardTerms {
+  double r_pos = 0;        // eq. 5.1: K_pos / (1 + |p|)
+  double r_vel = 0;        // eq. 5.2: K_vel / (1 + |v|)
+  double r_up = 0;         // DESIGN.md §5: K_up / (1 + (1 - z_W(B))^2), z_W(B) = world-z
+                           //   component of the body z axis (1 upright, -1 upside down)
+  double r_spin = 0;       // eq. 5.4: K_spin / (1 + r^2), r = yaw rate (body z rate)
+  double p_vel = 0;        // eq. 5.5: alpha_vert w^2 + alpha_back min(u, 0)^2 (body frame)
+  double p_depth = 0;      // eq. 5.6: mu_dist max(0, d_eps - d_obst)^2
+  double p_collision = 0;  // eq. 5.7: K_collision if d_obst <= d_collision or contact
+  double total = 0;        // eq. 5.8: r_pos + r_pos (r_vel + r_up + r_spin) + penalties
+};
+
+// d_obst_m: distance to the nearest obstacle point seen by the camera [m] (use the camera's
+// max range when nothing is seen); contact: the physics reported a contact this step.
+RewardTerms compute_reward(const BodyState& s, const Eigen::Vector3d& p_WG, double d_obst_m,
+                           bool contact, const RewardParams& params);
+
+// Pinhole model of the depth camera (frames.h, frame C): focal length from the horizontal
+// FOV, principal point at the image centre, square pixels.
+struct CameraModel {
+  int width = 128;
+  int height = 72;
+  double hfov_rad = 1.5;
+  double min_range_m = 0.2;
+  double max_range_m = 10.0;
+
+  double focal_px() const;  // (width / 2) / tan(hfov / 2)
+  // Unit direction in C of the ray through the centre of pixel (row, col).
+  Eigen::Vector3d ray_C(int row, int col) const;
+};
+
+// Nearest obstacle distance from a normalised depth image (row-major, height x width,
+// value = z-depth along x_C / max_range, 1 = no return, 0 = nearer than min range): the
+// minimum Euclidean norm of the back-projected point cloud (thesis §5.1.1). Pixels that
+// read 1.0 are ignored; returns max_range_m if every pixel is empty. A 0 pixel counts as
+// min_range_m.
+double min_obstacle_distance(const float* depth, const CameraModel& cam);
+
+enum class Outcome : std::uint8_t { kNone, kTimeout, kCollision, kOutOfBounds };
+
+struct Bounds {
+  double x_half_m = 8.0;  // |x| <= X/2
+  double y_half_m = 4.0;  // |y| <= Y/2
+  double z_min_m = 0.0;
+  double z_max_m = 3.0;
+};
+
+bool out_of_bounds(const Eigen::Vector3d& p_WB, const Bounds& b);
+
+// Episode end after step `step` (1-based count of steps taken) of at most `max_steps`.
+// Collision wins over out-of-bounds, which wins over timeout. Timeouts are truncations
+// (the learner bootstraps the critic); collisions and out-of-bounds terminate.
+struct EpisodeEnd {
+  Outcome outcome = Outcome::kNone;
+  bool terminated = false;
+  bool truncated = false;
+};
+EpisodeEnd check_episode_end(bool collision, bool out_of_bounds, int step, int max_steps);
+
+// The 3 actions in [-1, 1] (clipped here) scaled to commands (DESIGN.md §4).
+struct ActionScale {
+  double u_max_mps = 1.5;    // body-x velocity
+  double w_max_mps = 1.0;    // body-z velocity
+  double r_max_radps = 1.0;  // yaw rate
+};
+struct VelocityCommand {
+  double u_mps = 0;    // desired body-x velocity
+  double w_mps = 0;    // desired body-z (vertical) velocity
+  double r_radps = 0;  // desired yaw rate
+};
+VelocityCommand scale_action(const float* action3, const ActionScale& scale);
+
+}  // namespace navrl::sim

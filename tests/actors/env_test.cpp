@@ -1,0 +1,175 @@
+// The env and the pool: determinism, episode ends and collisions with every asset.
+#include "actors/env.h"
+
+#include <gtest/gtest.h>
+
+#include "actors/env_pool.h"
+#include "sim/scene.h"
+
+namespace navrl::actors {
+namespace {
+
+EnvParams params_for(int level, const std::string& dynamics = "rigid_body") {
+  SimConfig s;
+  s.level = level;
+  s.dynamics = dynamics;
+  return make_env_params(s);
+}
+
+const sim::EmbreeDevice& device() {
+  static const sim::EmbreeDevice d;
+  return d;
+}
+
+std::vector<float> actions_for(int step, int n) {
+  // A fixed, varied action sequence.
+  std::vector<float> a(3 * static_cast<std::size_t>(n));
+  for (int i = 0; i < 3 * n; ++i) a[i] = static_cast<float>(std::sin(0.37 * step + 1.3 * i));
+  return a;
+}
+
+TEST(Env, SameSeedGivesIdenticalWorldsAndTrajectories) {
+  Env a(params_for(5), device());
+  Env b(params_for(5), device());
+  a.reset(42);
+  b.reset(42);
+  ASSERT_EQ(a.layout().obstacles.size(), b.layout().obstacles.size());
+  for (int t = 0; t < 20; ++t) {
+    const auto act = actions_for(t, 1);
+    a.step(act.data());
+    b.step(act.data());
+    ASSERT_EQ(a.state_obs(), b.state_obs()) << "step " << t;
+    ASSERT_EQ(a.depth(), b.depth()) << "step " << t;
+    ASSERT_EQ(a.info().reward.total, b.info().reward.total);
+  }
+}
+
+TEST(Env, DifferentSeedsGiveDifferentWorlds) {
+  Env a(params_for(5), device());
+  Env b(params_for(5), device());
+  a.reset(1);
+  b.reset(2);
+  EXPECT_NE(a.layout().obstacles[0].p_WO, b.layout().obstacles[0].p_WO);
+  EXPECT_NE(a.depth(), b.depth());
+}
+
+TEST(Env, HoveringTimesOutAsTruncation) {
+  Env env(params_for(1), device());
+  env.reset(3);
+  const float zero[3] = {0, 0, 0};
+  StepInfo info;
+  for (int t = 0; t < 100; ++t) {
+    info = env.step(zero);
+    if (t < 99) {
+      ASSERT_EQ(info.end.outcome, sim::Outcome::kNone) << t;
+    }
+  }
+  EXPECT_EQ(info.end.outcome, sim::Outcome::kTimeout);
+  EXPECT_TRUE(info.end.truncated);
+  EXPECT_FALSE(info.end.terminated);
+  EXPECT_EQ(env.trajectory().size(), 101u);
+}
+
+TEST(Env, ClimbingEndsOutOfBounds) {
+  Env env(params_for(1), device());
+  env.reset(4);
+  const float up[3] = {0, 1, 0};
+  sim::Outcome outcome = sim::Outcome::kNone;
+  for (int t = 0; t < 50 && outcome == sim::Outcome::kNone; ++t) outcome = env.step(up).end.outcome;
+  EXPECT_EQ(outcome, sim::Outcome::kOutOfBounds);
+}
+
+// One obstacle of `type` at the origin; the drone 3 m before it, aimed at a part of it.
+class AssetCollision : public ::testing::TestWithParam<std::tuple<sim::AssetType, std::string>> {};
+
+TEST_P(AssetCollision, FlyingIntoTheAssetEndsAsCollision) {
+  const auto [type, dynamics] = GetParam();
+  EnvParams p = params_for(0, dynamics);
+  p.fixed_layout = true;
+  p.layout.name = "collision";
+  p.layout.size_x_m = 16;
+  p.layout.size_y_m = 8;
+  p.layout.max_steps = 100;
+  sim::ObstacleSpec o;
+  o.type = type;
+  p.layout.obstacles = {o};
+  // Find a height and lateral offset where a ray along +x from x = -3 hits the asset.
+  const sim::TriangleMesh mesh = sim::build_obstacle_mesh(p.layout);
+  sim::DepthScene scene(device());
+  scene.set_mesh(mesh);
+  sim::CameraModel probe;
+  probe.width = 17;
+  probe.height = 9;
+  probe.hfov_rad = 0.01;  // a near-parallel bundle of rays
+  sim::DepthCamera cam(device(), probe, sim::CameraMount{Eigen::Vector3d::Zero(), 0});
+  std::vector<float> img(17 * 9);
+  bool found = false;
+  for (double z = 1.0; z <= 2.0 && !found; z += 0.1) {
+    for (double y = 0.0; y <= 1.5 && !found; y += 0.05) {
+      cam.render_from(scene, Eigen::Vector3d(-3, y, z), Eigen::Quaterniond::Identity(), img.data());
+      bool all_hit = true;
+      for (float d : img) all_hit &= d < 0.5f;
+      if (all_hit) {
+        p.layout.p_WB_spawn = Eigen::Vector3d(-3, y, z);
+        found = true;
+      }
+    }
+  }
+  ASSERT_TRUE(found) << "no aim point found for " << sim::asset_name(type);
+  p.layout.p_WG = Eigen::Vector3d(6, p.layout.p_WB_spawn.y(), p.layout.p_WB_spawn.z());
+  Env env(p, device());
+  env.reset(0);
+  const float forward[3] = {1, 0, 0};
+  sim::Outcome outcome = sim::Outcome::kNone;
+  for (int t = 0; t < 40 && outcome == sim::Outcome::kNone; ++t) outcome = env.step(forward).end.outcome;
+  EXPECT_EQ(outcome, sim::Outcome::kCollision) << sim::asset_name(type) << " " << dynamics;
+  EXPECT_LT(env.body().p_WB.x(), 0.0);  // stopped before passing the obstacle
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryAsset, AssetCollision,
+    ::testing::Combine(::testing::Values(sim::AssetType::kFence, sim::AssetType::kPineTree,
+                                         sim::AssetType::kUArch, sim::AssetType::kChair,
+                                         sim::AssetType::kStone, sim::AssetType::kPyramid),
+                       ::testing::Values("rigid_body", "kinematic")));
+
+TEST(EnvPool, RepeatsExactlyForTheSameSeedsAndAutoResets) {
+  EnvPool a(params_for(3), 3, 11, 2);
+  EnvPool b(params_for(3), 3, 11, 2);
+  EnvPool c(params_for(3), 3, 11, 3);  // another actor id
+  a.reset_all();
+  b.reset_all();
+  c.reset_all();
+  int finished = 0;
+  for (int t = 0; t < 60; ++t) {
+    const auto act = actions_for(t, 3);
+    a.step(act.data());
+    b.step(act.data());
+    c.step(act.data());
+    for (int i = 0; i < 3 * 13; ++i) ASSERT_EQ(a.state_obs()[i], b.state_obs()[i]);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_EQ(a.reward()[i], b.reward()[i]);
+      ASSERT_EQ(a.terminated()[i], b.terminated()[i]);
+    }
+    for (const FinishedEpisode& f : a.finished()) {
+      ++finished;
+      EXPECT_EQ(f.trajectory_W.size(), static_cast<std::size_t>(f.length_steps) + 1);
+      // Auto-reset: that env now starts a new episode at its spawn.
+      EXPECT_EQ(a.env(static_cast<int>(f.env_id)).info().step, 0);
+    }
+  }
+  EXPECT_GT(finished, 0);  // random actions end some episodes within 60 steps
+  bool differs = false;
+  for (int i = 0; i < 3 * 13; ++i) differs |= a.state_obs()[i] != c.state_obs()[i];
+  EXPECT_TRUE(differs);
+}
+
+TEST(EnvPool, SeedsDependOnRunActorAndEnv) {
+  EXPECT_EQ(mix_seed(1, 2, 3), mix_seed(1, 2, 3));
+  EXPECT_NE(mix_seed(1, 2, 3), mix_seed(1, 2, 4));
+  EXPECT_NE(mix_seed(1, 2, 3), mix_seed(1, 3, 3));
+  EXPECT_NE(mix_seed(1, 2, 3), mix_seed(2, 2, 3));
+}
+
+}  // namespace
+}  // namespace navrl::actors

@@ -1,0 +1,618 @@
+#include "sim/layout.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#ifndef NAVRL_SOURCE_DIR
+#define NAVRL_SOURCE_DIR "/work/main"
+#endif
+
+namespace navrl::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kPi = 3.14159265358979323846;
+const std::string kEnvsDir = std::string(NAVRL_SOURCE_DIR) + "/deploy/envs";
+
+// ---- helpers ------------------------------------------------------------------------------
+
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+// A fresh directory per test, so tests never see each other's files.
+fs::path test_dir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = fs::temp_directory_path() / (std::string("navrl_layout_test_") +
+                                                    info->test_suite_name() + "_" + info->name());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string write_file(const fs::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+void expect_same_layout(const WorldLayout& a, const WorldLayout& b) {
+  EXPECT_EQ(a.name, b.name);
+  EXPECT_EQ(a.level, b.level);
+  EXPECT_EQ(a.size_x_m, b.size_x_m);
+  EXPECT_EQ(a.size_y_m, b.size_y_m);
+  EXPECT_EQ(a.height_m, b.height_m);
+  EXPECT_EQ(a.max_steps, b.max_steps);
+  EXPECT_EQ(a.p_WB_spawn, b.p_WB_spawn);
+  EXPECT_EQ(a.spawn_yaw_rad, b.spawn_yaw_rad);
+  EXPECT_EQ(a.p_WG, b.p_WG);
+  ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
+  for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
+    SCOPED_TRACE("obstacle " + std::to_string(i));
+    EXPECT_EQ(a.obstacles[i].type, b.obstacles[i].type);
+    EXPECT_EQ(a.obstacles[i].mesh_path, b.obstacles[i].mesh_path);
+    EXPECT_EQ(a.obstacles[i].p_WO, b.obstacles[i].p_WO);
+    EXPECT_EQ(a.obstacles[i].yaw_rad, b.obstacles[i].yaw_rad);
+    EXPECT_EQ(a.obstacles[i].scale, b.obstacles[i].scale);
+  }
+}
+
+bool same_layout(const WorldLayout& a, const WorldLayout& b) {
+  if (a.p_WB_spawn != b.p_WB_spawn || a.p_WG != b.p_WG || a.spawn_yaw_rad != b.spawn_yaw_rad ||
+      a.obstacles.size() != b.obstacles.size()) {
+    return false;
+  }
+  for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
+    const ObstacleSpec &p = a.obstacles[i], &q = b.obstacles[i];
+    if (p.type != q.type || p.p_WO != q.p_WO || p.yaw_rad != q.yaw_rad || p.scale != q.scale) {
+      return false;
+    }
+  }
+  return true;
+}
+
+std::string load_error(const std::string& path) {
+  try {
+    load_layout(path);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Occupancy of the obstacles' ground footprints (every triangle projected onto z = 0, so an
+// obstacle blocks its whole outline at any height), grown by `inflate_m` together with the
+// walls. A path through it is a conservative proof that a drone of radius `inflate_m` can fly
+// from spawn to goal at some height, without flying over or through anything.
+struct FootprintGrid {
+  double x0_m = 0, y0_m = 0, res_m = 0.05;
+  int nx = 0, ny = 0;
+  std::vector<std::uint8_t> blocked;
+  int index(int ix, int iy) const { return iy * nx + ix; }
+  double cx(int ix) const { return x0_m + (ix + 0.5) * res_m; }
+  double cy(int iy) const { return y0_m + (iy + 0.5) * res_m; }
+  int cell_of(const Eigen::Vector3d& p) const {
+    const int ix = std::clamp(static_cast<int>(std::floor((p.x() - x0_m) / res_m)), 0, nx - 1);
+    const int iy = std::clamp(static_cast<int>(std::floor((p.y() - y0_m) / res_m)), 0, ny - 1);
+    return index(ix, iy);
+  }
+};
+
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+double segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                        const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * ab)).norm();
+}
+
+// Distance from p to a projected triangle (0 inside); vertical faces project to segments.
+double triangle_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                         const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+  if (std::abs(cross2(b - a, c - a)) > 1e-12) {
+    const double d1 = cross2(b - a, p - a), d2 = cross2(c - b, p - b), d3 = cross2(a - c, p - c);
+    const bool neg = d1 < 0 || d2 < 0 || d3<0, pos = d1> 0 || d2 > 0 || d3 > 0;
+    if (!(neg && pos)) return 0;
+  }
+  return std::min(
+      {segment_distance(p, a, b), segment_distance(p, b, c), segment_distance(p, c, a)});
+}
+
+FootprintGrid footprint_grid(const WorldLayout& l, double inflate_m) {
+  FootprintGrid g;
+  g.x0_m = -0.5 * l.size_x_m;
+  g.y0_m = -0.5 * l.size_y_m;
+  g.nx = static_cast<int>(std::lround(l.size_x_m / g.res_m));
+  g.ny = static_cast<int>(std::lround(l.size_y_m / g.res_m));
+  g.blocked.assign(static_cast<std::size_t>(g.nx) * g.ny, 0);
+  for (int iy = 0; iy < g.ny; ++iy) {
+    for (int ix = 0; ix < g.nx; ++ix) {
+      const bool near_wall = 0.5 * l.size_x_m - std::abs(g.cx(ix)) < inflate_m ||
+                             0.5 * l.size_y_m - std::abs(g.cy(iy)) < inflate_m;
+      if (near_wall) g.blocked[g.index(ix, iy)] = 1;
+    }
+  }
+  for (const ObstacleSpec& o : l.obstacles) {
+    const TriangleMesh m = o.mesh_W();
+    for (const Eigen::Vector3i& t : m.triangles) {
+      const Eigen::Vector2d a = m.vertices[t[0]].head<2>().cast<double>();
+      const Eigen::Vector2d b = m.vertices[t[1]].head<2>().cast<double>();
+      const Eigen::Vector2d c = m.vertices[t[2]].head<2>().cast<double>();
+      const Eigen::Vector2d lo = a.cwiseMin(b).cwiseMin(c).array() - inflate_m;
+      const Eigen::Vector2d hi = a.cwiseMax(b).cwiseMax(c).array() + inflate_m;
+      const int ix0 = std::max(0, static_cast<int>(std::floor((lo.x() - g.x0_m) / g.res_m)));
+      const int ix1 = std::min(g.nx - 1, static_cast<int>(std::floor((hi.x() - g.x0_m) / g.res_m)));
+      const int iy0 = std::max(0, static_cast<int>(std::floor((lo.y() - g.y0_m) / g.res_m)));
+      const int iy1 = std::min(g.ny - 1, static_cast<int>(std::floor((hi.y() - g.y0_m) / g.res_m)));
+      for (int iy = iy0; iy <= iy1; ++iy) {
+        for (int ix = ix0; ix <= ix1; ++ix) {
+          std::uint8_t& cell = g.blocked[g.index(ix, iy)];
+          if (!cell && triangle_distance({g.cx(ix), g.cy(iy)}, a, b, c) <= inflate_m) cell = 1;
+        }
+      }
+    }
+  }
+  return g;
+}
+
+// Breadth-first search over 4-connected free cells.
+bool has_free_path(const FootprintGrid& g, const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+  const int start = g.cell_of(from), goal = g.cell_of(to);
+  if (g.blocked[start] || g.blocked[goal]) return false;
+  std::vector<std::uint8_t> seen(g.blocked.size(), 0);
+  std::deque<int> queue = {start};
+  seen[start] = 1;
+  while (!queue.empty()) {
+    const int c = queue.front();
+    queue.pop_front();
+    if (c == goal) return true;
+    const int ix = c % g.nx, iy = c / g.nx;
+    const int next[4][2] = {{ix + 1, iy}, {ix - 1, iy}, {ix, iy + 1}, {ix, iy - 1}};
+    for (const auto& n : next) {
+      if (n[0] < 0 || n[0] >= g.nx || n[1] < 0 || n[1] >= g.ny) continue;
+      const int k = g.index(n[0], n[1]);
+      if (!g.blocked[k] && !seen[k]) {
+        seen[k] = 1;
+        queue.push_back(k);
+      }
+    }
+  }
+  return false;
+}
+
+struct LevelRow {
+  int obstacles;
+  double size_x_m, size_y_m;
+  int max_steps;
+};
+// The table of layout.h.
+const LevelRow kTable[kNumLevels] = {{0, 16, 8, 100},   {0, 16, 8, 100},  {1, 16, 8, 100},
+                                     {3, 20, 10, 160},  {5, 20, 10, 160}, {9, 20, 10, 160},
+                                     {15, 24, 12, 200}, {25, 30, 15, 250}};
+
+// ---- generate_level ----------------------------------------------------------------------
+
+TEST(GenerateLevel, EveryLevelFollowsItsGeometricRulesOver100Seeds) {
+  const CurriculumParams p;
+  for (int level = 0; level < kNumLevels; ++level) {
+    const LevelRow& row = kTable[level];
+    const double hx = 0.5 * row.size_x_m, hy = 0.5 * row.size_y_m;
+    const double y_max = hy - p.wall_margin_m;
+    const double band = hx - p.end_zone_m;
+    for (std::uint64_t seed = 0; seed < 100; ++seed) {
+      SCOPED_TRACE("level " + std::to_string(level) + " seed " + std::to_string(seed));
+      std::mt19937_64 rng(seed);
+      const WorldLayout l = generate_level(level, rng, p);
+      ASSERT_EQ(static_cast<int>(l.obstacles.size()), row.obstacles);
+      EXPECT_EQ(l.level, level);
+      EXPECT_EQ(l.name, "level" + std::to_string(level));
+      EXPECT_EQ(l.size_x_m, row.size_x_m);
+      EXPECT_EQ(l.size_y_m, row.size_y_m);
+      EXPECT_EQ(l.height_m, 3.0);
+      EXPECT_EQ(l.max_steps, row.max_steps);
+      for (const Eigen::Vector3d& q : {l.p_WB_spawn, l.p_WG}) {
+        EXPECT_GE(q.z(), p.spawn_z_min_m);
+        EXPECT_LE(q.z(), p.spawn_z_max_m);
+      }
+      if (level == 0) {
+        // Thesis §6.2.3: both in [-3, 3]^2, any heading, at least 1 m apart.
+        for (const Eigen::Vector3d& q : {l.p_WB_spawn, l.p_WG}) {
+          EXPECT_LE(q.head<2>().cwiseAbs().maxCoeff(), 3.0);
+        }
+        EXPECT_GE((l.p_WG - l.p_WB_spawn).norm(), 1.0);
+        EXPECT_GE(l.spawn_yaw_rad, -kPi);
+        EXPECT_LT(l.spawn_yaw_rad, kPi);
+        continue;
+      }
+      EXPECT_DOUBLE_EQ(l.p_WB_spawn.x(), -hx + p.spawn_inset_m);
+      EXPECT_DOUBLE_EQ(l.p_WG.x(), hx - p.spawn_inset_m);
+      EXPECT_LE(std::abs(l.p_WB_spawn.y()), y_max);
+      EXPECT_LE(std::abs(l.p_WG.y()), y_max);
+      EXPECT_EQ(l.spawn_yaw_rad, 0.0);
+      for (const ObstacleSpec& o : l.obstacles) {
+        EXPECT_NE(o.type, AssetType::kMesh);
+        EXPECT_LE(std::abs(o.p_WO.x()), band);
+        EXPECT_LE(std::abs(o.p_WO.y()), y_max);
+        EXPECT_EQ(o.p_WO.z(), 0.0);
+        // 3 m of open space ahead of the spawn (thesis §6.2.3).
+        EXPECT_GE(o.p_WO.x(), l.p_WB_spawn.x() + 3.0);
+        EXPECT_GE(o.yaw_rad, -kPi);
+        EXPECT_LT(o.yaw_rad, kPi);
+        EXPECT_GE(o.scale.minCoeff(), p.scale_min);
+        EXPECT_LE(o.scale.maxCoeff(), p.scale_max);
+      }
+      if (level == 2) {
+        // Between spawn and goal: near x = 0, within 0.3 m of the straight line there.
+        const ObstacleSpec& o = l.obstacles[0];
+        EXPECT_LE(std::abs(o.p_WO.x()), 0.25);
+        const double t = (o.p_WO.x() - l.p_WB_spawn.x()) / (l.p_WG.x() - l.p_WB_spawn.x());
+        const double y_line = l.p_WB_spawn.y() + t * (l.p_WG.y() - l.p_WB_spawn.y());
+        EXPECT_LE(std::abs(o.p_WO.y() - y_line), 0.3 + 1e-12);
+      }
+      for (std::size_t i = 0; i < l.obstacles.size(); ++i) {
+        for (std::size_t j = 0; j < i; ++j) {
+          EXPECT_GE((l.obstacles[i].p_WO - l.obstacles[j].p_WO).norm(), 0.6);
+        }
+      }
+    }
+  }
+}
+
+TEST(GenerateLevel, SameSeedGivesIdenticalLayouts) {
+  for (int level = 0; level < kNumLevels; ++level) {
+    std::mt19937_64 a(42), b(42);
+    expect_same_layout(generate_level(level, a), generate_level(level, b));
+  }
+}
+
+TEST(GenerateLevel, DifferentSeedsGiveDifferentLayouts) {
+  for (int level = 0; level < kNumLevels; ++level) {
+    std::mt19937_64 a(1), b(2);
+    EXPECT_FALSE(same_layout(generate_level(level, a), generate_level(level, b))) << level;
+  }
+}
+
+TEST(GenerateLevel, ConsecutiveDrawsFromOneGeneratorDiffer) {
+  std::mt19937_64 rng(7);
+  const WorldLayout first = generate_level(5, rng);
+  EXPECT_FALSE(same_layout(first, generate_level(5, rng)));
+}
+
+TEST(GenerateLevel, EverySixAssetTypeIsDrawn) {
+  std::set<AssetType> seen;
+  for (std::uint64_t seed = 0; seed < 5; ++seed) {
+    std::mt19937_64 rng(seed);
+    for (const ObstacleSpec& o : generate_level(7, rng).obstacles) seen.insert(o.type);
+  }
+  EXPECT_EQ(seen.size(), 6u);
+}
+
+TEST(GenerateLevel, LevelOutsideZeroToSevenIsRejected) {
+  std::mt19937_64 rng(0);
+  EXPECT_THROW(generate_level(-1, rng), std::invalid_argument);
+  EXPECT_THROW(generate_level(8, rng), std::invalid_argument);
+}
+
+TEST(GenerateLevel, InconsistentParamsAreRejected) {
+  std::mt19937_64 rng(0);
+  CurriculumParams p;
+  p.spawn_z_min_m = 2.5;  // above spawn_z_max_m = 2
+  EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
+  p = {};
+  p.scale_min = 0;
+  EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
+  p = {};
+  p.wall_margin_m = 6;  // wider than half of Y = 10
+  EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
+}
+
+// ---- ObstacleSpec ------------------------------------------------------------------------
+
+TEST(ObstacleSpec, MeshWYawsThenPlacesTheAsset) {
+  ObstacleSpec o;
+  o.type = AssetType::kPyramid;
+  o.p_WO = {1, 2, 0};
+  o.yaw_rad = 0.25 * kPi;
+  o.scale = {1, 1, 1.5};
+  // The 1.6 m square base turned by 45 deg reaches 0.8 * sqrt(2) from the centre along x and y;
+  // the 2 m apex is stretched to 3 m.
+  const Eigen::AlignedBox3f b = o.mesh_W().bounds();
+  const float r = 0.8f * std::sqrt(2.0f);
+  EXPECT_LT((b.min() - Eigen::Vector3f(1 - r, 2 - r, 0)).norm(), 1e-5f);
+  EXPECT_LT((b.max() - Eigen::Vector3f(1 + r, 2 + r, 3)).norm(), 1e-5f);
+}
+
+TEST(ObstacleSpec, MeshTypeLoadsTheObjFileScaled) {
+  const fs::path dir = test_dir();
+  ObstacleSpec o;
+  o.type = AssetType::kMesh;
+  o.mesh_path = write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  o.scale = {2, 3, 1};
+  o.p_WO = {5, 0, 0};
+  const TriangleMesh m = o.mesh_W();
+  ASSERT_EQ(m.vertices.size(), 3u);
+  EXPECT_EQ(m.vertices[1], Eigen::Vector3f(7, 0, 0));
+  EXPECT_EQ(m.vertices[2], Eigen::Vector3f(5, 3, 0));
+}
+
+// ---- deploy/envs -------------------------------------------------------------------------
+
+struct EvalEnv {
+  const char* name;
+  int obstacles;
+  double size_x_m, size_y_m;
+  int max_steps;
+};
+const EvalEnv kEvalEnvs[] = {{"easy", 7, 20, 10, 160},
+                             {"medium", 9, 20, 10, 160},
+                             {"hard", 12, 20, 10, 160},
+                             {"hard-swapped", 12, 20, 10, 160},
+                             {"large", 25, 30, 15, 250}};
+
+TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
+  for (const EvalEnv& env : kEvalEnvs) {
+    SCOPED_TRACE(env.name);
+    const WorldLayout l = load_named_layout(env.name, kEnvsDir);
+    EXPECT_EQ(l.name, env.name);
+    EXPECT_EQ(l.level, -1);
+    EXPECT_EQ(static_cast<int>(l.obstacles.size()), env.obstacles);
+    EXPECT_EQ(l.size_x_m, env.size_x_m);
+    EXPECT_EQ(l.size_y_m, env.size_y_m);
+    EXPECT_EQ(l.height_m, 3.0);
+    EXPECT_EQ(l.max_steps, env.max_steps);
+    // Spawn 3 m from the -x wall facing +x, goal 3 m from the +x wall, both at 1.5 m.
+    EXPECT_EQ(l.p_WB_spawn, Eigen::Vector3d(-0.5 * env.size_x_m + 3, 0, 1.5));
+    EXPECT_EQ(l.spawn_yaw_rad, 0.0);
+    EXPECT_EQ(l.p_WG, Eigen::Vector3d(0.5 * env.size_x_m - 3, 0, 1.5));
+  }
+}
+
+TEST(EvaluationLayouts, ObstacleCentresStayInTheMiddleBand) {
+  for (const EvalEnv& env : kEvalEnvs) {
+    SCOPED_TRACE(env.name);
+    const WorldLayout l = load_named_layout(env.name, kEnvsDir);
+    for (const ObstacleSpec& o : l.obstacles) {
+      EXPECT_LE(std::abs(o.p_WO.x()), 0.5 * l.size_x_m - 6.0);  // 6 m free at each end
+      EXPECT_LE(std::abs(o.p_WO.y()), 0.5 * l.size_y_m);
+      EXPECT_GE(o.p_WO.x(), l.p_WB_spawn.x() + 3.0);
+    }
+  }
+}
+
+TEST(EvaluationLayouts, ADroneOf30CmRadiusCanGoAroundEveryObstacle) {
+  for (const EvalEnv& env : kEvalEnvs) {
+    SCOPED_TRACE(env.name);
+    const WorldLayout l = load_named_layout(env.name, kEnvsDir);
+    EXPECT_TRUE(has_free_path(footprint_grid(l, 0.3), l.p_WB_spawn, l.p_WG));
+  }
+}
+
+TEST(EvaluationLayouts, TheStraightLineToTheGoalIsBlocked) {
+  // Thesis §7.2.1: obstacles stand in the line of sight, so avoidance is always needed.
+  for (const EvalEnv& env : kEvalEnvs) {
+    SCOPED_TRACE(env.name);
+    const WorldLayout l = load_named_layout(env.name, kEnvsDir);
+    const FootprintGrid g = footprint_grid(l, 0.0);
+    bool blocked = false;
+    for (double t = 0; t <= 1.0; t += 0.001) {
+      blocked |= g.blocked[g.cell_of(l.p_WB_spawn + t * (l.p_WG - l.p_WB_spawn))] != 0;
+    }
+    EXPECT_TRUE(blocked);
+  }
+}
+
+TEST(EvaluationLayouts, HardSwappedIsHardWithChairAndStoneExchanged) {
+  const WorldLayout hard = load_named_layout("hard", kEnvsDir);
+  const WorldLayout swapped = load_named_layout("hard-swapped", kEnvsDir);
+  ASSERT_EQ(hard.obstacles.size(), swapped.obstacles.size());
+  EXPECT_EQ(hard.p_WB_spawn, swapped.p_WB_spawn);
+  EXPECT_EQ(hard.p_WG, swapped.p_WG);
+  int chair = -1, stone = -1;
+  for (int i = 0; i < static_cast<int>(hard.obstacles.size()); ++i) {
+    if (hard.obstacles[i].type == AssetType::kChair) chair = i;
+    if (hard.obstacles[i].type == AssetType::kStone) stone = i;
+  }
+  ASSERT_GE(chair, 0);
+  ASSERT_GE(stone, 0);
+  for (int i = 0; i < static_cast<int>(hard.obstacles.size()); ++i) {
+    SCOPED_TRACE(i);
+    const ObstacleSpec& h = hard.obstacles[i];
+    const ObstacleSpec& s = swapped.obstacles[i];
+    EXPECT_EQ(s.p_WO, h.p_WO);  // every slot keeps its position
+    // The chair and the stone take each other's type, yaw and scale; all else is unchanged.
+    const ObstacleSpec& expected =
+        i == chair ? hard.obstacles[stone] : (i == stone ? hard.obstacles[chair] : h);
+    EXPECT_EQ(s.type, expected.type);
+    EXPECT_EQ(s.yaw_rad, expected.yaw_rad);
+    EXPECT_EQ(s.scale, expected.scale);
+  }
+  // In hard the stone blocks the centre and the chair stands on the left (+y).
+  EXPECT_LT(std::abs(hard.obstacles[stone].p_WO.y()), 0.5);
+  EXPECT_GT(hard.obstacles[chair].p_WO.y(), 1.0);
+}
+
+TEST(EvaluationLayouts, UnknownNameListsTheAvailableLayouts) {
+  try {
+    load_named_layout("impossible", kEnvsDir);
+    FAIL() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(contains(what, "impossible")) << what;
+    for (const EvalEnv& env : kEvalEnvs) EXPECT_TRUE(contains(what, env.name)) << what;
+  }
+}
+
+// ---- YAML --------------------------------------------------------------------------------
+
+TEST(LayoutYaml, SaveThenLoadReproducesTheLayoutExactly) {
+  const fs::path dir = test_dir();
+  std::mt19937_64 rng(3);
+  WorldLayout l = generate_level(7, rng);  // irrational doubles everywhere
+  l.level = -1;                            // files carry no level
+  l.name = "round trip: #1";               // needs quoting in YAML
+  ObstacleSpec mesh;
+  mesh.type = AssetType::kMesh;
+  mesh.mesh_path = write_file(dir / "rock.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  mesh.p_WO = {1.0 / 3.0, -0.1, 0.25};
+  mesh.yaw_rad = -2.0 / 3.0;
+  mesh.scale = {0.1, 0.2, 0.3};
+  l.obstacles.push_back(mesh);
+  const std::string path = (dir / "layout.yaml").string();
+  save_layout(l, path);
+  const WorldLayout back = load_layout(path);
+  expect_same_layout(back, l);
+  // Saved again, the file is the same text.
+  const std::string path2 = (dir / "layout2.yaml").string();
+  save_layout(back, path2);
+  std::ifstream f1(path), f2(path2);
+  const std::string t1((std::istreambuf_iterator<char>(f1)), {});
+  const std::string t2((std::istreambuf_iterator<char>(f2)), {});
+  EXPECT_EQ(t1, t2);
+  EXPECT_TRUE(contains(t1, "file: rock.obj")) << t1;  // relative to the YAML's directory
+}
+
+TEST(LayoutYaml, EvaluationLayoutsSurviveSaveAndLoad) {
+  const fs::path dir = test_dir();
+  for (const EvalEnv& env : kEvalEnvs) {
+    SCOPED_TRACE(env.name);
+    const WorldLayout l = load_named_layout(env.name, kEnvsDir);
+    const std::string path = (dir / (std::string(env.name) + ".yaml")).string();
+    save_layout(l, path);
+    expect_same_layout(load_layout(path), l);
+  }
+}
+
+TEST(LayoutYaml, RelativeMeshFileIsResolvedAgainstTheYamlDirectory) {
+  const fs::path dir = test_dir();
+  fs::create_directories(dir / "meshes");
+  write_file(dir / "meshes" / "rock.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  const std::string path =
+      write_file(dir / "with_mesh.yaml",
+                 "size: [20, 10]\nmax_steps: 160\n"
+                 "spawn: {position: [-7, 0, 1.5]}\ngoal: [7, 0, 1.5]\n"
+                 "obstacles:\n"
+                 "  - {type: mesh, file: meshes/rock.obj, position: [0, 0]}\n");
+  const WorldLayout l = load_layout(path);
+  ASSERT_EQ(l.obstacles.size(), 1u);
+  EXPECT_EQ(fs::path(l.obstacles[0].mesh_path), (dir / "meshes" / "rock.obj").lexically_normal());
+  EXPECT_EQ(l.obstacles[0].mesh_W().triangles.size(), 1u);
+  // Optional keys take their defaults; the name defaults to the file's stem.
+  EXPECT_EQ(l.name, "with_mesh");
+  EXPECT_EQ(l.height_m, 3.0);
+  EXPECT_EQ(l.spawn_yaw_rad, 0.0);
+  EXPECT_EQ(l.obstacles[0].scale, Eigen::Vector3d::Ones());
+}
+
+// A valid file with one line replaced, for the error tests.
+std::string layout_text(const std::string& obstacle_line = "", const std::string& extra_line = "") {
+  return "name: t\nsize: [20, 10]\nheight: 3.0\nmax_steps: 160\n"
+         "spawn: {position: [-7, 0, 1.5], yaw: 0}\ngoal: [7, 0, 1.5]\n" +
+         extra_line + "obstacles:\n  - {type: stone, position: [-3, 1.0], yaw: 0.3}\n" +
+         obstacle_line;
+}
+
+TEST(LayoutYaml, UnknownKeysAreRejectedByName) {
+  const fs::path dir = test_dir();
+  struct Case {
+    std::string text, key;
+  };
+  const Case cases[] = {
+      {layout_text("", "colour: red\n"), "'colour'"},
+      {layout_text("  - {type: chair, position: [0, 0], color: 1}\n"), "'obstacles[1].color'"},
+      {"size: [20, 10]\nmax_steps: 160\nspawn: {position: [-7, 0, 1.5], pitch: 0}\n"
+       "goal: [7, 0, 1.5]\n",
+       "'spawn.pitch'"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = write_file(dir / "unknown.yaml", c.text);
+    const std::string what = load_error(path);
+    EXPECT_TRUE(contains(what, path)) << what;
+    EXPECT_TRUE(contains(what, c.key)) << what;
+    EXPECT_TRUE(contains(what, "unknown key")) << what;
+  }
+}
+
+TEST(LayoutYaml, WrongTypesAreRejectedByKey) {
+  const fs::path dir = test_dir();
+  struct Case {
+    std::string text, key;
+  };
+  const Case cases[] = {
+      {layout_text("  - {type: chair, position: [0, zero]}\n"), "'obstacles[1].position[1]'"},
+      {layout_text("  - {type: chair, position: [0, 0, 0, 0]}\n"), "'obstacles[1].position'"},
+      {layout_text("  - {type: sofa, position: [0, 0]}\n"), "'obstacles[1].type'"},
+      {layout_text("  - {type: chair, position: [0, 0], scale: [1, 1]}\n"), "'obstacles[1].scale'"},
+      {layout_text("  - {type: mesh, position: [0, 0]}\n"), "'obstacles[1].file'"},
+      {layout_text("  - {type: chair, file: x.obj, position: [0, 0]}\n"),
+       "'obstacles[1].file' (line 9): only allowed for type 'mesh'"},
+      {"size: [20, 10]\nmax_steps: 16.5\nspawn: {position: [-7, 0, 1.5]}\ngoal: [7, 0, 1.5]\n",
+       "'max_steps'"},
+      {"size: 20\nmax_steps: 160\nspawn: {position: [-7, 0, 1.5]}\ngoal: [7, 0, 1.5]\n", "'size'"},
+      {"size: [20, 10]\nmax_steps: 160\nspawn: [-7, 0, 1.5]\ngoal: [7, 0, 1.5]\n", "'spawn'"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = write_file(dir / "types.yaml", c.text);
+    const std::string what = load_error(path);
+    EXPECT_TRUE(contains(what, path)) << what;
+    EXPECT_TRUE(contains(what, c.key)) << what;
+  }
+  // The bad type also lists the allowed asset names.
+  const std::string path =
+      write_file(dir / "sofa.yaml", layout_text("  - {type: sofa, position: [0, 0]}\n"));
+  EXPECT_TRUE(contains(load_error(path), "pine_tree"));
+}
+
+TEST(LayoutYaml, MissingRequiredKeysAreRejectedByName) {
+  const fs::path dir = test_dir();
+  const std::string full =
+      "size: [20, 10]\nmax_steps: 160\nspawn: {position: [-7, 0, 1.5]}\ngoal: [7, 0, 1.5]\n";
+  for (const std::string key : {"size", "max_steps", "spawn", "goal"}) {
+    std::string text;
+    std::istringstream lines(full);
+    for (std::string line; std::getline(lines, line);) {
+      if (line.rfind(key + ":", 0) != 0) text += line + "\n";
+    }
+    const std::string what = load_error(write_file(dir / "missing.yaml", text));
+    EXPECT_TRUE(contains(what, "'" + key + "'")) << what;
+    EXPECT_TRUE(contains(what, "missing")) << what;
+  }
+  const std::string what = load_error(
+      write_file(dir / "missing_pos.yaml", full + "obstacles:\n  - {type: chair, yaw: 1}\n"));
+  EXPECT_TRUE(contains(what, "'obstacles[0].position'")) << what;
+}
+
+TEST(LayoutYaml, PositionsOutsideTheEnclosureAreRejected) {
+  const fs::path dir = test_dir();
+  const std::string spawn_out = load_error(write_file(
+      dir / "out.yaml",
+      "size: [20, 10]\nmax_steps: 160\nspawn: {position: [-11, 0, 1.5]}\ngoal: [7, 0, 1.5]\n"));
+  EXPECT_TRUE(contains(spawn_out, "'spawn.position'")) << spawn_out;
+  const std::string obstacle_out = load_error(
+      write_file(dir / "out2.yaml", layout_text("  - {type: chair, position: [0, 6]}\n")));
+  EXPECT_TRUE(contains(obstacle_out, "'obstacles[1].position'")) << obstacle_out;
+}
+
+TEST(LayoutYaml, MissingOrInvalidFilesNameTheFile) {
+  const fs::path dir = test_dir();
+  const std::string missing = (dir / "nope.yaml").string();
+  EXPECT_TRUE(contains(load_error(missing), missing));
+  const std::string broken = write_file(dir / "broken.yaml", "size: [20, 10\n");
+  EXPECT_TRUE(contains(load_error(broken), broken));
+  const std::string list = write_file(dir / "list.yaml", "- 1\n- 2\n");
+  EXPECT_TRUE(contains(load_error(list), "mapping"));
+}
+
+}  // namespace
+}  // namespace navrl::sim

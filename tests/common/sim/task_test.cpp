@@ -1,0 +1,474 @@
+#include "sim/task.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+namespace navrl::sim {
+namespace {
+
+// Every expected reward below is a closed-form expression in doubles; the only rounding is
+// that of the quaternion -> rotation matrix (~1e-16), so 1e-12 is a generous tolerance.
+constexpr double kRewardTol = 1e-12;
+// Observations are floats: ~1e-7 relative rounding on values of order 1-10.
+constexpr float kObsTol = 1e-6f;
+constexpr double kPi = 3.14159265358979323846;
+
+BodyState hovering_at(const Eigen::Vector3d& p_WB) {
+  BodyState s;
+  s.p_WB = p_WB;
+  return s;
+}
+
+Eigen::Quaterniond about(const Eigen::Vector3d& axis, double angle_rad) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(angle_rad, axis));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reward (thesis eq. 5.1-5.8, table 5.1)
+
+TEST(Reward, IsEightAtTheGoalHoveringUpright) {
+  // Thesis §5.1.1: R_max = K_pos + K_pos (K_vel + K_up + K_spin) = 2 + 2 (1 + 1 + 1) = 8.
+  const Eigen::Vector3d p_WG(1.0, -2.0, 1.5);
+  const RewardTerms t = compute_reward(hovering_at(p_WG), p_WG, 10.0, false, RewardParams{});
+  EXPECT_EQ(t.r_pos, 2.0);
+  EXPECT_EQ(t.r_vel, 1.0);
+  EXPECT_EQ(t.r_up, 1.0);
+  EXPECT_EQ(t.r_spin, 1.0);
+  EXPECT_EQ(t.p_vel, 0.0);
+  EXPECT_EQ(t.p_depth, 0.0);
+  EXPECT_EQ(t.p_collision, 0.0);
+  EXPECT_EQ(t.total, 8.0);
+}
+
+TEST(Reward, EveryTermThreeMetresOutFlyingBackwardNearAnObstacle) {
+  // Body yawed +90 deg (x_B = +y_W, y_B = -x_W), so R_WB (x, y, z) = (-y, x, z).
+  BodyState s;
+  s.q_WB = yaw_rotation(kPi / 2);
+  // Offset p_WB - p_WG = (1, 2, 2): |p| = sqrt(1 + 4 + 4) = 3.
+  const Eigen::Vector3d p_WG(5.0, 0.0, 0.5);
+  s.p_WB = Eigen::Vector3d(6.0, 2.0, 2.5);
+  // Wanted body velocity v_B = (u, v, w) = (-0.5, 0, 0.2) (backward and up), so in W:
+  // R_WB v_B = (0, -0.5, 0.2). A world-frame reading would see u = 0 and miss the backing.
+  s.v_WB_W = Eigen::Vector3d(0.0, -0.5, 0.2);
+  // Roll and pitch rates must not enter R_spin; only the body-z rate r = 0.5 does.
+  s.w_WB_B = Eigen::Vector3d(0.3, -0.2, 0.5);
+  const RewardTerms t = compute_reward(s, p_WG, 0.6, false, RewardParams{});
+
+  EXPECT_NEAR(t.r_pos, 0.5, kRewardTol);               // 2 / (1 + 3)
+  const double r_vel = 1.0 / (1.0 + std::sqrt(0.29));  // |v| = sqrt(0.25 + 0.04)
+  EXPECT_NEAR(t.r_vel, r_vel, kRewardTol);
+  EXPECT_NEAR(t.r_up, 1.0, kRewardTol);    // yaw only: z_W(B) = 1
+  EXPECT_NEAR(t.r_spin, 0.8, kRewardTol);  // 1 / (1 + 0.5^2)
+  // -0.1 * 0.2^2 + (-0.01) * (-0.5)^2 = -0.004 - 0.0025.
+  EXPECT_NEAR(t.p_vel, -0.0065, kRewardTol);
+  EXPECT_NEAR(t.p_depth, -0.016, kRewardTol);  // -0.1 * (1.0 - 0.6)^2
+  EXPECT_EQ(t.p_collision, 0.0);               // 0.6 m > 0.2 m and no contact
+  // 0.5 + 0.5 (r_vel + 1 + 0.8) - 0.0065 - 0.016 = 1.70249 for r_vel = 0.649975.
+  EXPECT_NEAR(t.total, 0.5 + 0.5 * (r_vel + 1.8) - 0.0225, kRewardTol);
+}
+
+TEST(Reward, EveryTermUpsideDown) {
+  // Pitched 180 deg about y: R_WB = diag(-1, 1, -1), so the body z axis points down,
+  // z_W(B) = -1, and world-forward flight v_W = (1, 0, 0.4) is body-backward:
+  // v_B = R_WB^T v_W = (-1, 0, -0.4).
+  BodyState s;
+  s.q_WB = about(Eigen::Vector3d::UnitY(), kPi);
+  const Eigen::Vector3d p_WG(0.0, 0.0, 1.0);
+  s.p_WB = Eigen::Vector3d(0.0, 0.0, 2.0);  // |p| = 1
+  s.v_WB_W = Eigen::Vector3d(1.0, 0.0, 0.4);
+  // d_obst exactly at the margin d_eps = 1 m: max(0, 1 - 1) = 0, no depth penalty.
+  const RewardTerms t = compute_reward(s, p_WG, 1.0, false, RewardParams{});
+
+  EXPECT_NEAR(t.r_pos, 1.0, kRewardTol);               // 2 / (1 + 1)
+  const double r_vel = 1.0 / (1.0 + std::sqrt(1.16));  // |v| = sqrt(1 + 0.16)
+  EXPECT_NEAR(t.r_vel, r_vel, kRewardTol);
+  EXPECT_NEAR(t.r_up, 0.2, kRewardTol);      // 1 / (1 + (1 - (-1))^2)
+  EXPECT_NEAR(t.r_spin, 1.0, kRewardTol);    // r = 0
+  EXPECT_NEAR(t.p_vel, -0.026, kRewardTol);  // -0.1 * 0.4^2 + (-0.01) * (-1)^2
+  EXPECT_EQ(t.p_depth, 0.0);
+  EXPECT_EQ(t.p_collision, 0.0);
+  // 1 + 1 (r_vel + 0.2 + 1) - 0.026 = 2.65618 for r_vel = 0.481816.
+  EXPECT_NEAR(t.total, 1.0 + (r_vel + 1.2) - 0.026, kRewardTol);
+}
+
+TEST(Reward, EveryTermCollisionByContactWhileRolledSideways) {
+  // Rolled 90 deg about x: the body z axis lies horizontal, z_W(B) = cos(90 deg) = 0.
+  BodyState s;
+  s.q_WB = about(Eigen::Vector3d::UnitX(), kPi / 2);
+  const Eigen::Vector3d p_WG(0.0, 0.0, 0.0);
+  s.p_WB = Eigen::Vector3d(2.0, 3.0, 6.0);  // |p| = sqrt(4 + 9 + 36) = 7
+  // Nothing in view (max range), but the force sensor fired: eq. 5.7's second case.
+  const RewardTerms t = compute_reward(s, p_WG, 10.0, true, RewardParams{});
+
+  EXPECT_NEAR(t.r_pos, 0.25, kRewardTol);  // 2 / (1 + 7)
+  EXPECT_NEAR(t.r_vel, 1.0, kRewardTol);   // still
+  EXPECT_NEAR(t.r_up, 0.5, kRewardTol);    // 1 / (1 + (1 - 0)^2)
+  EXPECT_NEAR(t.r_spin, 1.0, kRewardTol);
+  EXPECT_EQ(t.p_vel, 0.0);
+  EXPECT_EQ(t.p_depth, 0.0);
+  EXPECT_EQ(t.p_collision, -2.0);
+  // 0.25 + 0.25 (1 + 0.5 + 1) - 2 = 0.25 + 0.625 - 2.
+  EXPECT_NEAR(t.total, -1.125, kRewardTol);
+}
+
+TEST(Reward, CollisionWhenObstacleAtOrCloserThan20cm) {
+  const BodyState s = hovering_at(Eigen::Vector3d::Zero());
+  const RewardTerms at = compute_reward(s, Eigen::Vector3d::Zero(), 0.2, false, RewardParams{});
+  EXPECT_EQ(at.p_collision, -2.0);              // d_obst <= d_collision, eq. 5.7
+  EXPECT_NEAR(at.p_depth, -0.064, kRewardTol);  // -0.1 * (1 - 0.2)^2
+  EXPECT_NEAR(at.total, 8.0 - 2.064, kRewardTol);
+  const RewardTerms beyond =
+      compute_reward(s, Eigen::Vector3d::Zero(), 0.21, false, RewardParams{});
+  EXPECT_EQ(beyond.p_collision, 0.0);
+  EXPECT_NEAR(beyond.p_depth, -0.06241, kRewardTol);  // -0.1 * 0.79^2
+}
+
+TEST(Reward, CollisionPenaltyCountsOnceWhenContactAndNear) {
+  const BodyState s = hovering_at(Eigen::Vector3d::Zero());
+  const RewardTerms t = compute_reward(s, Eigen::Vector3d::Zero(), 0.1, true, RewardParams{});
+  EXPECT_EQ(t.p_collision, -2.0);
+}
+
+TEST(Reward, ForwardAndSidewaysFlightAreNotPenalised) {
+  // P_vel penalises only the blind directions: vertical and backward (eq. 5.5).
+  BodyState s = hovering_at(Eigen::Vector3d::Zero());
+  s.v_WB_W = Eigen::Vector3d(1.5, -0.7, 0.0);
+  const RewardTerms t = compute_reward(s, Eigen::Vector3d::Zero(), 10.0, false, RewardParams{});
+  EXPECT_EQ(t.p_vel, 0.0);
+}
+
+TEST(Reward, MaximumFollowsTheGains) {
+  RewardParams p;
+  p.k_pos = 3.0;
+  p.k_vel = 0.5;
+  p.k_up = 2.0;
+  p.k_spin = 0.25;
+  // K_pos + K_pos (K_vel + K_up + K_spin) = 3 + 3 * 2.75.
+  const RewardTerms t =
+      compute_reward(hovering_at(Eigen::Vector3d::Zero()), Eigen::Vector3d::Zero(), 10.0, false, p);
+  EXPECT_EQ(t.total, 11.25);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Observation (thesis eq. 4.2/4.3)
+
+TEST(StateObservation, YawedBodyWithGoalAheadSeesGoalAlongItsX) {
+  // Yaw +90 deg: x_B = +y_W and y_B = -x_W, so R_WB^T (x, y, z)_W = (y, -x, z)_B.
+  BodyState s;
+  s.q_WB = yaw_rotation(kPi / 2);
+  s.p_WB = Eigen::Vector3d(0.0, 0.0, 1.0);
+  const Eigen::Vector3d p_WG(0.0, 4.0, 1.0);  // 4 m ahead of the nose
+  // Towards the goal at 1 m/s, drifting to world -x (= body left) and climbing.
+  s.v_WB_W = Eigen::Vector3d(-0.3, 1.0, 0.5);
+  s.w_WB_B = Eigen::Vector3d(0.1, -0.2, 0.3);
+  const auto obs = build_state_observation(s, p_WG, 1.0);
+
+  // p_WB - p_WG = (0, -4, 0)_W -> (-4, 0, 0)_B: the body sits 4 m behind the goal.
+  EXPECT_NEAR(obs[0], -4.0f, kObsTol);
+  EXPECT_NEAR(obs[1], 0.0f, kObsTol);
+  EXPECT_NEAR(obs[2], 0.0f, kObsTol);
+  // (-0.3, 1, 0.5)_W -> (1, 0.3, 0.5)_B.
+  EXPECT_NEAR(obs[3], 1.0f, kObsTol);
+  EXPECT_NEAR(obs[4], 0.3f, kObsTol);
+  EXPECT_NEAR(obs[5], 0.5f, kObsTol);
+  // q_WB = (cos 45 deg, 0, 0, sin 45 deg).
+  EXPECT_NEAR(obs[6], std::sqrt(0.5f), kObsTol);
+  EXPECT_NEAR(obs[7], 0.0f, kObsTol);
+  EXPECT_NEAR(obs[8], 0.0f, kObsTol);
+  EXPECT_NEAR(obs[9], std::sqrt(0.5f), kObsTol);
+  // Body rates are already in B.
+  EXPECT_FLOAT_EQ(obs[10], 0.1f);
+  EXPECT_FLOAT_EQ(obs[11], -0.2f);
+  EXPECT_FLOAT_EQ(obs[12], 0.3f);
+}
+
+TEST(StateObservation, QuaternionSignIsCanonicalWithNonNegativeW) {
+  // -q is the same rotation as q; the observation must not depend on which one physics hands
+  // over.
+  BodyState pos;
+  pos.q_WB = Eigen::Quaterniond(0.8, 0.0, 0.36, 0.48);  // |q| = sqrt(0.64+0.1296+0.2304) = 1
+  pos.p_WB = Eigen::Vector3d(1.0, 2.0, 3.0);
+  pos.v_WB_W = Eigen::Vector3d(0.4, -0.5, 0.6);
+  BodyState neg = pos;
+  neg.q_WB.coeffs() = -pos.q_WB.coeffs();
+  const Eigen::Vector3d p_WG(-1.0, 0.5, 1.0);
+  const auto a = build_state_observation(pos, p_WG, 1.0);
+  const auto b = build_state_observation(neg, p_WG, 1.0);
+  EXPECT_NEAR(b[6], 0.8f, kObsTol);
+  EXPECT_NEAR(b[7], 0.0f, kObsTol);
+  EXPECT_NEAR(b[8], 0.36f, kObsTol);
+  EXPECT_NEAR(b[9], 0.48f, kObsTol);
+  for (int i = 0; i < kStateObsDim; ++i) EXPECT_NEAR(a[i], b[i], kObsTol) << "index " << i;
+}
+
+TEST(StateObservation, PositionScaleDividesPositionOnly) {
+  // A 30 m world normalised to the 16 m one: scale = 30 / 16 = 1.875.
+  BodyState s;
+  s.p_WB = Eigen::Vector3d(3.0, -1.5, 1.75);
+  s.v_WB_W = Eigen::Vector3d(1.0, 0.0, -0.5);
+  const Eigen::Vector3d p_WG(0.0, 0.0, 1.0);
+  const auto obs = build_state_observation(s, p_WG, 30.0 / 16.0);
+  // (3, -1.5, 0.75) / 1.875 = (1.6, -0.8, 0.4); velocities untouched.
+  EXPECT_NEAR(obs[0], 1.6f, kObsTol);
+  EXPECT_NEAR(obs[1], -0.8f, kObsTol);
+  EXPECT_NEAR(obs[2], 0.4f, kObsTol);
+  EXPECT_NEAR(obs[3], 1.0f, kObsTol);
+  EXPECT_NEAR(obs[4], 0.0f, kObsTol);
+  EXPECT_NEAR(obs[5], -0.5f, kObsTol);
+  EXPECT_EQ(obs[6], 1.0f);  // identity attitude
+}
+
+// ---------------------------------------------------------------------------------------------
+// Camera model and d_obst (thesis §5.1.1)
+
+// An odd-sized camera has a pixel whose centre lies on the optical axis.
+CameraModel odd_camera() {
+  CameraModel cam;
+  cam.width = 129;
+  cam.height = 73;
+  return cam;
+}
+
+std::vector<float> empty_image(const CameraModel& cam) {
+  return std::vector<float>(static_cast<std::size_t>(cam.width) * cam.height, 1.0f);
+}
+
+float& pixel(std::vector<float>& img, const CameraModel& cam, int row, int col) {
+  return img[static_cast<std::size_t>(row) * cam.width + col];
+}
+
+TEST(CameraModel, FocalLengthFromHorizontalFov) {
+  CameraModel cam;
+  cam.hfov_rad = kPi / 2;  // tan(45 deg) = 1, so f = width / 2
+  EXPECT_NEAR(cam.focal_px(), 64.0, 1e-12);
+  cam.hfov_rad = 1.5;  // 64 / tan(0.75) = 68.70 px
+  EXPECT_NEAR(cam.focal_px(), 64.0 / std::tan(0.75), 1e-12);
+}
+
+TEST(CameraModel, CentrePixelOfOddImageLooksAlongOpticalAxis) {
+  const CameraModel cam = odd_camera();
+  const Eigen::Vector3d ray = cam.ray_C(36, 64);  // centre (64.5, 36.5) = (129/2, 73/2)
+  EXPECT_NEAR(ray.x(), 1.0, 1e-15);
+  EXPECT_NEAR(ray.y(), 0.0, 1e-15);
+  EXPECT_NEAR(ray.z(), 0.0, 1e-15);
+}
+
+TEST(CameraModel, CentreIshPixelsOfEvenImageStraddleTheAxis) {
+  // 128 x 72: the four pixels around the principal point (64, 36) have centres half a pixel
+  // off in each direction: (f, +-0.5, +-0.5) / sqrt(f^2 + 0.5).
+  const CameraModel cam;
+  const double f = cam.focal_px();
+  const double n = std::sqrt(f * f + 0.5);
+  const Eigen::Vector3d up_left = cam.ray_C(35, 63);
+  EXPECT_NEAR(up_left.x(), f / n, 1e-15);
+  EXPECT_NEAR(up_left.y(), 0.5 / n, 1e-15);  // col < width/2 is left, +y_C
+  EXPECT_NEAR(up_left.z(), 0.5 / n, 1e-15);  // row < height/2 is up, +z_C
+  const Eigen::Vector3d down_right = cam.ray_C(36, 64);
+  EXPECT_NEAR(down_right.x(), f / n, 1e-15);
+  EXPECT_NEAR(down_right.y(), -0.5 / n, 1e-15);
+  EXPECT_NEAR(down_right.z(), -0.5 / n, 1e-15);
+}
+
+TEST(CameraModel, LeftEdgeOfFirstColumnIsAtHalfTheHorizontalFov) {
+  // The azimuth of a ray is atan(dx / f) whatever its row. Column 0's centre is at
+  // dx = width/2 - 0.5, so adding back the half pixel gives its left edge at dx = width/2,
+  // whose azimuth must be hfov/2. Checked for the default and the thesis' 480 x 270 preset.
+  for (const CameraModel cam : {CameraModel{}, CameraModel{480, 270, 1.5, 0.2, 10.0}}) {
+    const double f = cam.focal_px();
+    for (int row : {0, cam.height / 2, cam.height - 1}) {
+      const Eigen::Vector3d left = cam.ray_C(row, 0);
+      const double dx_centre = f * left.y() / left.x();
+      EXPECT_NEAR(dx_centre, 0.5 * cam.width - 0.5, 1e-9);
+      EXPECT_NEAR(std::atan((dx_centre + 0.5) / f), 0.5 * cam.hfov_rad, 1e-12);
+      // The last column mirrors the first.
+      const Eigen::Vector3d right = cam.ray_C(row, cam.width - 1);
+      EXPECT_NEAR(right.y(), -left.y(), 1e-15);
+      EXPECT_NEAR(right.z(), left.z(), 1e-15);
+    }
+  }
+}
+
+TEST(CameraModel, RaysAreUnitVectors) {
+  const CameraModel cam;
+  for (int row : {0, 17, 71}) {
+    for (int col : {0, 40, 127}) EXPECT_NEAR(cam.ray_C(row, col).norm(), 1.0, 1e-15);
+  }
+}
+
+TEST(MinObstacleDistance, EmptyImageReadsMaxRange) {
+  const CameraModel cam;
+  const std::vector<float> img = empty_image(cam);
+  EXPECT_EQ(min_obstacle_distance(img.data(), cam), 10.0);
+}
+
+TEST(MinObstacleDistance, OnAxisPixelReadsItsZDepth) {
+  // On the axis range = z = 0.3 * 10 m. 0.3f is 0.30000001 in float, hence 1e-6.
+  const CameraModel cam = odd_camera();
+  std::vector<float> img = empty_image(cam);
+  pixel(img, cam, 36, 64) = 0.3f;
+  EXPECT_NEAR(min_obstacle_distance(img.data(), cam), 3.0, 1e-6);
+}
+
+TEST(MinObstacleDistance, CornerPixelReadsZOverCosine) {
+  // Corner (0, 0) of 128 x 72: dx = 63.5, dy = 35.5 px off the principal point, so
+  // 1/cos = sqrt(f^2 + 63.5^2 + 35.5^2) / f = 100.06 / 68.70 = 1.4565 and z = 0.25 * 10 m
+  // (0.25 is exact in float), range = 3.641 m.
+  const CameraModel cam;
+  std::vector<float> img = empty_image(cam);
+  pixel(img, cam, 0, 0) = 0.25f;
+  const double f = 64.0 / std::tan(0.75);
+  const double expected = 2.5 * std::sqrt(f * f + 63.5 * 63.5 + 35.5 * 35.5) / f;
+  EXPECT_NEAR(min_obstacle_distance(img.data(), cam), expected, 1e-12);
+  // The same number is the norm of the back-projected point z ray / ray.x.
+  EXPECT_NEAR(expected, (2.5 * cam.ray_C(0, 0) / cam.ray_C(0, 0).x()).norm(), 1e-12);
+}
+
+TEST(MinObstacleDistance, ZeroPixelReadsMinRange) {
+  const CameraModel cam;
+  std::vector<float> img = empty_image(cam);
+  pixel(img, cam, 10, 20) = 0.5f;   // 5 m or more
+  pixel(img, cam, 40, 100) = 0.0f;  // nearer than the 0.2 m min range
+  EXPECT_EQ(min_obstacle_distance(img.data(), cam), 0.2);
+}
+
+TEST(MinObstacleDistance, MinimumIsEuclideanNotZDepth) {
+  // Odd camera, f = 64.5 / tan(0.75) = 69.24 px. The corner pixel's z = 1.6 m is smaller than
+  // the centre's 2.0 m, but its range 1.6 sqrt(f^2 + 64^2 + 36^2) / f = 1.6 * 1.4577 = 2.33 m
+  // is larger, so the centre wins.
+  const CameraModel cam = odd_camera();
+  std::vector<float> img = empty_image(cam);
+  pixel(img, cam, 36, 64) = 0.2f;
+  pixel(img, cam, 0, 0) = 0.16f;
+  EXPECT_NEAR(min_obstacle_distance(img.data(), cam), 2.0, 1e-6);
+}
+
+TEST(MinObstacleDistance, NoisyValuesOutsideTheRangeAreClassified) {
+  // Additive depth noise (DESIGN.md §4) can push a no-return pixel above 1 and a near one
+  // below 0; NaN carries no data.
+  const CameraModel cam;
+  std::vector<float> img = empty_image(cam);
+  pixel(img, cam, 5, 5) = 1.04f;
+  pixel(img, cam, 6, 6) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(min_obstacle_distance(img.data(), cam), 10.0);
+  pixel(img, cam, 7, 7) = -0.03f;
+  EXPECT_EQ(min_obstacle_distance(img.data(), cam), 0.2);
+}
+
+TEST(MinObstacleDistance, MatchesBruteForcePointCloudOnThesisResolution) {
+  // Reference: back-project every pixel to the point z ray / ray.x and take the smallest norm,
+  // the thesis' own description. Values in (0.05, 1) with ~30% no-return pixels.
+  const CameraModel cam{480, 270, 1.5, 0.2, 10.0};
+  std::mt19937_64 rng(20240501);
+  std::uniform_real_distribution<float> value(0.05f, 1.0f);
+  std::bernoulli_distribution no_return(0.3);
+  std::vector<float> img = empty_image(cam);
+  double reference = cam.max_range_m;
+  for (int row = 0; row < cam.height; ++row) {
+    for (int col = 0; col < cam.width; ++col) {
+      if (no_return(rng)) continue;
+      const float d = value(rng);
+      pixel(img, cam, row, col) = d;
+      const Eigen::Vector3d ray = cam.ray_C(row, col);
+      reference = std::min(reference, (d * cam.max_range_m * ray / ray.x()).norm());
+    }
+  }
+  EXPECT_NEAR(min_obstacle_distance(img.data(), cam), reference, 1e-12);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bounds and episode end
+
+TEST(OutOfBounds, InsideAndOnTheBoundaryAreIn) {
+  const Bounds b;  // |x| <= 8, |y| <= 4, z in [0, 3]
+  EXPECT_FALSE(out_of_bounds(Eigen::Vector3d(0.0, 0.0, 1.5), b));
+  EXPECT_FALSE(out_of_bounds(Eigen::Vector3d(8.0, -4.0, 0.0), b));
+  EXPECT_FALSE(out_of_bounds(Eigen::Vector3d(-8.0, 4.0, 3.0), b));
+}
+
+TEST(OutOfBounds, EachFaceJustBeyondIsOut) {
+  const Bounds b;
+  EXPECT_TRUE(out_of_bounds(Eigen::Vector3d(8.01, 0.0, 1.0), b));
+  EXPECT_TRUE(out_of_bounds(Eigen::Vector3d(-8.01, 0.0, 1.0), b));
+  EXPECT_TRUE(out_of_bounds(Eigen::Vector3d(0.0, 4.01, 1.0), b));
+  EXPECT_TRUE(out_of_bounds(Eigen::Vector3d(0.0, -4.01, 1.0), b));
+  EXPECT_TRUE(out_of_bounds(Eigen::Vector3d(0.0, 0.0, -0.01), b));
+  EXPECT_TRUE(out_of_bounds(Eigen::Vector3d(0.0, 0.0, 3.01), b));
+}
+
+TEST(OutOfBounds, NonFinitePositionIsOut) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(out_of_bounds(Eigen::Vector3d(nan, 0.0, 1.0), Bounds{}));
+  EXPECT_TRUE(out_of_bounds(Eigen::Vector3d(0.0, 0.0, nan), Bounds{}));
+}
+
+TEST(EpisodeEnd, EveryCombinationOfCollisionOutOfBoundsAndTimeout) {
+  struct Case {
+    bool collision, oob, timeout;
+    Outcome outcome;
+    bool terminated, truncated;
+  };
+  // Collision beats out-of-bounds beats timeout; only a timeout alone is a truncation.
+  const Case cases[] = {
+      {false, false, false, Outcome::kNone, false, false},
+      {false, false, true, Outcome::kTimeout, false, true},
+      {false, true, false, Outcome::kOutOfBounds, true, false},
+      {false, true, true, Outcome::kOutOfBounds, true, false},
+      {true, false, false, Outcome::kCollision, true, false},
+      {true, false, true, Outcome::kCollision, true, false},
+      {true, true, false, Outcome::kCollision, true, false},
+      {true, true, true, Outcome::kCollision, true, false},
+  };
+  constexpr int kMaxSteps = 100;
+  for (const Case& c : cases) {
+    const int step = c.timeout ? kMaxSteps : kMaxSteps / 2;
+    const EpisodeEnd e = check_episode_end(c.collision, c.oob, step, kMaxSteps);
+    SCOPED_TRACE(::testing::Message()
+                 << "collision=" << c.collision << " oob=" << c.oob << " timeout=" << c.timeout);
+    EXPECT_EQ(e.outcome, c.outcome);
+    EXPECT_EQ(e.terminated, c.terminated);
+    EXPECT_EQ(e.truncated, c.truncated);
+  }
+}
+
+TEST(EpisodeEnd, TimeoutAfterTheLastAllowedStep) {
+  // `step` counts steps taken: with T = 100, step 100 is the last one.
+  EXPECT_EQ(check_episode_end(false, false, 99, 100).outcome, Outcome::kNone);
+  EXPECT_EQ(check_episode_end(false, false, 100, 100).outcome, Outcome::kTimeout);
+  EXPECT_EQ(check_episode_end(false, false, 101, 100).outcome, Outcome::kTimeout);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Action scaling (DESIGN.md §4)
+
+TEST(ScaleAction, ClipsToUnitBoxThenScales) {
+  // Defaults u_max = 1.5 m/s, w_max = 1 m/s, r_max = 1 rad/s.
+  const float a[3] = {0.5f, -2.0f, 3.0f};
+  const VelocityCommand c = scale_action(a, ActionScale{});
+  EXPECT_DOUBLE_EQ(c.u_mps, 0.75);
+  EXPECT_DOUBLE_EQ(c.w_mps, -1.0);
+  EXPECT_DOUBLE_EQ(c.r_radps, 1.0);
+}
+
+TEST(ScaleAction, UsesEachAxisOwnScale) {
+  const float a[3] = {1.0f, 1.0f, -1.0f};
+  const VelocityCommand c = scale_action(a, ActionScale{2.0, 0.5, 0.8});
+  EXPECT_DOUBLE_EQ(c.u_mps, 2.0);
+  EXPECT_DOUBLE_EQ(c.w_mps, 0.5);
+  EXPECT_DOUBLE_EQ(c.r_radps, -0.8);
+}
+
+TEST(ScaleAction, NanBecomesZeroAndInfinityClips) {
+  const float inf = std::numeric_limits<float>::infinity();
+  const float a[3] = {std::numeric_limits<float>::quiet_NaN(), -inf, inf};
+  const VelocityCommand c = scale_action(a, ActionScale{});
+  EXPECT_EQ(c.u_mps, 0.0);
+  EXPECT_DOUBLE_EQ(c.w_mps, -1.0);
+  EXPECT_DOUBLE_EQ(c.r_radps, 1.0);
+}
+
+}  // namespace
+}  // namespace navrl::sim
