@@ -29,8 +29,8 @@ std::string resolve_envs_dir(const std::string& dir) {
 
 EnvParams make_env_params(const SimConfig& s) {
   EnvParams p;
-  p.physics.mode = s.dynamics == "kinematic" ? sim::DynamicsMode::kKinematic
-                                             : sim::DynamicsMode::kRigidBody;
+  p.physics.mode =
+      s.dynamics == "kinematic" ? sim::DynamicsMode::kKinematic : sim::DynamicsMode::kRigidBody;
   p.physics.dt_s = s.physics_dt_s;
   p.physics.substeps = s.substeps;
   p.camera.width = s.camera_width;
@@ -51,7 +51,8 @@ EnvParams make_env_params(const SimConfig& s) {
     p.fixed_layout = true;
     try {
       const bool is_file = s.layout.find_first_of("/.") != std::string::npos;
-      p.layout = is_file ? sim::load_layout(s.layout) : sim::load_named_layout(s.layout, resolve_envs_dir(s.envs_dir));
+      p.layout = is_file ? sim::load_layout(s.layout)
+                         : sim::load_named_layout(s.layout, resolve_envs_dir(s.envs_dir));
     } catch (const std::exception& e) {
       throw config::ConfigError("config error: key 'sim.layout': value '" + s.layout +
                                 "' cannot be used: " + e.what());
@@ -74,7 +75,8 @@ double Env::position_scale() const {
 
 void Env::reset(std::uint64_t seed) {
   rng_.seed(seed);
-  layout_ = params_.fixed_layout ? params_.layout : sim::generate_level(params_.level, rng_, params_.curriculum);
+  layout_ = params_.fixed_layout ? params_.layout
+                                 : sim::generate_level(params_.level, rng_, params_.curriculum);
   const sim::TriangleMesh mesh = sim::build_scene_mesh(layout_);
   world_.set_scene(mesh);
   scene_.set_mesh(mesh);
@@ -131,8 +133,8 @@ const StepInfo& Env::step(const float* action3) {
   info_.goal_distance_m = (body_.p_WB - layout_.p_WG).norm();
   const bool collision = contact || d_obst <= params_.reward.d_collision_m;
   const sim::Bounds bounds{layout_.size_x_m / 2, layout_.size_y_m / 2, 0.0, layout_.height_m};
-  info_.end = sim::check_episode_end(collision, sim::out_of_bounds(body_.p_WB, bounds),
-                                     info_.step, layout_.max_steps);
+  info_.end = sim::check_episode_end(collision, sim::out_of_bounds(body_.p_WB, bounds), info_.step,
+                                     layout_.max_steps);
   episode_return_ += info_.reward.total;
   trajectory_.push_back(body_.p_WB.cast<float>());
   observe();

@@ -14,6 +14,7 @@
 #include "actors/topdown.h"
 #include "cli/app.h"
 #include "util/clock.h"
+#include "util/flat_json.h"
 #include "util/stop.h"
 
 namespace navrl::actors {
@@ -31,14 +32,17 @@ int run_render(const Config& cfg, std::uint64_t seed, const std::string& out_dir
   Env env(params, device);
   env.reset(seed);
   const sim::WorldLayout& layout = env.layout();
-  const std::string stem = params.fixed_layout ? layout.name : "level" + std::to_string(params.level) + "_seed" + std::to_string(seed);
+  const std::string stem =
+      params.fixed_layout ? layout.name
+                          : "level" + std::to_string(params.level) + "_seed" + std::to_string(seed);
   cv::Mat depth = colorize_depth(env.depth().data(), params.camera.width, params.camera.height);
   // Small presets are upscaled so a person can see them; nearest keeps pixels honest.
   if (depth.cols < 480) {
     cv::resize(depth, depth, cv::Size(), 480.0 / depth.cols, 480.0 / depth.cols, cv::INTER_NEAREST);
   }
   write_png((std::filesystem::path(out_dir) / (stem + "_depth.png")).string(), depth);
-  write_png((std::filesystem::path(out_dir) / (stem + "_topdown.png")).string(), draw_topdown(layout));
+  write_png((std::filesystem::path(out_dir) / (stem + "_topdown.png")).string(),
+            draw_topdown(layout));
   save_config(cfg, (std::filesystem::path(out_dir) / "config.yaml").string());
   std::cout << "layout " << stem << ": " << layout.obstacles.size() << " obstacles in "
             << layout.size_x_m << " x " << layout.size_y_m << " m, spawn ("
@@ -111,14 +115,16 @@ int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string&
   std::cout << std::left << std::setw(8) << "preset" << std::setw(12) << "dynamics" << std::right
             << std::setw(10) << "image" << std::setw(14) << "env-steps/s" << std::setw(14)
             << "physics [ms]" << std::setw(13) << "render [ms]" << std::setw(13) << "render fps"
-            << std::setw(10) << "episodes" << "\n"
+            << std::setw(10) << "episodes"
+            << "\n"
             << std::fixed;
   for (const SimBenchRow& r : rows) {
-    std::cout << std::left << std::setw(8) << r.preset << std::setw(12) << r.dynamics
-              << std::right << std::setw(10) << (std::to_string(r.width) + "x" + std::to_string(r.height))
+    std::cout << std::left << std::setw(8) << r.preset << std::setw(12) << r.dynamics << std::right
+              << std::setw(10) << (std::to_string(r.width) + "x" + std::to_string(r.height))
               << std::setprecision(0) << std::setw(14) << r.steps_per_s << std::setprecision(3)
-              << std::setw(14) << r.physics_ms << std::setw(13) << r.render_ms << std::setprecision(0)
-              << std::setw(13) << r.render_fps << std::setw(10) << r.episodes << "\n";
+              << std::setw(14) << r.physics_ms << std::setw(13) << r.render_ms
+              << std::setprecision(0) << std::setw(13) << r.render_fps << std::setw(10)
+              << r.episodes << "\n";
   }
   if (!json.empty()) {
     auto find = [&](const std::string& p, const std::string& d) -> const SimBenchRow& {
@@ -127,19 +133,16 @@ int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string&
       }
       throw std::logic_error("missing bench row");
     };
-    std::ostringstream js;
-    js << std::setprecision(6) << "{\n"
-       << "  \"render_fps_thesis\": " << find("thesis", "rigid_body").render_fps << ",\n"
-       << "  \"render_fps_fast\": " << find("fast", "rigid_body").render_fps << ",\n"
-       << "  \"steps_per_s_fast_rigid\": " << find("fast", "rigid_body").steps_per_s << ",\n"
-       << "  \"steps_per_s_fast_kinematic\": " << find("fast", "kinematic").steps_per_s << ",\n"
-       << "  \"steps_per_s_thesis_rigid\": " << find("thesis", "rigid_body").steps_per_s << ",\n"
-       << "  \"steps_per_s_thesis_kinematic\": " << find("thesis", "kinematic").steps_per_s << ",\n"
-       << "  \"physics_ms_per_step\": " << find("fast", "rigid_body").physics_ms << ",\n"
-       << "  \"physics_ms_per_step_kinematic\": " << find("fast", "kinematic").physics_ms << "\n}\n";
-    const std::filesystem::path p(json);
-    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-    std::ofstream(p) << js.str();
+    FlatJson js;
+    js.add("render_fps_thesis", find("thesis", "rigid_body").render_fps);
+    js.add("render_fps_fast", find("fast", "rigid_body").render_fps);
+    js.add("steps_per_s_fast_rigid", find("fast", "rigid_body").steps_per_s);
+    js.add("steps_per_s_fast_kinematic", find("fast", "kinematic").steps_per_s);
+    js.add("steps_per_s_thesis_rigid", find("thesis", "rigid_body").steps_per_s);
+    js.add("steps_per_s_thesis_kinematic", find("thesis", "kinematic").steps_per_s);
+    js.add("physics_ms_per_step", find("fast", "rigid_body").physics_ms);
+    js.add("physics_ms_per_step_kinematic", find("fast", "kinematic").physics_ms);
+    js.write(json);
     std::cerr << "bench sim: wrote " << json << "\n";
   }
   return 0;
@@ -155,16 +158,17 @@ void register_sim_commands(cli::CommandRegistry& registry) {
       [=](const Config& cfg) { return run_render(cfg, *seed, *out); });
   render.add_option("--seed", *seed, "world seed (curriculum levels)");
   render.add_option("--output-dir,-o", *out, "where the PNGs go");
-  render.footer("World: --set sim.level=L (0-7) or --set sim.layout=easy|medium|hard|"
-                "hard-swapped|large|FILE.yaml");
+  render.footer(
+      "World: --set sim.level=L (0-7) or --set sim.layout=easy|medium|hard|"
+      "hard-swapped|large|FILE.yaml");
 
   CLI::App& bench = registry.group("bench", "benchmarks that print a table (and --json)");
   auto envs = std::make_shared<int>(8);
   auto steps = std::make_shared<int>(100);
   auto json = std::make_shared<std::string>();
-  CLI::App& sim = registry.add(&bench, "sim",
-                               "env-steps/s per core, physics vs rendering, both presets and modes",
-                               [=](const Config& cfg) { return run_bench_sim(cfg, *envs, *steps, *json); });
+  CLI::App& sim = registry.add(
+      &bench, "sim", "env-steps/s per core, physics vs rendering, both presets and modes",
+      [=](const Config& cfg) { return run_bench_sim(cfg, *envs, *steps, *json); });
   sim.add_option("--envs", *envs, "envs per pool")->check(CLI::Range(1, 1024));
   sim.add_option("--steps", *steps, "pool steps per configuration")->check(CLI::Range(1, 1000000));
   sim.add_option("--json", *json, "also write a flat JSON object");

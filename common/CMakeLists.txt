@@ -33,6 +33,7 @@ add_library(navrl_common STATIC
     sim/ode_world.cpp
     sim/depth_camera.cpp
     util/hash.cpp
+    util/flat_json.cpp
     util/stop.cpp
     util/subprocess.cpp
     dds/bench_dds.cpp

@@ -69,8 +69,9 @@ void print_config(const Config& config, std::ostream& log) {
 }
 
 int run_main(int argc, char** argv, const std::vector<Registration>& registrations) {
-  CLI::App app{"navrl: trains depth-camera navigation policies for quadrotors with "
-               "distributed actors and a PPO learner over Fast DDS"};
+  CLI::App app{
+      "navrl: trains depth-camera navigation policies for quadrotors with "
+      "distributed actors and a PPO learner over Fast DDS"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "navrl 0.1.0");
   CommandRegistry registry(app);
@@ -99,8 +100,6 @@ int run_main(int argc, char** argv, const std::vector<Registration>& registratio
   }
 }
 
-std::string self_executable() {
-  return std::filesystem::read_symlink("/proc/self/exe").string();
-}
+std::string self_executable() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
 
 }  // namespace navrl::cli

@@ -5,8 +5,8 @@
 #include "learner/commands.h"
 
 int main(int argc, char** argv) {
-  return navrl::cli::run_main(argc, argv,
-                              {navrl::cli::register_common_commands,
-                               navrl::actors::register_commands,
-                               navrl::learner::register_commands});
+  return navrl::cli::run_main(
+      argc, argv,
+      {navrl::cli::register_common_commands, navrl::actors::register_commands,
+       navrl::learner::register_commands});
 }

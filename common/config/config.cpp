@@ -103,15 +103,16 @@ void Config::validate() const {
                       "' is not allowed; expected 1-64 characters of [A-Za-z0-9_-]");
   }
   if (run.run_dir.empty()) {
-    throw ConfigError("config error: key 'run.run_dir': value '' is not allowed; expected a "
-                      "directory path");
+    throw ConfigError(
+        "config error: key 'run.run_dir': value '' is not allowed; expected a "
+        "directory path");
   }
   if (!dds.discovery.empty() && !valid_host_port(dds.discovery)) {
     throw ConfigError("config error: key 'dds.discovery': value '" + dds.discovery +
                       "' is not allowed; expected host:port with port in [1, 65535]");
   }
-  const bool named = dds.profile == "local" || dds.profile == "multihost" ||
-                     dds.profile == "builtin";
+  const bool named =
+      dds.profile == "local" || dds.profile == "multihost" || dds.profile == "builtin";
   if (!named && !std::filesystem::is_regular_file(dds.profile)) {
     throw ConfigError("config error: key 'dds.profile': file '" + dds.profile +
                       "' does not exist; expected local, multihost, builtin or an existing "

@@ -30,8 +30,8 @@ struct DdsConfig {
   std::string participant_profile;  // profile name inside the XML; "" = the file's default
   std::string discovery;            // "host:port" of a fast-discovery-server; "" = none
   std::int64_t weights_max_bytes = 256LL << 20;  // larger blobs are refused [bytes]
-  int experience_writer_depth = 64;   // unacknowledged chunks before write() blocks
-  int experience_reader_depth = 256;  // chunks the learner buffers before backpressure
+  int experience_writer_depth = 64;              // unacknowledged chunks before write() blocks
+  int experience_reader_depth = 256;             // chunks the learner buffers before backpressure
   int depth_writer_depth = 4;
   int depth_reader_depth = 16;
   int write_block_timeout_ms = 1000;  // longest a blocked write() waits [ms]
@@ -54,16 +54,16 @@ struct SimConfig {
   double camera_hfov_rad = 1.5;
   double camera_min_range_m = 0.2;
   double camera_max_range_m = 10.0;
-  double camera_x_m = 0.10;             // p_BC, camera position in B
+  double camera_x_m = 0.10;  // p_BC, camera position in B
   double camera_z_m = 0.03;
-  double camera_pitch_rad = 0.0;        // positive looks down
-  bool normalize_position = true;       // p_GB_B / (X / 16), DESIGN.md §4
-  double state_action_noise_std = 0.0;  // multiplicative N(1, std) (thesis §7.2.2: 0.2)
-  double depth_noise_std = 0.0;         // additive N(0, std) on depth (thesis §7.2.3: 0.05)
-  int level = 0;                        // curriculum level 0-7
-  std::string layout;                   // a layout name or YAML file; "" = curriculum level
-  std::string envs_dir = "deploy/envs"; // where named layouts live
-  double spawn_z_min_m = 1.0;           // spawn/goal heights (thesis §9.2.1)
+  double camera_pitch_rad = 0.0;         // positive looks down
+  bool normalize_position = true;        // p_GB_B / (X / 16), DESIGN.md §4
+  double state_action_noise_std = 0.0;   // multiplicative N(1, std) (thesis §7.2.2: 0.2)
+  double depth_noise_std = 0.0;          // additive N(0, std) on depth (thesis §7.2.3: 0.05)
+  int level = 0;                         // curriculum level 0-7
+  std::string layout;                    // a layout name or YAML file; "" = curriculum level
+  std::string envs_dir = "deploy/envs";  // where named layouts live
+  double spawn_z_min_m = 1.0;            // spawn/goal heights (thesis §9.2.1)
   double spawn_z_max_m = 2.0;
 
   void describe(config::Fields& f);

@@ -84,9 +84,8 @@ void assign(const Field& f, const std::string& text, std::string_view origin) {
   switch (f.type) {
     case FieldType::kBool: {
       static const std::map<std::string, bool> words = {
-          {"true", true}, {"false", false}, {"True", true}, {"False", false},
-          {"yes", true},  {"no", false},    {"on", true},   {"off", false},
-          {"1", true},    {"0", false}};
+          {"true", true}, {"false", false}, {"True", true}, {"False", false}, {"yes", true},
+          {"no", false},  {"on", true},     {"off", false}, {"1", true},      {"0", false}};
       auto it = words.find(text);
       if (it == words.end()) wrong_type();
       *static_cast<bool*>(f.target) = it->second;
@@ -214,8 +213,8 @@ void apply_override(std::string_view assignment, const Fields& fields) {
   const Field* field = fields.find(path);
   if (!field) {
     if (is_section(fields, path)) {
-      fail(origin, "key '" + path + "' is a section; set one of its keys: " +
-                       known_keys_under(fields, path));
+      fail(origin, "key '" + path +
+                       "' is a section; set one of its keys: " + known_keys_under(fields, path));
     }
     fail_unknown(fields, origin, path);
   }

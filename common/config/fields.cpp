@@ -6,8 +6,8 @@ namespace navrl::config {
 
 void Fields::push(std::string_view name, FieldType type, void* target, Limits limits,
                   std::string_view doc) {
-  fields_.push_back(Field{prefix_ + std::string(name), type, target, std::move(limits),
-                          std::string(doc)});
+  fields_.push_back(
+      Field{prefix_ + std::string(name), type, target, std::move(limits), std::string(doc)});
 }
 
 void Fields::add(std::string_view name, bool& v, std::string_view doc) {

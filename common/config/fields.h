@@ -34,7 +34,7 @@ enum class FieldType { kBool, kInt, kInt64, kDouble, kString };
 struct Field {
   std::string path;  // dotted, e.g. "dds.domain_id"
   FieldType type;
-  void* target;      // points into the struct being described
+  void* target;  // points into the struct being described
   Limits limits;
   std::string doc;
 };

@@ -12,14 +12,15 @@
 #include <random>
 #include <sstream>
 
-#include "controlPubSubTypes.h"
 #include "cli/app.h"
-#include "depth_framePubSubTypes.h"
+#include "controlPubSubTypes.h"
 #include "dds/endpoint.h"
+#include "depth_framePubSubTypes.h"
 #include "experience_chunkPubSubTypes.h"
 #include "messages/experience_layout.h"
 #include "messages/weights_codec.h"
 #include "util/clock.h"
+#include "util/flat_json.h"
 #include "util/stop.h"
 #include "util/subprocess.h"
 #include "weightsPubSubTypes.h"
@@ -28,9 +29,9 @@ namespace navrl::dds {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using msg::WeightsPubSubType;
-using msg::ExperienceChunkPubSubType;
 using msg::DepthFramePubSubType;
+using msg::ExperienceChunkPubSubType;
+using msg::WeightsPubSubType;
 
 constexpr int kWarmup = 2;  // first samples of every topic, excluded from the statistics
 constexpr const char* kBenchArchitecture = "bench/opaque";
@@ -137,7 +138,8 @@ int run_peer(const Config& cfg, const Counts& counts, int timeout_s) {
   const std::pair<const char*, const PeerTopic*> topics[] = {
       {"weights", &w}, {"experience", &c}, {"depth", &d}};
   for (const auto& [name, t] : topics) {
-    for (const auto& [seq, ns] : t->received) out << "R " << name << ' ' << seq << ' ' << ns << '\n';
+    for (const auto& [seq, ns] : t->received)
+      out << "R " << name << ' ' << seq << ' ' << ns << '\n';
     out << "BAD " << name << ' ' << t->bad << ' ' << t->last_bad << '\n';
   }
   out << "DONE\n";
@@ -203,8 +205,9 @@ struct Window {
   std::vector<double> latency_ms;
 };
 
-Window window(const std::vector<std::uint64_t>& t_write, const std::map<std::uint64_t, std::uint64_t>& rx,
-              std::uint64_t first, std::uint64_t count) {
+Window window(const std::vector<std::uint64_t>& t_write,
+              const std::map<std::uint64_t, std::uint64_t>& rx, std::uint64_t first,
+              std::uint64_t count) {
   Window w;
   std::uint64_t last_rx = 0;
   for (std::uint64_t s = first; s < first + count && s < t_write.size(); ++s) {
@@ -227,15 +230,25 @@ std::vector<Row> bench_profile(const Config& base, const std::string& profile, c
   cfg.run.run_id = base.run.run_id + "-bench-" + std::to_string(getpid());
   const auto ms = [](int v) { return std::chrono::milliseconds(v); };
 
-  std::vector<std::string> argv = {cli::self_executable(), "bench", "dds-peer",
-                                   "--config", config_file,
-                                   "--dds-profile", profile,
-                                   "--set", "run.run_id=" + cfg.run.run_id,
-                                   "--weights", std::to_string(n.weights),
-                                   "--chunks", std::to_string(n.chunks),
-                                   "--frames", std::to_string(n.frames),
-                                   "--latency-samples", std::to_string(n.latency),
-                                   "--weights-bytes", std::to_string(n.weights_bytes)};
+  std::vector<std::string> argv = {cli::self_executable(),
+                                   "bench",
+                                   "dds-peer",
+                                   "--config",
+                                   config_file,
+                                   "--dds-profile",
+                                   profile,
+                                   "--set",
+                                   "run.run_id=" + cfg.run.run_id,
+                                   "--weights",
+                                   std::to_string(n.weights),
+                                   "--chunks",
+                                   std::to_string(n.chunks),
+                                   "--frames",
+                                   std::to_string(n.frames),
+                                   "--latency-samples",
+                                   std::to_string(n.latency),
+                                   "--weights-bytes",
+                                   std::to_string(n.weights_bytes)};
   SpawnOptions spawn;
   spawn.capture_stdout = true;
   spawn.quiet_stderr = !verbose;
@@ -264,8 +277,9 @@ std::vector<Row> bench_profile(const Config& base, const std::string& profile, c
                                            std::move(blob)));
   }
   msg::ExperienceChunk chunk;
-  messages::resize_chunk(chunk, {static_cast<std::uint32_t>(n.chunk_steps),
-                                 static_cast<std::uint32_t>(n.chunk_envs), 77, messages::kActionDim});
+  messages::resize_chunk(
+      chunk, {static_cast<std::uint32_t>(n.chunk_steps), static_cast<std::uint32_t>(n.chunk_envs),
+              77, messages::kActionDim});
   std::normal_distribution<float> normal;
   for (float& x : chunk.obs()) x = normal(rng);
   for (float& x : chunk.reward()) x = normal(rng);
@@ -339,22 +353,27 @@ std::vector<Row> bench_profile(const Config& base, const std::string& profile, c
     r.latency_p99_ms = percentile(lat.latency_ms, 0.99);
     auto it = report.bad.find(topic);
     r.bad = it == report.bad.end() ? 0 : it->second;
-    if (r.bad) std::cerr << "bench dds: " << r.bad << " bad " << topic << " samples:" << report.why.at(topic) << "\n";
+    if (r.bad)
+      std::cerr << "bench dds: " << r.bad << " bad " << topic << " samples:" << report.why.at(topic)
+                << "\n";
     rows.push_back(r);
   };
   const auto& rw = report.received.count("weights") ? report.received.at("weights")
                                                     : std::map<std::uint64_t, std::uint64_t>{};
   const Window w = window(tw_weights, rw, kWarmup + 1, n.weights);
-  row("weights", "weights " + std::to_string(n.weights_bytes / 1000000) + " MB", double(n.weights_bytes), w, w, n.weights);
+  row("weights", "weights " + std::to_string(n.weights_bytes / 1000000) + " MB",
+      double(n.weights_bytes), w, w, n.weights);
   const auto rx = [&](const char* t) {
-    return report.received.count(t) ? report.received.at(t) : std::map<std::uint64_t, std::uint64_t>{};
+    return report.received.count(t) ? report.received.at(t)
+                                    : std::map<std::uint64_t, std::uint64_t>{};
   };
   const double chunk_bytes = double(messages::chunk_payload_bytes(messages::shape_of(chunk)));
-  row("experience", "experience " + std::to_string(n.chunk_steps) + "x" + std::to_string(n.chunk_envs), chunk_bytes,
-      window(tw_chunks, rx("experience"), kWarmup, n.chunks),
+  row("experience",
+      "experience " + std::to_string(n.chunk_steps) + "x" + std::to_string(n.chunk_envs),
+      chunk_bytes, window(tw_chunks, rx("experience"), kWarmup, n.chunks),
       window(tw_chunks, rx("experience"), kWarmup + n.chunks, n.latency), n.chunks);
-  row("depth", "depth " + std::to_string(n.depth_width) + "x" + std::to_string(n.depth_height), double(frame.depth_mm().size() * 2),
-      window(tw_frames, rx("depth"), kWarmup, n.frames),
+  row("depth", "depth " + std::to_string(n.depth_width) + "x" + std::to_string(n.depth_height),
+      double(frame.depth_mm().size() * 2), window(tw_frames, rx("depth"), kWarmup, n.frames),
       window(tw_frames, rx("depth"), kWarmup + n.frames, n.latency), n.frames);
   return rows;
 }
@@ -373,7 +392,8 @@ void print_table(const std::vector<Row>& rows, std::ostream& os) {
   os << std::left << std::setw(10) << "profile" << std::setw(22) << "payload" << std::right
      << std::setw(9) << "MB/sample" << std::setw(12) << "delivered" << std::setw(12) << "samples/s"
      << std::setw(11) << "MB/s" << std::setw(11) << "p50 [ms]" << std::setw(11) << "p99 [ms]"
-     << std::setw(6) << "bad" << "\n";
+     << std::setw(6) << "bad"
+     << "\n";
   os << std::fixed;
   for (const Row& r : rows) {
     os << std::left << std::setw(10) << r.profile << std::setw(22) << r.payload << std::right
@@ -387,37 +407,26 @@ void print_table(const std::vector<Row>& rows, std::ostream& os) {
 }
 
 void write_json(const std::vector<Row>& rows, const std::string& path) {
-  std::ostringstream js;
-  js << "{";
-  bool first = true;
-  auto put = [&](const std::string& key, double v) {
-    js << (first ? "\n  " : ",\n  ") << '"' << key << "\": " << std::setprecision(6) << v;
-    first = false;
-  };
+  FlatJson js;
   for (const Row& r : rows) {
     const std::string sfx = json_key_suffix(r.profile);
     const std::string topic = r.payload.substr(0, r.payload.find(' '));
     if (topic == "weights") {
-      put("weights_mb_per_s" + sfx, r.mb_per_s);
-      put("weights_per_s" + sfx, r.samples_per_s);
+      js.add("weights_mb_per_s" + sfx, r.mb_per_s);
+      js.add("weights_per_s" + sfx, r.samples_per_s);
     } else if (topic == "experience") {
-      put("experience_chunks_per_s" + sfx, r.samples_per_s);
-      put("experience_mb_per_s" + sfx, r.mb_per_s);
+      js.add("experience_chunks_per_s" + sfx, r.samples_per_s);
+      js.add("experience_mb_per_s" + sfx, r.mb_per_s);
     } else {
-      put("depth_frames_per_s" + sfx, r.samples_per_s);
-      put("depth_mb_per_s" + sfx, r.mb_per_s);
-      put("depth_delivered_fraction" + sfx, r.sent ? double(r.received) / r.sent : 0.0);
+      js.add("depth_frames_per_s" + sfx, r.samples_per_s);
+      js.add("depth_mb_per_s" + sfx, r.mb_per_s);
+      js.add("depth_delivered_fraction" + sfx, r.sent ? double(r.received) / r.sent : 0.0);
     }
-    put(topic + "_latency_p50_ms" + sfx, r.latency_p50_ms);
-    put(topic + "_latency_p99_ms" + sfx, r.latency_p99_ms);
-    put(topic + "_bad_samples" + sfx, double(r.bad));
+    js.add(topic + "_latency_p50_ms" + sfx, r.latency_p50_ms);
+    js.add(topic + "_latency_p99_ms" + sfx, r.latency_p99_ms);
+    js.add(topic + "_bad_samples" + sfx, double(r.bad));
   }
-  js << "\n}\n";
-  const std::filesystem::path p(path);
-  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-  std::ofstream out(p);
-  out << js.str();
-  if (!out) throw std::runtime_error("bench dds: cannot write '" + path + "'");
+  js.write(path);
 }
 
 }  // namespace
@@ -427,32 +436,33 @@ void register_bench_dds(cli::CommandRegistry& registry) {
 
   auto counts = std::make_shared<Counts>();
   auto json = std::make_shared<std::string>();
-  auto profiles = std::make_shared<std::vector<std::string>>(
-      std::vector<std::string>{"local", "builtin"});
+  auto profiles =
+      std::make_shared<std::vector<std::string>>(std::vector<std::string>{"local", "builtin"});
   auto verbose = std::make_shared<bool>(false);
-  CLI::App& sub = registry.add(&bench, "dds", "DDS throughput and latency between two processes",
-                               [=](const Config& cfg) {
-    const std::string cfg_file = (std::filesystem::temp_directory_path() /
-                                  ("navrl-bench-dds-" + std::to_string(getpid()) + ".yaml")).string();
-    save_config(cfg, cfg_file);
-    std::vector<Row> rows;
-    for (const std::string& p : *profiles) {
-      std::cerr << "bench dds: profile " << p << " ...\n";
-      auto r = bench_profile(cfg, p, *counts, cfg_file, *verbose);
-      rows.insert(rows.end(), r.begin(), r.end());
-      if (stop_requested()) break;
-    }
-    std::filesystem::remove(cfg_file);
-    print_table(rows, std::cout);
-    if (!json->empty()) {
-      write_json(rows, *json);
-      std::cerr << "bench dds: wrote " << *json << "\n";
-    }
-    for (const Row& r : rows) {
-      if (r.bad) return 1;
-    }
-    return 0;
-  });
+  CLI::App& sub = registry.add(
+      &bench, "dds", "DDS throughput and latency between two processes", [=](const Config& cfg) {
+        const std::string cfg_file = (std::filesystem::temp_directory_path() /
+                                      ("navrl-bench-dds-" + std::to_string(getpid()) + ".yaml"))
+                                         .string();
+        save_config(cfg, cfg_file);
+        std::vector<Row> rows;
+        for (const std::string& p : *profiles) {
+          std::cerr << "bench dds: profile " << p << " ...\n";
+          auto r = bench_profile(cfg, p, *counts, cfg_file, *verbose);
+          rows.insert(rows.end(), r.begin(), r.end());
+          if (stop_requested()) break;
+        }
+        std::filesystem::remove(cfg_file);
+        print_table(rows, std::cout);
+        if (!json->empty()) {
+          write_json(rows, *json);
+          std::cerr << "bench dds: wrote " << *json << "\n";
+        }
+        for (const Row& r : rows) {
+          if (r.bad) return 1;
+        }
+        return 0;
+      });
   add_count_options(sub, *counts);
   sub.add_option("--json", *json, "also write the results as a flat JSON object");
   sub.add_option("--profiles", *profiles, "transport profiles to compare")->delimiter(',');
@@ -460,8 +470,9 @@ void register_bench_dds(cli::CommandRegistry& registry) {
 
   auto peer_counts = std::make_shared<Counts>();
   auto timeout = std::make_shared<int>(300);
-  CLI::App& peer = registry.add(&bench, "dds-peer", "the reading side of 'bench dds' (internal)",
-                                [=](const Config& cfg) { return run_peer(cfg, *peer_counts, *timeout); });
+  CLI::App& peer =
+      registry.add(&bench, "dds-peer", "the reading side of 'bench dds' (internal)",
+                   [=](const Config& cfg) { return run_peer(cfg, *peer_counts, *timeout); });
   add_count_options(peer, *peer_counts);
   peer.add_option("--timeout", *timeout, "give up after this many seconds");
   peer.group("");  // hidden from --help

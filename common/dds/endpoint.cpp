@@ -1,10 +1,10 @@
 #include "dds/endpoint.h"
 
-#include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
-#include <fastdds/dds/core/status/BaseStatus.hpp>
-#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
 #include <algorithm>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
+#include <fastdds/dds/core/status/BaseStatus.hpp>
+#include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
+#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
 #include <thread>
 #include <vector>
 
@@ -20,14 +20,22 @@ constexpr auto kPoll = std::chrono::milliseconds(20);
 
 std::string retcode_text(const ReturnCode& rc) {
   switch (rc()) {
-    case ReturnCode::RETCODE_OK: return "RETCODE_OK";
-    case ReturnCode::RETCODE_ERROR: return "RETCODE_ERROR";
-    case ReturnCode::RETCODE_TIMEOUT: return "RETCODE_TIMEOUT (history full, readers too slow)";
-    case ReturnCode::RETCODE_OUT_OF_RESOURCES: return "RETCODE_OUT_OF_RESOURCES";
-    case ReturnCode::RETCODE_NOT_ENABLED: return "RETCODE_NOT_ENABLED";
-    case ReturnCode::RETCODE_BAD_PARAMETER: return "RETCODE_BAD_PARAMETER";
-    case ReturnCode::RETCODE_PRECONDITION_NOT_MET: return "RETCODE_PRECONDITION_NOT_MET";
-    default: return "RETCODE " + std::to_string(rc());
+    case ReturnCode::RETCODE_OK:
+      return "RETCODE_OK";
+    case ReturnCode::RETCODE_ERROR:
+      return "RETCODE_ERROR";
+    case ReturnCode::RETCODE_TIMEOUT:
+      return "RETCODE_TIMEOUT (history full, readers too slow)";
+    case ReturnCode::RETCODE_OUT_OF_RESOURCES:
+      return "RETCODE_OUT_OF_RESOURCES";
+    case ReturnCode::RETCODE_NOT_ENABLED:
+      return "RETCODE_NOT_ENABLED";
+    case ReturnCode::RETCODE_BAD_PARAMETER:
+      return "RETCODE_BAD_PARAMETER";
+    case ReturnCode::RETCODE_PRECONDITION_NOT_MET:
+      return "RETCODE_PRECONDITION_NOT_MET";
+    default:
+      return "RETCODE " + std::to_string(rc());
   }
 }
 
@@ -65,7 +73,8 @@ bool WriterBase::wait_for_readers(int n, std::chrono::milliseconds timeout) cons
 bool WriterBase::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
   const auto until = std::chrono::steady_clock::now() + timeout;
   while (!stop_requested()) {
-    if (writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 20000000)) == ReturnCode::RETCODE_OK) {
+    if (writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 20000000)) ==
+        ReturnCode::RETCODE_OK) {
       return true;
     }
     if (std::chrono::steady_clock::now() >= until) return false;
@@ -173,7 +182,8 @@ bool ReaderWaitSet::wait(std::chrono::milliseconds timeout) {
     if (left <= std::chrono::nanoseconds(0)) return false;
     const auto slice = std::min<std::chrono::nanoseconds>(left, kPoll);
     fdds::ConditionSeq active;
-    impl_->waitset.wait(active, eprosima::fastrtps::Duration_t(0, static_cast<std::uint32_t>(slice.count())));
+    impl_->waitset.wait(
+        active, eprosima::fastrtps::Duration_t(0, static_cast<std::uint32_t>(slice.count())));
   }
   return false;
 }

@@ -3,11 +3,11 @@
 // topics, with the QoS of dds/topics.h. Waits are interruptible (util/stop.h); write()
 // results are always checked and counted. Destroy endpoints before their Participant.
 
+#include <chrono>
+#include <cstdint>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <chrono>
-#include <cstdint>
 #include <string>
 
 #include "dds/participant.h"

@@ -1,11 +1,11 @@
 #include "dds/participant.h"
 
-#include <netdb.h>
 #include <arpa/inet.h>
+#include <netdb.h>
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fstream>
 #include <mutex>
 #include <regex>
@@ -123,7 +123,8 @@ fdds::DomainParticipantQos participant_qos(const DdsConfig& cfg, std::string& de
                      "with dds.participant_profile");
     }
     load_xml_once(xml_key, xml, from_file);
-    if (factory->get_participant_qos_from_profile(profile, qos) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    if (factory->get_participant_qos_from_profile(profile, qos) !=
+        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       throw DdsError("DDS profiles '" + xml_key + "' have no participant profile '" + profile +
                      "'");
     }
@@ -166,7 +167,8 @@ Participant::~Participant() {
 fdds::Topic& Participant::topic(TopicKind kind, const fdds::TypeSupport& type) {
   if (auto it = topics_.find(kind); it != topics_.end()) return *it->second;
   fdds::TypeSupport registered = type;
-  if (registered.register_type(participant_) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+  if (registered.register_type(participant_) !=
+      eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
     throw DdsError("cannot register DDS type '" + std::string(type.get_type_name()) + "'");
   }
   const std::string name = topic_name(run_id_, kind);

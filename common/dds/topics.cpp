@@ -30,7 +30,9 @@ namespace {
 constexpr int kEpisodeEndDepth = 256;
 constexpr int kMaxActors = 4096;
 
-eprosima::fastrtps::Duration_t millis(int ms) { return eprosima::fastrtps::Duration_t(ms / 1000, (ms % 1000) * 1000000u); }
+eprosima::fastrtps::Duration_t millis(int ms) {
+  return eprosima::fastrtps::Duration_t(ms / 1000, (ms % 1000) * 1000000u);
+}
 
 void keep_all_bounded(fdds::HistoryQosPolicy& history, fdds::ResourceLimitsQosPolicy& limits,
                       int depth) {

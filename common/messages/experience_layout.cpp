@@ -76,16 +76,16 @@ void seal_chunk(msg::ExperienceChunk& c) { c.checksum(chunk_checksum(c)); }
 
 std::size_t chunk_payload_bytes(const ChunkShape& s) {
   const std::size_t tb = std::size_t{s.num_steps} * s.num_envs;
-  const std::size_t floats = tb * (s.obs_dim + 2 * s.act_dim + 3) + s.act_dim +
-                             std::size_t{s.num_envs} * (s.obs_dim + 1);
+  const std::size_t floats =
+      tb * (s.obs_dim + 2 * s.act_dim + 3) + s.act_dim + std::size_t{s.num_envs} * (s.obs_dim + 1);
   return floats * sizeof(float) + 2 * tb;
 }
 
 std::string check_chunk(const msg::ExperienceChunk& c, const ChunkShape* expected) {
   const ChunkShape s = shape_of(c);
   if (s.num_steps == 0 || s.num_envs == 0 || s.obs_dim == 0 || s.act_dim == 0) {
-    return "zero dimension (T=" + std::to_string(s.num_steps) + ", B=" +
-           std::to_string(s.num_envs) + ", obs_dim=" + std::to_string(s.obs_dim) +
+    return "zero dimension (T=" + std::to_string(s.num_steps) +
+           ", B=" + std::to_string(s.num_envs) + ", obs_dim=" + std::to_string(s.obs_dim) +
            ", act_dim=" + std::to_string(s.act_dim) + ")";
   }
   if (expected && (s.num_steps != expected->num_steps || s.num_envs != expected->num_envs ||
@@ -120,9 +120,15 @@ std::string check_chunk(const msg::ExperienceChunk& c, const ChunkShape* expecte
   }
   if (chunk_checksum(c) != c.checksum()) return "checksum mismatch (corrupted payload)";
   const std::pair<const char*, const std::vector<float>*> floats[] = {
-      {"obs", &c.obs()},           {"action", &c.action()},     {"action_mean", &c.action_mean()},
-      {"action_log_std", &c.action_log_std()}, {"log_prob", &c.log_prob()}, {"value", &c.value()},
-      {"reward", &c.reward()},     {"last_obs", &c.last_obs()}, {"last_value", &c.last_value()}};
+      {"obs", &c.obs()},
+      {"action", &c.action()},
+      {"action_mean", &c.action_mean()},
+      {"action_log_std", &c.action_log_std()},
+      {"log_prob", &c.log_prob()},
+      {"value", &c.value()},
+      {"reward", &c.reward()},
+      {"last_obs", &c.last_obs()},
+      {"last_value", &c.last_value()}};
   for (const auto& [name, v] : floats) {
     if (!all_finite(*v)) return std::string("tensor '") + name + "' has a non-finite value";
   }

@@ -47,9 +47,8 @@ Sha256 weights_digest(const msg::Weights& w) {
   return h.finish();
 }
 
-msg::Weights make_weights(const std::string& run_id, msg::WeightsKind kind,
-                          std::uint64_t version, const std::string& architecture,
-                          std::vector<std::uint8_t> blob) {
+msg::Weights make_weights(const std::string& run_id, msg::WeightsKind kind, std::uint64_t version,
+                          const std::string& architecture, std::vector<std::uint8_t> blob) {
   msg::Weights w;
   w.run_id(run_id);
   w.kind(kind);
@@ -83,8 +82,8 @@ std::string check_weights(const msg::Weights& w, const WeightsExpectation& expec
   }
   if (w.version() == 0) return "weights version 0 (versions start at 1)";
   if (!expect.architecture.empty() && w.architecture() != expect.architecture) {
-    return "weights for architecture '" + w.architecture() + "', expected '" +
-           expect.architecture + "'";
+    return "weights for architecture '" + w.architecture() + "', expected '" + expect.architecture +
+           "'";
   }
   if (weights_digest(w) != w.sha256()) {
     return "weights SHA-256 mismatch (corrupted or tampered), got " + to_hex(w.sha256());

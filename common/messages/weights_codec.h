@@ -22,7 +22,7 @@ namespace navrl::messages {
 struct WeightsExpectation {
   std::string run_id;
   msg::WeightsKind kind = msg::POLICY;
-  std::string architecture;        // "" accepts any architecture
+  std::string architecture;  // "" accepts any architecture
   std::uint64_t max_bytes = 256ULL << 20;
 };
 
@@ -35,9 +35,8 @@ class WeightsError : public std::runtime_error {
 const char* kind_name(msg::WeightsKind kind);
 
 // Builds a sealed message: blob_size, stamp and sha256 filled in.
-msg::Weights make_weights(const std::string& run_id, msg::WeightsKind kind,
-                          std::uint64_t version, const std::string& architecture,
-                          std::vector<std::uint8_t> blob);
+msg::Weights make_weights(const std::string& run_id, msg::WeightsKind kind, std::uint64_t version,
+                          const std::string& architecture, std::vector<std::uint8_t> blob);
 Sha256 weights_digest(const msg::Weights& w);
 // "" if `w` meets `expect` and is intact; else the reason, naming what was wrong.
 std::string check_weights(const msg::Weights& w, const WeightsExpectation& expect);

@@ -46,17 +46,17 @@ void DepthScene::set_mesh(const TriangleMesh& mesh_W) {
   if (!mesh_W.triangles.empty()) {
     RTCGeometry geom = rtcNewGeometry(dev(device_), RTC_GEOMETRY_TYPE_TRIANGLE);
     // Embree may read 16 bytes at the last vertex: allocate one float3 extra.
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-        mesh_W.vertices.size() + 1));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                          mesh_W.vertices.size() + 1));
     for (std::size_t i = 0; i < mesh_W.vertices.size(); ++i) {
       v[3 * i + 0] = mesh_W.vertices[i].x();
       v[3 * i + 1] = mesh_W.vertices[i].y();
       v[3 * i + 2] = mesh_W.vertices[i].z();
     }
-    auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-        mesh_W.triangles.size()));
+    auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0,
+                                                             RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                                             mesh_W.triangles.size()));
     for (std::size_t i = 0; i < mesh_W.triangles.size(); ++i) {
       for (int k = 0; k < 3; ++k) t[3 * i + k] = static_cast<unsigned>(mesh_W.triangles[i][k]);
     }

@@ -48,7 +48,7 @@ class DepthScene {
 // Pose of the camera frame C in the body frame B.
 struct CameraMount {
   Eigen::Vector3d p_BC = Eigen::Vector3d(0.10, 0.0, 0.03);  // [m]
-  double pitch_rad = 0.0;  // positive tilts the optical axis down
+  double pitch_rad = 0.0;                                   // positive tilts the optical axis down
   Eigen::Quaterniond q_BC() const;
 };
 

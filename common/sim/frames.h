@@ -16,10 +16,10 @@
 namespace navrl::sim {
 
 struct BodyState {
-  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();       // [m]
+  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();  // [m]
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d v_WB_W = Eigen::Vector3d::Zero();     // [m/s]
-  Eigen::Vector3d w_WB_B = Eigen::Vector3d::Zero();     // body rates [rad/s]
+  Eigen::Vector3d v_WB_W = Eigen::Vector3d::Zero();  // [m/s]
+  Eigen::Vector3d w_WB_B = Eigen::Vector3d::Zero();  // body rates [rad/s]
 };
 
 // Rotation about world z by `yaw` [rad].

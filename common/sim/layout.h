@@ -14,22 +14,22 @@ namespace navrl::sim {
 
 struct ObstacleSpec {
   AssetType type = AssetType::kStone;
-  std::string mesh_path;                             // kMesh only: an OBJ file
-  Eigen::Vector3d p_WO = Eigen::Vector3d::Zero();    // footprint centre on the ground [m]
-  double yaw_rad = 0;                                // rotation about z_W
-  Eigen::Vector3d scale = Eigen::Vector3d::Ones();   // per-axis factor on the nominal size
+  std::string mesh_path;                            // kMesh only: an OBJ file
+  Eigen::Vector3d p_WO = Eigen::Vector3d::Zero();   // footprint centre on the ground [m]
+  double yaw_rad = 0;                               // rotation about z_W
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();  // per-axis factor on the nominal size
 
   // The obstacle's mesh in W.
   TriangleMesh mesh_W() const;
 };
 
 struct WorldLayout {
-  std::string name;           // "level3", "easy", a file name, ...
-  int level = 0;              // curriculum level (-1 for a fixed layout)
-  double size_x_m = 16.0;     // enclosure X (long axis)
-  double size_y_m = 8.0;      // enclosure Y
-  double height_m = 3.0;      // height bound (z in [0, height])
-  int max_steps = 100;        // episode length T [steps of 0.2 s]
+  std::string name;        // "level3", "easy", a file name, ...
+  int level = 0;           // curriculum level (-1 for a fixed layout)
+  double size_x_m = 16.0;  // enclosure X (long axis)
+  double size_y_m = 8.0;   // enclosure Y
+  double height_m = 3.0;   // height bound (z in [0, height])
+  int max_steps = 100;     // episode length T [steps of 0.2 s]
   Eigen::Vector3d p_WB_spawn = Eigen::Vector3d(0, 0, 1.5);
   double spawn_yaw_rad = 0;
   Eigen::Vector3d p_WG = Eigen::Vector3d(0, 0, 1.5);

@@ -29,7 +29,8 @@ AssetType asset_from_name(const std::string& name);
 
 // The procedural asset in frame O (footprint centred at the origin, base on z = 0, z up),
 // at nominal size times `scale` per axis. Nominal sizes are documented in mesh.cpp.
-TriangleMesh make_asset_mesh(AssetType type, const Eigen::Vector3d& scale = Eigen::Vector3d::Ones());
+TriangleMesh make_asset_mesh(AssetType type,
+                             const Eigen::Vector3d& scale = Eigen::Vector3d::Ones());
 
 // Reads the vertices and faces of a Wavefront OBJ file (polygons are fan-triangulated).
 // Throws std::runtime_error naming the file and line on malformed input.

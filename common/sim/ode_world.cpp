@@ -77,7 +77,8 @@ void OdeWorld::set_scene(const TriangleMesh& scene_W) {
   }
   h_->indices.resize(scene_W.triangles.size() * 3);
   for (std::size_t i = 0; i < scene_W.triangles.size(); ++i) {
-    for (int k = 0; k < 3; ++k) h_->indices[3 * i + k] = static_cast<dTriIndex>(scene_W.triangles[i][k]);
+    for (int k = 0; k < 3; ++k)
+      h_->indices[3 * i + k] = static_cast<dTriIndex>(scene_W.triangles[i][k]);
   }
   if (scene_W.triangles.empty()) return;
   h_->mesh_data = dGeomTriMeshDataCreate();

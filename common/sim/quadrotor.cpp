@@ -39,16 +39,16 @@ BodyWrench rotor_wrench(const RotorThrusts& f, const QuadrotorParams& p) {
 
 RotorThrusts allocate_thrusts(const BodyWrench& w, const QuadrotorParams& p) {
   // The X layout's allocation matrix is invertible; solve once per call (4x4, cheap).
-  const Eigen::Vector4d f = allocation_matrix(p).inverse() *
-                            Eigen::Vector4d(w.thrust_n, w.torque_B.x(), w.torque_B.y(),
-                                            w.torque_B.z());
+  const Eigen::Vector4d f =
+      allocation_matrix(p).inverse() *
+      Eigen::Vector4d(w.thrust_n, w.torque_B.x(), w.torque_B.y(), w.torque_B.z());
   RotorThrusts out;
   for (int i = 0; i < 4; ++i) out[i] = std::clamp(f(i), 0.0, p.max_rotor_thrust_n);
   return out;
 }
 
-RotorThrusts motor_lag_step(const RotorThrusts& current, const RotorThrusts& command,
-                            double dt_s, const QuadrotorParams& p) {
+RotorThrusts motor_lag_step(const RotorThrusts& current, const RotorThrusts& command, double dt_s,
+                            const QuadrotorParams& p) {
   // Exact discretisation of df/dt = (f_cmd - f) / tau over dt (stable for any dt).
   const double alpha = 1.0 - std::exp(-dt_s / p.motor_time_constant_s);
   RotorThrusts out;
@@ -99,9 +99,8 @@ RotorThrusts velocity_controller(const BodyState& s, const VelocityCommand& cmd,
 
   // Rate loop with the gyroscopic term.
   const Eigen::Vector3d J = p.inertia_kgm2;
-  const Eigen::Vector3d torque_B =
-      J.cwiseProduct(g.k_rate.cwiseProduct(w_d_B - s.w_WB_B)) +
-      s.w_WB_B.cross(J.cwiseProduct(s.w_WB_B));
+  const Eigen::Vector3d torque_B = J.cwiseProduct(g.k_rate.cwiseProduct(w_d_B - s.w_WB_B)) +
+                                   s.w_WB_B.cross(J.cwiseProduct(s.w_WB_B));
 
   // Collective thrust: the desired force projected on the current body z axis.
   const double thrust = std::max(0.0, F_d_W.dot(R_WB.col(2)));

@@ -42,7 +42,8 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const SpawnOpti
   env.push_back(nullptr);
 
   pid_ = fork();
-  if (pid_ < 0) throw std::runtime_error(std::string("spawn: fork failed: ") + std::strerror(errno));
+  if (pid_ < 0)
+    throw std::runtime_error(std::string("spawn: fork failed: ") + std::strerror(errno));
   if (pid_ == 0) {
     if (options.capture_stdout) dup2(pipe_fds[1], STDOUT_FILENO);
     if (options.quiet_stderr) {

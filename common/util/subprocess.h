@@ -13,10 +13,10 @@
 namespace navrl {
 
 struct SpawnOptions {
-  bool capture_stdout = false;  // read it with read_stdout()
-  bool quiet_stderr = false;    // send the child's stderr to /dev/null
+  bool capture_stdout = false;         // read it with read_stdout()
+  bool quiet_stderr = false;           // send the child's stderr to /dev/null
   std::vector<std::string> extra_env;  // "NAME=value" added to the environment
-  int pin_cpu = -1;             // >= 0: pin the child to that core
+  int pin_cpu = -1;                    // >= 0: pin the child to that core
 };
 
 class ChildProcess {

@@ -79,6 +79,21 @@ TEST(Env, ClimbingEndsOutOfBounds) {
   EXPECT_EQ(outcome, sim::Outcome::kOutOfBounds);
 }
 
+TEST(Env, BackingIntoAWallIsACollisionByContact) {
+  // The camera looks forward, so only the ODE contact can see this one (thesis §5.1.1's
+  // force sensor). Level 1 spawns 3 m from the -x wall facing +x.
+  for (const char* dynamics : {"rigid_body", "kinematic"}) {
+    Env env(params_for(1, dynamics), device());
+    env.reset(5);
+    const float back[3] = {-1, 0, 0};
+    StepInfo info;
+    for (int t = 0; t < 40 && info.end.outcome == sim::Outcome::kNone; ++t) info = env.step(back);
+    EXPECT_EQ(info.end.outcome, sim::Outcome::kCollision) << dynamics;
+    EXPECT_TRUE(info.contact) << dynamics;
+    EXPECT_GT(info.d_obst_m, 1.0) << dynamics;  // nothing close in view
+  }
+}
+
 // One obstacle of `type` at the origin; the drone 3 m before it, aimed at a part of it.
 class AssetCollision : public ::testing::TestWithParam<std::tuple<sim::AssetType, std::string>> {};
 
@@ -121,7 +136,8 @@ TEST_P(AssetCollision, FlyingIntoTheAssetEndsAsCollision) {
   env.reset(0);
   const float forward[3] = {1, 0, 0};
   sim::Outcome outcome = sim::Outcome::kNone;
-  for (int t = 0; t < 40 && outcome == sim::Outcome::kNone; ++t) outcome = env.step(forward).end.outcome;
+  for (int t = 0; t < 40 && outcome == sim::Outcome::kNone; ++t)
+    outcome = env.step(forward).end.outcome;
   EXPECT_EQ(outcome, sim::Outcome::kCollision) << sim::asset_name(type) << " " << dynamics;
   EXPECT_LT(env.body().p_WB.x(), 0.0);  // stopped before passing the obstacle
 }

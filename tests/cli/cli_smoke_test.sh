@@ -86,5 +86,32 @@ for key in weights_mb_per_s weights_mb_per_s_default experience_chunks_per_s dep
   fi
 done
 
+# navrl render writes a depth PNG and a top-down PNG for a level and for a named layout.
+check "render level" 0 "$navrl" render --set sim.level=3 --seed 2 -o "$tmp/render"
+check "render layout" 0 "$navrl" render --preset thesis --set sim.layout=hard -o "$tmp/render"
+for png in level3_seed2_depth.png level3_seed2_topdown.png hard_depth.png hard_topdown.png; do
+  if [ -s "$tmp/render/$png" ] && head -c 8 "$tmp/render/$png" | grep -q PNG; then
+    passes=$((passes + 1))
+  else
+    echo "FAIL render did not write $png"
+    failures=$((failures + 1))
+  fi
+done
+check "render unknown layout" 2 "$navrl" render --set sim.layout=nowhere
+expect_output "unknown layout lists names" "easy"
+check "bad level" 2 "$navrl" render --set sim.level=8
+expect_output "bad level range" "[0, 7]"
+
+# A tiny bench sim; its JSON has the documented keys.
+check "bench sim" 0 "$navrl" bench sim --envs 2 --steps 5 --json "$tmp/sim.json"
+for key in render_fps_thesis steps_per_s_fast_rigid steps_per_s_thesis_rigid physics_ms_per_step; do
+  if grep -q "\"$key\": [0-9]" "$tmp/sim.json"; then
+    passes=$((passes + 1))
+  else
+    echo "FAIL bench sim json lacks $key"
+    failures=$((failures + 1))
+  fi
+done
+
 echo "cli_smoke: $passes passed, $failures failed"
 [ "$failures" -eq 0 ]

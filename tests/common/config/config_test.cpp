@@ -20,7 +20,8 @@ void expect_config_error(Fn fn, std::initializer_list<const char*> parts) {
     fn();
     FAIL() << "expected a ConfigError";
   } catch (const ConfigError& e) {
-    for (const char* p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
+    for (const char* p : parts)
+      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
   }
 }
 
@@ -67,8 +68,8 @@ TEST_F(ConfigTest, LaterSourcesWin) {
                temp_file("b.yaml", "dds:\n  domain_id: 4\n")};
   src.overrides = {"dds.domain_id=5"};
   const Config c = load_config(src);
-  EXPECT_EQ(c.dds.domain_id, 5);            // --set beats files
-  EXPECT_EQ(c.dds.heartbeat_period_ms, 50); // untouched by later sources
+  EXPECT_EQ(c.dds.domain_id, 5);             // --set beats files
+  EXPECT_EQ(c.dds.heartbeat_period_ms, 50);  // untouched by later sources
 }
 
 TEST_F(ConfigTest, UnknownKeyInFileNamesKeyAndKnownKeys) {
@@ -78,9 +79,14 @@ TEST_F(ConfigTest, UnknownKeyInFileNamesKeyAndKnownKeys) {
 }
 
 TEST_F(ConfigTest, UnknownSectionIsAnError) {
-  expect_config_error([] { config::Fields f; Config c; c.describe(f);
-                           config::apply_yaml_text("ppo_typo:\n  lr: 1\n", "test", f); },
-                      {"unknown key 'ppo_typo'", "run, dds"});
+  expect_config_error(
+      [] {
+        config::Fields f;
+        Config c;
+        c.describe(f);
+        config::apply_yaml_text("ppo_typo:\n  lr: 1\n", "test", f);
+      },
+      {"unknown key 'ppo_typo'", "run, dds"});
 }
 
 TEST_F(ConfigTest, UnknownKeyInOverride) {

@@ -16,8 +16,10 @@ TEST(Topics, NamesArePrefixedByRunId) {
 TEST(Topics, EveryTopicIsReliable) {
   const DdsConfig cfg;
   for (TopicKind k : kAllTopics) {
-    EXPECT_EQ(writer_qos(k, cfg).reliability().kind, fdds::RELIABLE_RELIABILITY_QOS) << topic_suffix(k);
-    EXPECT_EQ(reader_qos(k, cfg).reliability().kind, fdds::RELIABLE_RELIABILITY_QOS) << topic_suffix(k);
+    EXPECT_EQ(writer_qos(k, cfg).reliability().kind, fdds::RELIABLE_RELIABILITY_QOS)
+        << topic_suffix(k);
+    EXPECT_EQ(reader_qos(k, cfg).reliability().kind, fdds::RELIABLE_RELIABILITY_QOS)
+        << topic_suffix(k);
   }
 }
 

@@ -10,7 +10,8 @@ namespace {
 msg::ExperienceChunk good_chunk() {
   msg::ExperienceChunk c;
   resize_chunk(c, ChunkShape{8, 64, 77, 3});
-  for (std::size_t i = 0; i < c.obs().size(); ++i) c.obs()[i] = 0.001f * static_cast<float>(i % 997);
+  for (std::size_t i = 0; i < c.obs().size(); ++i)
+    c.obs()[i] = 0.001f * static_cast<float>(i % 997);
   seal_chunk(c);
   return c;
 }

@@ -81,7 +81,7 @@ TEST_F(DepthCameraTest, LeftOfTheImageIsLeftOfTheBody) {
   // A box at +y (left of a drone looking along +x) appears in the left columns.
   const CameraModel m = model();
   const auto img = render(make_box({3, 0.5f, -0.3f}, {3.5f, 1.5f, 0.3f}), m, origin_mount_);
-  EXPECT_LT(img[36 * m.width + 40], 1.0f);  // y/x = (64 - 40.5)/f = 0.34: y = 1.0 at x = 3
+  EXPECT_LT(img[36 * m.width + 40], 1.0f);        // y/x = (64 - 40.5)/f = 0.34: y = 1.0 at x = 3
   EXPECT_FLOAT_EQ(img[36 * m.width + 88], 1.0f);  // the mirror ray, y = -1.0
 }
 
@@ -93,8 +93,8 @@ TEST_F(DepthCameraTest, FieldOfViewEdgesAreHalfHfov) {
   // f = (w/2) / tan(hfov/2), so tan(edge) = (1 - 1/w) tan(hfov/2).
   EXPECT_NEAR(std::tan(edge_angle), (1.0 - 1.0 / m.width) * std::tan(0.75), 1e-9);
   const float y_edge = static_cast<float>(2.0 * std::tan(edge_angle));
-  const auto img = render(make_box({2, y_edge - 0.05f, -1}, {2.1f, y_edge + 0.05f, 1}), m,
-                          origin_mount_);
+  const auto img =
+      render(make_box({2, y_edge - 0.05f, -1}, {2.1f, y_edge + 0.05f, 1}), m, origin_mount_);
   EXPECT_NEAR(z_at(img, m, 36, 0), 2.0, kTol);
   EXPECT_FLOAT_EQ(img[36 * m.width + 5], 1.0f);  // passes the box's far corner
 }
@@ -102,8 +102,10 @@ TEST_F(DepthCameraTest, FieldOfViewEdgesAreHalfHfov) {
 TEST_F(DepthCameraTest, RangeLimitsReadZeroAndOne) {
   const CameraModel m = model();
   // Nearer than 0.2 m reads 0; beyond 10 m reads 1.
-  EXPECT_FLOAT_EQ(render(make_box({0.1f, -5, -5}, {0.15f, 5, 5}), m, origin_mount_)[36 * 128 + 64], 0.0f);
-  EXPECT_FLOAT_EQ(render(make_box({10.5f, -50, -50}, {11, 50, 50}), m, origin_mount_)[36 * 128 + 64], 1.0f);
+  EXPECT_FLOAT_EQ(render(make_box({0.1f, -5, -5}, {0.15f, 5, 5}), m, origin_mount_)[36 * 128 + 64],
+                  0.0f);
+  EXPECT_FLOAT_EQ(
+      render(make_box({10.5f, -50, -50}, {11, 50, 50}), m, origin_mount_)[36 * 128 + 64], 1.0f);
 }
 
 TEST_F(DepthCameraTest, PitchedMountSeesTheGroundAtTheExpectedRange) {
@@ -111,7 +113,8 @@ TEST_F(DepthCameraTest, PitchedMountSeesTheGroundAtTheExpectedRange) {
   // at range 1.5 / sin(0.3) = 5.076 m, and along the axis z-depth equals range.
   const CameraModel m = model(129, 73);  // odd size: a pixel on the axis
   CameraMount mount{Eigen::Vector3d::Zero(), 0.3};
-  const auto img = render(make_box({-50, -50, -1}, {50, 50, 0}), m, mount, Eigen::Vector3d(0, 0, 1.5));
+  const auto img =
+      render(make_box({-50, -50, -1}, {50, 50, 0}), m, mount, Eigen::Vector3d(0, 0, 1.5));
   EXPECT_NEAR(z_at(img, m, 36, 64), 1.5 / std::sin(0.3), kTol);
 }
 

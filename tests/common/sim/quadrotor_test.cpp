@@ -181,10 +181,10 @@ TEST(OdeWorld, KinematicModeTracksTheCommandExactly) {
   world.step(cmd, physics);
   const BodyState s = world.state();
   const double yaw = heading_of(s.q_WB);
-  EXPECT_NEAR(yaw, 0.5 * 0.2, 1e-3);                 // r * 0.2 s
+  EXPECT_NEAR(yaw, 0.5 * 0.2, 1e-3);                  // r * 0.2 s
   EXPECT_NEAR(s.v_WB_W.head<2>().norm(), 1.2, 1e-9);  // speed exactly the command
   EXPECT_NEAR(s.v_WB_W.z(), -0.4, 1e-9);
-  EXPECT_NEAR(s.p_WB.z(), 1.5 - 0.4 * 0.2, 1e-6);    // climb rate integrated exactly
+  EXPECT_NEAR(s.p_WB.z(), 1.5 - 0.4 * 0.2, 1e-6);                   // climb rate integrated exactly
   EXPECT_NEAR((s.q_WB * Eigen::Vector3d::UnitZ()).z(), 1.0, 1e-9);  // upright
 }
 
