@@ -32,6 +32,9 @@ add_library(navrl_common STATIC
     sim/scene.cpp
     sim/ode_world.cpp
     sim/depth_camera.cpp
+    nets/vae.cpp
+    nets/actor_critic.cpp
+    nets/net_blob.cpp
     util/hash.cpp
     util/flat_json.cpp
     util/stop.cpp
@@ -41,7 +44,7 @@ add_library(navrl_common STATIC
     cli/app.cpp)
 target_include_directories(navrl_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(navrl_common
-    PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11
+    PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES}
     PRIVATE navrl_warnings yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
             embree)
 

@@ -1,0 +1,32 @@
+#pragma once
+// Actor-side inference of the VAE encoder: depth images in, mu out (the policy consumes mu,
+// DESIGN.md §6). One interface, two implementations: libtorch's module forward (the
+// reference) and a fast path built from the same weights. Torch-free header: the actor
+// includes it without paying for <torch/torch.h>.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace navrl::nets {
+
+class EncoderInference {
+ public:
+  virtual ~EncoderInference() = default;
+  // depth: [batch][height][width] normalised floats (row-major); mu: [batch][64].
+  virtual void mu(const float* depth, int batch, float* mu) = 0;
+  virtual const char* name() const = 0;
+  virtual int height() const = 0;
+  virtual int width() const = 0;
+};
+
+// `blob` is a VaeEncoder saved with save_module(encoder, encoder_architecture(h, w)); both
+// throw BlobError for a blob of another architecture. Inference runs on the calling thread
+// (one intra-op thread, as an actor pinned to one core).
+std::unique_ptr<EncoderInference> make_torch_encoder(const std::vector<std::uint8_t>& blob,
+                                                     int height, int width);
+std::unique_ptr<EncoderInference> make_fast_encoder(const std::vector<std::uint8_t>& blob,
+                                                    int height, int width);
+
+}  // namespace navrl::nets

@@ -1,0 +1,160 @@
+// Networks: appendix-B parameter counts and shapes, the fast preset, blobs.
+#include "nets/vae.h"
+
+#include <gtest/gtest.h>
+
+#include "nets/actor_critic.h"
+#include "nets/net_blob.h"
+
+namespace navrl::nets {
+namespace {
+
+using Shape = std::vector<std::int64_t>;
+
+Shape shape(const torch::Tensor& t) { return t.sizes().vec(); }
+
+TEST(Vae, ThesisPresetMatchesAppendixBParameterCounts) {
+  Vae vae(270, 480);
+  EXPECT_EQ(parameter_count(*vae->encoder), 2562496);  // table B.1
+  EXPECT_EQ(parameter_count(*vae->decoder), 2855649);  // table B.2
+  EXPECT_EQ(parameter_count(*vae), 5418145);
+  // Per layer, in table order (weights + biases; BatchNorm: weight + bias).
+  EXPECT_EQ(parameter_count(*vae->encoder->conv1), 832);
+  EXPECT_EQ(parameter_count(*vae->encoder->conv2), 25632);
+  EXPECT_EQ(parameter_count(*vae->encoder->block1), 64 + 9248 + 64 + 9248 + 1056);
+  EXPECT_EQ(parameter_count(*vae->encoder->block2), 64 + 18496 + 128 + 36928 + 2112);
+  EXPECT_EQ(parameter_count(*vae->encoder->block3), 128 + 73856 + 256 + 147584 + 8320);
+  EXPECT_EQ(parameter_count(*vae->encoder->fc1), 2211968);
+  EXPECT_EQ(parameter_count(*vae->encoder->fc2), 16512);
+  EXPECT_EQ(parameter_count(*vae->decoder->fc1), 8320);
+  EXPECT_EQ(parameter_count(*vae->decoder->fc2), 2229120);
+}
+
+TEST(Vae, ThesisPresetMatchesAppendixBOutputShapes) {
+  torch::NoGradGuard no_grad;
+  Vae vae(270, 480);
+  vae->eval();
+  const torch::Tensor x = torch::rand({2, 1, 270, 480});
+  auto& e = *vae->encoder;
+  const torch::Tensor c1 = e.conv1(x);
+  EXPECT_EQ(shape(c1), (Shape{2, 32, 135, 240}));
+  const torch::Tensor c2 = e.conv2(c1);
+  EXPECT_EQ(shape(c2), (Shape{2, 32, 68, 120}));
+  const torch::Tensor b1 = e.block1(c2);
+  EXPECT_EQ(shape(b1), (Shape{2, 32, 34, 60}));
+  const torch::Tensor b2 = e.block2(b1);
+  EXPECT_EQ(shape(b2), (Shape{2, 64, 17, 30}));
+  const torch::Tensor b3 = e.block3(b2);
+  EXPECT_EQ(shape(b3), (Shape{2, 128, 9, 15}));
+  EXPECT_EQ(shape(e.forward(x)), (Shape{2, 128}));  // mu || log sigma^2
+
+  // Decoder: B.2's shapes layer by layer.
+  auto& d = *vae->decoder;
+  torch::Tensor y = d.fc2(d.fc1(torch::zeros({2, 64})));
+  EXPECT_EQ(shape(y), (Shape{2, 17280}));
+  y = y.view({-1, 128, 9, 15});
+  const std::vector<Shape> expected = {{2, 128, 9, 15},  {2, 64, 17, 30},   {2, 64, 34, 60},
+                                       {2, 32, 68, 120}, {2, 32, 135, 240}, {2, 16, 270, 480},
+                                       {2, 1, 270, 480}};
+  std::size_t k = 0;
+  for (const auto& module : d.deconv->children()) {
+    if (auto* conv = module->as<torch::nn::ConvTranspose2dImpl>()) {
+      y = conv->forward(y);
+      ASSERT_LT(k, expected.size());
+      EXPECT_EQ(shape(y), expected[k]) << "transposed conv " << k;
+      ++k;
+    }
+  }
+  EXPECT_EQ(k, expected.size());
+  const VaeOutput out = vae->forward(x, false);
+  EXPECT_EQ(shape(out.reconstruction), (Shape{2, 1, 270, 480}));
+  EXPECT_GE(out.reconstruction.min().item<float>(), 0.0f);
+  EXPECT_LE(out.reconstruction.max().item<float>(), 1.0f);
+}
+
+TEST(Vae, FastPresetKeepsTheLayerPattern) {
+  torch::NoGradGuard no_grad;
+  Vae vae(72, 128);
+  vae->eval();
+  EXPECT_EQ(encoder_feature_sizes(72, 128),
+            (std::vector<std::pair<int, int>>{{36, 64}, {18, 32}, {9, 16}, {5, 8}, {3, 4}}));
+  EXPECT_EQ(vae->encoder->flat_dim, 128 * 3 * 4);
+  const VaeOutput out = vae->forward(torch::rand({3, 1, 72, 128}), true);
+  EXPECT_EQ(shape(out.mu), (Shape{3, 64}));
+  EXPECT_EQ(shape(out.log_var), (Shape{3, 64}));
+  EXPECT_EQ(shape(out.reconstruction), (Shape{3, 1, 72, 128}));
+  EXPECT_EQ(vae->architecture(), "vae/72x128/latent64");
+}
+
+TEST(ActorCritic, LayersAndOutputs) {
+  ActorCritic ac;
+  // 77*256+256 + 256*128+128 + 128*64+64 + (64*3+3) + (64+1) + 3 (log sigma).
+  EXPECT_EQ(parameter_count(*ac), 19968 + 32896 + 8256 + 195 + 65 + 3);
+  const PolicyOutput out = ac->forward(torch::zeros({5, 77}));
+  EXPECT_EQ(shape(out.mean), (Shape{5, 3}));
+  EXPECT_EQ(shape(out.value), (Shape{5, 1}));
+  EXPECT_EQ(shape(out.log_std), (Shape{3}));
+}
+
+TEST(ActorCritic, GaussianLogProbMatchesClosedForm) {
+  // N(0, 1) at a = (0, 0, 0): 3 * (-log(2 pi) / 2) = -2.75682.
+  const torch::Tensor lp = gaussian_log_prob(torch::zeros({1, 3}), torch::zeros({3}),
+                                             torch::zeros({1, 3}));
+  EXPECT_NEAR(lp.item<double>(), -1.5 * std::log(2 * M_PI), 1e-6);
+  // sigma = e^-1, a - m = 0.5 per dim: 3 * (-0.5^2 / (2 e^-2) + 1 - log(2 pi) / 2).
+  const double per = -0.25 / (2 * std::exp(-2.0)) + 1.0 - 0.5 * std::log(2 * M_PI);
+  const torch::Tensor lp2 = gaussian_log_prob(torch::zeros({1, 3}), torch::full({3}, -1.0),
+                                              torch::full({1, 3}, 0.5));
+  EXPECT_NEAR(lp2.item<double>(), 3 * per, 1e-5);
+}
+
+TEST(NetBlob, RoundTripIsBitExactIncludingBatchNormStatistics) {
+  torch::manual_seed(1);
+  Vae a(72, 128);
+  a->train();
+  {
+    torch::NoGradGuard g;
+    a->forward(torch::rand({4, 1, 72, 128}));  // moves the BatchNorm running statistics
+  }
+  const auto blob = save_module(*a, a->architecture());
+  torch::manual_seed(2);
+  Vae b(72, 128);
+  load_module(*b, b->architecture(), blob);
+  const auto pa = a->named_parameters(), pb = b->named_parameters();
+  for (const auto& item : pa) EXPECT_TRUE(torch::equal(item.value(), pb[item.key()])) << item.key();
+  const auto ba = a->named_buffers(), bb = b->named_buffers();
+  for (const auto& item : ba) EXPECT_TRUE(torch::equal(item.value(), bb[item.key()])) << item.key();
+  EXPECT_EQ(save_module(*b, b->architecture()), blob);  // the bytes, too
+  EXPECT_EQ(blob_architecture(blob), "vae/72x128/latent64");
+}
+
+TEST(NetBlob, WrongArchitectureOrCorruptBlobIsRefused) {
+  Vae fast(72, 128);
+  const auto blob = save_module(*fast, fast->architecture());
+  Vae other(144, 256);
+  try {
+    load_module(*other, other->architecture(), blob);
+    FAIL();
+  } catch (const BlobError& e) {
+    EXPECT_NE(std::string(e.what()).find("expected 'vae/144x256/latent64'"), std::string::npos);
+  }
+  std::vector<std::uint8_t> cut(blob.begin(), blob.begin() + static_cast<long>(blob.size() / 2));
+  EXPECT_THROW(load_module(*fast, fast->architecture(), cut), BlobError);
+  EXPECT_THROW(blob_architecture({1, 2, 3}), BlobError);
+  ActorCritic ac;
+  EXPECT_THROW(load_module(*ac, ac->architecture(), blob), BlobError);
+}
+
+TEST(NetBlob, OptimizerStateRoundTrips) {
+  ActorCritic ac;
+  torch::optim::Adam adam(ac->parameters(), torch::optim::AdamOptions(1e-3));
+  ac->forward(torch::ones({2, 77})).value.sum().backward();
+  adam.step();
+  const auto blob = save_optimizer(adam);
+  torch::optim::Adam adam2(ac->parameters(), torch::optim::AdamOptions(1e-3));
+  load_optimizer(adam2, blob);
+  EXPECT_EQ(save_optimizer(adam2), blob);
+}
+
+}  // namespace
+}  // namespace navrl::nets
