@@ -35,6 +35,8 @@ add_library(navrl_common STATIC
     nets/vae.cpp
     nets/actor_critic.cpp
     nets/net_blob.cpp
+    nets/depth_filter.cpp
+    nets/vae_loss.cpp
     util/hash.cpp
     util/flat_json.cpp
     util/stop.cpp
@@ -46,7 +48,7 @@ target_include_directories(navrl_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(navrl_common
     PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES}
     PRIVATE navrl_warnings yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
-            embree)
+            embree opencv_imgproc)
 
 # The navrl executable: git-style subcommands registered by each folder's library.
 add_executable(navrl cli/navrl_main.cpp)

@@ -13,7 +13,9 @@ add_executable(navrl_common_tests
     common/sim/mesh_test.cpp
     common/sim/layout_test.cpp
     common/sim/depth_camera_test.cpp
-    common/nets/vae_test.cpp)
+    common/nets/vae_test.cpp
+    common/nets/depth_filter_test.cpp
+    common/nets/vae_loss_test.cpp)
 target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main)
 target_compile_definitions(navrl_common_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

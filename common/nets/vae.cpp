@@ -24,7 +24,7 @@ std::pair<int, int> deconv_padding(int in, int out, int kernel, int stride) {
 }
 
 nn::ConvTranspose2d make_deconv(int in_ch, int out_ch, int kernel, int stride,
-                           std::pair<int, int> from, std::pair<int, int> to) {
+                                std::pair<int, int> from, std::pair<int, int> to) {
   const auto [ph, oph] = deconv_padding(from.first, to.first, kernel, stride);
   const auto [pw, opw] = deconv_padding(from.second, to.second, kernel, stride);
   return nn::ConvTranspose2d(nn::ConvTranspose2dOptions(in_ch, out_ch, kernel)
@@ -98,15 +98,14 @@ VaeDecoderImpl::VaeDecoderImpl(int h, int w) : height(h), width(w) {
   fc1 = register_module("fc1", nn::Linear(kLatentDim, 128));
   fc2 = register_module("fc2", nn::Linear(128, 128 * last_h * last_w));
   const std::pair<int, int> image{h, w};
-  deconv = register_module(
-      "deconv",
-      nn::Sequential(make_deconv(128, 128, 3, 1, s[4], s[4]), nn::ReLU(),
-                     make_deconv(128, 64, 5, 2, s[4], s[3]), nn::ReLU(),
-                     make_deconv(64, 64, 6, 2, s[3], s[2]), nn::ReLU(),
-                     make_deconv(64, 32, 6, 2, s[2], s[1]), nn::ReLU(),
-                     make_deconv(32, 32, 5, 2, s[1], s[0]), nn::ReLU(),
-                     make_deconv(32, 16, 6, 2, s[0], image), nn::ReLU(),
-                     make_deconv(16, 1, 5, 1, image, image), nn::Sigmoid()));
+  deconv = register_module("deconv",
+                           nn::Sequential(make_deconv(128, 128, 3, 1, s[4], s[4]), nn::ReLU(),
+                                          make_deconv(128, 64, 5, 2, s[4], s[3]), nn::ReLU(),
+                                          make_deconv(64, 64, 6, 2, s[3], s[2]), nn::ReLU(),
+                                          make_deconv(64, 32, 6, 2, s[2], s[1]), nn::ReLU(),
+                                          make_deconv(32, 32, 5, 2, s[1], s[0]), nn::ReLU(),
+                                          make_deconv(32, 16, 6, 2, s[0], image), nn::ReLU(),
+                                          make_deconv(16, 1, 5, 1, image, image), nn::Sigmoid()));
 }
 
 torch::Tensor VaeDecoderImpl::forward(const torch::Tensor& z) {

@@ -98,13 +98,13 @@ TEST(ActorCritic, LayersAndOutputs) {
 
 TEST(ActorCritic, GaussianLogProbMatchesClosedForm) {
   // N(0, 1) at a = (0, 0, 0): 3 * (-log(2 pi) / 2) = -2.75682.
-  const torch::Tensor lp = gaussian_log_prob(torch::zeros({1, 3}), torch::zeros({3}),
-                                             torch::zeros({1, 3}));
+  const torch::Tensor lp =
+      gaussian_log_prob(torch::zeros({1, 3}), torch::zeros({3}), torch::zeros({1, 3}));
   EXPECT_NEAR(lp.item<double>(), -1.5 * std::log(2 * M_PI), 1e-6);
   // sigma = e^-1, a - m = 0.5 per dim: 3 * (-0.5^2 / (2 e^-2) + 1 - log(2 pi) / 2).
   const double per = -0.25 / (2 * std::exp(-2.0)) + 1.0 - 0.5 * std::log(2 * M_PI);
-  const torch::Tensor lp2 = gaussian_log_prob(torch::zeros({1, 3}), torch::full({3}, -1.0),
-                                              torch::full({1, 3}, 0.5));
+  const torch::Tensor lp2 =
+      gaussian_log_prob(torch::zeros({1, 3}), torch::full({3}, -1.0), torch::full({1, 3}, 0.5));
   EXPECT_NEAR(lp2.item<double>(), 3 * per, 1e-5);
 }
 
