@@ -1,5 +1,6 @@
 #include "actors/commands.h"
 
+#include "actors/dataset_command.h"
 #include "actors/sim_commands.h"
 #include "cli/app.h"
 
@@ -7,7 +8,8 @@ namespace navrl::actors {
 
 void register_commands(cli::CommandRegistry& registry) {
   register_sim_commands(registry);
-  // `navrl actor`, `navrl dataset` and `navrl eval` join here with their issues.
+  register_dataset_command(registry);
+  // `navrl actor` and `navrl eval` join here with their issues.
 }
 
 }  // namespace navrl::actors

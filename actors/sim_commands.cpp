@@ -12,6 +12,7 @@
 #include "actors/env_pool.h"
 #include "actors/sim_commands.h"
 #include "actors/topdown.h"
+#include "plot/plot.h"
 #include "cli/app.h"
 #include "util/clock.h"
 #include "util/flat_json.h"
@@ -21,7 +22,7 @@ namespace navrl::actors {
 namespace {
 
 void write_png(const std::string& path, const cv::Mat& img) {
-  if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write PNG '" + path + "'");
+  plot::write_png(path, img);
   std::cerr << "navrl: wrote " << path << "\n";
 }
 
@@ -35,7 +36,7 @@ int run_render(const Config& cfg, std::uint64_t seed, const std::string& out_dir
   const std::string stem =
       params.fixed_layout ? layout.name
                           : "level" + std::to_string(params.level) + "_seed" + std::to_string(seed);
-  cv::Mat depth = colorize_depth(env.depth().data(), params.camera.width, params.camera.height);
+  cv::Mat depth = plot::colorize_depth(env.depth().data(), params.camera.width, params.camera.height);
   // Small presets are upscaled so a person can see them; nearest keeps pixels honest.
   if (depth.cols < 480) {
     cv::resize(depth, depth, cv::Size(), 480.0 / depth.cols, 480.0 / depth.cols, cv::INTER_NEAREST);

@@ -71,14 +71,4 @@ cv::Mat draw_topdown(const sim::WorldLayout& layout, double px_per_m,
   return img;
 }
 
-cv::Mat colorize_depth(const float* depth, int width, int height) {
-  cv::Mat d(height, width, CV_32F, const_cast<float*>(depth));
-  cv::Mat u8;
-  d.convertTo(u8, CV_8U, 255.0);
-  cv::Mat inverted = 255 - u8;  // near = high = red in the turbo map
-  cv::Mat colour;
-  cv::applyColorMap(inverted, colour, cv::COLORMAP_TURBO);
-  return colour;
-}
-
 }  // namespace navrl::actors

@@ -19,7 +19,5 @@ struct TopdownTrajectory {
 // BGR image, x_W to the right, y_W up; `px_per_m` pixels per metre.
 cv::Mat draw_topdown(const sim::WorldLayout& layout, double px_per_m = 40.0,
                      const std::vector<TopdownTrajectory>& trajectories = {});
-// Normalised depth (0 near .. 1 far/no return) as a BGR image (turbo colour map, near = red).
-cv::Mat colorize_depth(const float* depth, int width, int height);
 
 }  // namespace navrl::actors

@@ -37,6 +37,8 @@ add_library(navrl_common STATIC
     nets/net_blob.cpp
     nets/depth_filter.cpp
     nets/vae_loss.cpp
+    plot/plot.cpp
+    data/depth_dataset.cpp
     util/hash.cpp
     util/flat_json.cpp
     util/stop.cpp
@@ -45,10 +47,11 @@ add_library(navrl_common STATIC
     cli/common_commands.cpp
     cli/app.cpp)
 target_include_directories(navrl_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(navrl_common SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(navrl_common
-    PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES}
+    PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES} opencv_core
     PRIVATE navrl_warnings yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
-            embree opencv_imgproc)
+            embree opencv_imgproc opencv_imgcodecs ${HDF5_LIBRARIES})
 
 # The navrl executable: git-style subcommands registered by each folder's library.
 add_executable(navrl cli/navrl_main.cpp)

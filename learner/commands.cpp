@@ -1,13 +1,13 @@
 #include "learner/commands.h"
 
 #include "cli/app.h"
+#include "learner/vae_train_command.h"
 
 namespace navrl::learner {
 
 void register_commands(cli::CommandRegistry& registry) {
-  // None yet: `navrl learner`, `navrl train` and `navrl vae-train` are added here by the
-  // networks and training issues.
-  (void)registry;
+  register_vae_train_command(registry);
+  // `navrl learner` and `navrl train` join here with the training issue.
 }
 
 }  // namespace navrl::learner

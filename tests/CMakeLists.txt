@@ -15,14 +15,22 @@ add_executable(navrl_common_tests
     common/sim/depth_camera_test.cpp
     common/nets/vae_test.cpp
     common/nets/depth_filter_test.cpp
-    common/nets/vae_loss_test.cpp)
-target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main)
+    common/nets/vae_loss_test.cpp
+    common/data/depth_dataset_test.cpp)
+target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main
+                      ${HDF5_LIBRARIES})
+target_include_directories(navrl_common_tests SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(navrl_common_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(navrl_actors_tests actors/env_test.cpp)
 target_link_libraries(navrl_actors_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
 gtest_discover_tests(navrl_actors_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 gtest_discover_tests(navrl_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+add_executable(navrl_learner_tests learner/vae_trainer_test.cpp)
+target_link_libraries(navrl_learner_tests PRIVATE navrl_learner navrl_actors navrl_warnings
+                      GTest::gtest_main)
+gtest_discover_tests(navrl_learner_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # The actor side of the two-process transport test.
 add_executable(navrl_test_actor_peer integration/actor_peer_main.cpp)

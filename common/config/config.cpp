@@ -69,10 +69,29 @@ void SimConfig::describe(config::Fields& f) {
   f.add("spawn_z_max_m", spawn_z_max_m, range(0.2, 2.8), "highest spawn/goal height [m]");
 }
 
+void VaeConfig::describe(config::Fields& f) {
+  using config::range;
+  f.add("reconstruction", reconstruction, config::one_of({"mse", "bce"}),
+        "pixel loss: mse or bce (thesis table 8.1)");
+  f.add("depth_weighted", depth_weighted, "weight pixels by K_depth (thesis eq. 5.11)");
+  f.add("edge", edge, "add the edge loss (Canny mask, MAE x k_edge)");
+  f.add("alpha_depth", alpha_depth, range(0, 1000), "alpha of K_depth");
+  f.add("k_edge", k_edge, range(0, 1e6), "weight of the edge loss");
+  f.add("kl_weight", kl_weight, range(0, 100), "weight of the KL term");
+  f.add("lr", lr, range(1e-7, 1), "Adam learning rate");
+  f.add("batch_size", batch_size, range(1, 4096), "images per step");
+  f.add("epochs", epochs, range(1, 100000), "passes over the training split");
+  f.add("test_fraction", test_fraction, range(0.0, 0.9), "share of frames held out for test");
+  f.add("max_memory_mb", max_memory_mb, range(16, 1048576),
+        "largest dataset loaded into memory [MiB]");
+  f.add("threads", threads, range(0, 1024), "libtorch threads for vae-train (0: all cores)");
+}
+
 void Config::describe(config::Fields& f) {
   f.section("run", run);
   f.section("dds", dds);
   f.section("sim", sim);
+  f.section("vae", vae);
 }
 
 namespace {

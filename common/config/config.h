@@ -69,10 +69,29 @@ struct SimConfig {
   void describe(config::Fields& f);
 };
 
+// VAE training (thesis §5.2, §8.1; DESIGN.md §6): loss variant and optimiser.
+struct VaeConfig {
+  std::string reconstruction = "bce";  // mse | bce
+  bool depth_weighted = true;          // K_depth, thesis eq. 5.11
+  bool edge = true;                    // edge loss, K_edge
+  double alpha_depth = 10.0;
+  double k_edge = 100.0;
+  double kl_weight = 1.0;
+  double lr = 1e-3;                    // Adam
+  int batch_size = 32;
+  int epochs = 20;
+  double test_fraction = 0.1;
+  std::int64_t max_memory_mb = 4096;   // datasets are loaded into memory up to this size
+  int threads = 0;                     // libtorch intra-op threads in vae-train; 0 = all cores
+
+  void describe(config::Fields& f);
+};
+
 struct Config {
   RunConfig run;
   DdsConfig dds;
   SimConfig sim;
+  VaeConfig vae;
 
   void describe(config::Fields& f);
   // Cross-field and format checks the per-field limits cannot express; throws ConfigError.

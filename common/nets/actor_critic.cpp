@@ -7,9 +7,9 @@ namespace navrl::nets {
 namespace nn = torch::nn;
 
 ActorCriticImpl::ActorCriticImpl(double initial_log_std) {
-  trunk = register_module("trunk", nn::Sequential(nn::Linear(kObsDim, 256), nn::ELU(),
-                                                  nn::Linear(256, 128), nn::ELU(),
-                                                  nn::Linear(128, 64), nn::ELU()));
+  trunk = register_module(
+      "trunk", nn::Sequential(nn::Linear(kObsDim, 256), nn::ELU(), nn::Linear(256, 128), nn::ELU(),
+                              nn::Linear(128, 64), nn::ELU()));
   mu_head = register_module("mu_head", nn::Linear(64, kActDim));
   value_head = register_module("value_head", nn::Linear(64, 1));
   log_std = register_parameter("log_std", torch::full({kActDim}, initial_log_std));

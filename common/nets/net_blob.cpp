@@ -48,8 +48,8 @@ void load_module(torch::nn::Module& module, const std::string& architecture,
   from_bytes(archive, blob);
   const std::string got = read_architecture(archive);
   if (got != architecture) {
-    throw BlobError("network blob is for architecture '" + got + "', expected '" +
-                    architecture + "'");
+    throw BlobError("network blob is for architecture '" + got + "', expected '" + architecture +
+                    "'");
   }
   try {
     torch::NoGradGuard no_grad;

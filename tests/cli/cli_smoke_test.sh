@@ -113,5 +113,21 @@ for key in render_fps_thesis steps_per_s_fast_rigid steps_per_s_thesis_rigid phy
   fi
 done
 
+# navrl dataset (two worker processes) then navrl vae-train on it, then --resume.
+check "dataset" 0 "$navrl" dataset --frames 96 --workers 2 --levels 3,5 -o "$tmp/ds/depth.h5"
+expect_output "dataset summary" "96 frames of 128x72"
+check "vae-train" 0 "$navrl" vae-train --data "$tmp/ds/depth.h5" -o "$tmp/vae" \
+  --set vae.epochs=1 --set vae.batch_size=16
+for f in losses.csv losses.png reconstructions.png vae_checkpoint.bin vae_encoder.blob config.yaml; do
+  if [ -s "$tmp/vae/$f" ]; then passes=$((passes + 1)); else echo "FAIL vae-train lacks $f"; failures=$((failures + 1)); fi
+done
+check "vae-train resume" 0 "$navrl" vae-train --data "$tmp/ds/depth.h5" -o "$tmp/vae" --resume \
+  --set vae.epochs=2 --set vae.batch_size=16
+expect_output "resumed" "resumed at epoch 1"
+if [ "$(wc -l < "$tmp/vae/losses.csv")" -eq 3 ]; then passes=$((passes + 1)); else echo "FAIL resume did not add one epoch"; failures=$((failures + 1)); fi
+head -c 1000 "$tmp/ds/depth.h5" > "$tmp/ds/cut.h5"
+check "truncated dataset" 1 "$navrl" vae-train --data "$tmp/ds/cut.h5" -o "$tmp/vae2"
+expect_output "truncated named" "cut.h5"
+
 echo "cli_smoke: $passes passed, $failures failed"
 [ "$failures" -eq 0 ]

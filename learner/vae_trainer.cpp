@@ -1,0 +1,151 @@
+#include "learner/vae_trainer.h"
+
+#include <torch/torch.h>
+
+#include <cstring>
+#include <thread>
+
+#include "nets/depth_filter.h"
+#include "nets/net_blob.h"
+#include "nets/vae.h"
+#include "nets/vae_loss.h"
+
+namespace navrl::learner {
+
+struct VaeTrainer::Impl {
+  Impl(int h, int w, const VaeConfig& c) : vae(h, w), adam(vae->parameters(), c.lr) {
+    loss.reconstruction = c.reconstruction;
+    loss.depth_weighted = c.depth_weighted;
+    loss.edge = c.edge;
+    loss.alpha_depth = c.alpha_depth;
+    loss.k_edge = c.k_edge;
+    loss.kl_weight = c.kl_weight;
+  }
+  nets::Vae vae;
+  torch::optim::Adam adam;
+  nets::VaeLossParams loss;
+  std::int64_t steps = 0;
+  std::vector<float> targets, masks;  // scratch, reused between batches
+
+  // Builds the IP-Basic targets (and edge masks) of a batch into the scratch buffers.
+  void prepare(const float* depth, int n, int h, int w, bool need_masks) {
+    const std::size_t px = static_cast<std::size_t>(h) * w;
+    targets.resize(n * px);
+    masks.resize(need_masks ? n * px : 0);
+    for (int i = 0; i < n; ++i) {
+      nets::ip_basic(depth + i * px, w, h, targets.data() + i * px);
+      if (need_masks) nets::edge_mask(targets.data() + i * px, w, h, masks.data() + i * px);
+    }
+  }
+};
+
+namespace {
+
+VaeLossValues values(const nets::VaeLossTerms& t, int n) {
+  return VaeLossValues{t.total.item<double>(), t.reconstruction.item<double>(),
+                       t.edge.item<double>(), t.kl.item<double>(), n};
+}
+
+}  // namespace
+
+VaeTrainer::VaeTrainer(int height, int width, const VaeConfig& config, std::uint64_t seed)
+    : height_(height), width_(width) {
+  torch::manual_seed(seed);  // seeded initialisation (and the reparametrisation noise)
+  impl_ = std::make_unique<Impl>(height, width, config);
+}
+
+VaeTrainer::~VaeTrainer() = default;
+
+VaeLossValues VaeTrainer::train_step(const float* depth, int n) {
+  Impl& m = *impl_;
+  m.prepare(depth, n, height_, width_, m.loss.edge);
+  m.vae->train();
+  const auto opts = torch::TensorOptions().dtype(torch::kFloat32);
+  const torch::Tensor x =
+      torch::from_blob(const_cast<float*>(depth), {n, 1, height_, width_}, opts);
+  const torch::Tensor target = torch::from_blob(m.targets.data(), {n, 1, height_, width_}, opts);
+  const torch::Tensor mask = m.loss.edge
+                                 ? torch::from_blob(m.masks.data(), {n, 1, height_, width_}, opts)
+                                 : torch::Tensor();
+  const nets::VaeOutput out = m.vae->forward(x, /*sample=*/true);
+  const nets::VaeLossTerms t =
+      nets::vae_loss(out.reconstruction, target, mask, out.mu, out.log_var, m.loss);
+  m.adam.zero_grad();
+  t.total.backward();
+  m.adam.step();
+  ++m.steps;
+  return values(t, n);
+}
+
+VaeLossValues VaeTrainer::evaluate(const float* depth, int n) {
+  Impl& m = *impl_;
+  m.prepare(depth, n, height_, width_, m.loss.edge);
+  torch::NoGradGuard no_grad;
+  m.vae->eval();
+  const auto opts = torch::TensorOptions().dtype(torch::kFloat32);
+  const torch::Tensor x =
+      torch::from_blob(const_cast<float*>(depth), {n, 1, height_, width_}, opts);
+  const torch::Tensor target = torch::from_blob(m.targets.data(), {n, 1, height_, width_}, opts);
+  const torch::Tensor mask = m.loss.edge
+                                 ? torch::from_blob(m.masks.data(), {n, 1, height_, width_}, opts)
+                                 : torch::Tensor();
+  const nets::VaeOutput out = m.vae->forward(x, /*sample=*/false);
+  return values(nets::vae_loss(out.reconstruction, target, mask, out.mu, out.log_var, m.loss), n);
+}
+
+void VaeTrainer::reconstruct(const float* depth, int n, float* filtered, float* recon) {
+  Impl& m = *impl_;
+  m.prepare(depth, n, height_, width_, false);
+  std::copy(m.targets.begin(), m.targets.end(), filtered);
+  torch::NoGradGuard no_grad;
+  m.vae->eval();
+  const torch::Tensor x = torch::from_blob(const_cast<float*>(depth), {n, 1, height_, width_},
+                                           torch::TensorOptions().dtype(torch::kFloat32));
+  const torch::Tensor r = m.vae->forward(x, false).reconstruction.contiguous();
+  std::copy(r.data_ptr<float>(), r.data_ptr<float>() + r.numel(), recon);
+}
+
+std::vector<std::uint8_t> VaeTrainer::checkpoint() const {
+  // [u64 steps][u64 model size][model blob][optimizer blob]
+  const auto model = nets::save_module(*impl_->vae, impl_->vae->architecture());
+  const auto optim = nets::save_optimizer(impl_->adam);
+  std::vector<std::uint8_t> out(16);
+  const std::uint64_t steps = static_cast<std::uint64_t>(impl_->steps), size = model.size();
+  std::memcpy(out.data(), &steps, 8);
+  std::memcpy(out.data() + 8, &size, 8);
+  out.insert(out.end(), model.begin(), model.end());
+  out.insert(out.end(), optim.begin(), optim.end());
+  return out;
+}
+
+void VaeTrainer::restore(const std::vector<std::uint8_t>& ck) {
+  std::uint64_t steps = 0, size = 0;
+  if (ck.size() < 16) throw nets::BlobError("VAE checkpoint of " + std::to_string(ck.size()) + " bytes is truncated");
+  std::memcpy(&steps, ck.data(), 8);
+  std::memcpy(&size, ck.data() + 8, 8);
+  if (size > ck.size() - 16) throw nets::BlobError("VAE checkpoint is truncated (model part)");
+  const std::vector<std::uint8_t> model(ck.begin() + 16, ck.begin() + 16 + static_cast<long>(size));
+  const std::vector<std::uint8_t> optim(ck.begin() + 16 + static_cast<long>(size), ck.end());
+  nets::load_module(*impl_->vae, impl_->vae->architecture(), model);
+  nets::load_optimizer(impl_->adam, optim);
+  impl_->steps = static_cast<std::int64_t>(steps);
+}
+
+std::vector<std::uint8_t> VaeTrainer::encoder_blob() const {
+  return nets::save_module(*impl_->vae->encoder, impl_->vae->encoder->architecture());
+}
+
+std::string VaeTrainer::encoder_architecture() const {
+  return impl_->vae->encoder->architecture();
+}
+
+std::int64_t VaeTrainer::steps() const { return impl_->steps; }
+
+void VaeTrainer::seed_global_rng(std::uint64_t seed) { torch::manual_seed(seed); }
+
+void VaeTrainer::set_threads(int threads) {
+  const int n = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
+  at::set_num_threads(std::max(1, n));
+}
+
+}  // namespace navrl::learner

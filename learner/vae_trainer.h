@@ -1,0 +1,56 @@
+#pragma once
+// Trains the depth VAE (thesis §5.2, §8.1): raw normalised depth in, IP-Basic-filtered
+// targets and edge masks made on the fly, the configured loss, Adam. Used by `navrl
+// vae-train` and, for fine-tuning during RL, by the learner. Torch-free header (pimpl).
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "config/config.h"
+
+namespace navrl::learner {
+
+struct VaeLossValues {
+  double total = 0, reconstruction = 0, edge = 0, kl = 0;
+  int images = 0;
+};
+
+class VaeTrainer {
+ public:
+  VaeTrainer(int height, int width, const VaeConfig& config, std::uint64_t seed);
+  ~VaeTrainer();
+  VaeTrainer(const VaeTrainer&) = delete;
+  VaeTrainer& operator=(const VaeTrainer&) = delete;
+
+  // One Adam step on `n` images depth[n][H][W] (normalised); returns the batch's losses.
+  VaeLossValues train_step(const float* depth, int n);
+  // Losses without gradients, decoding mu (evaluation mode).
+  VaeLossValues evaluate(const float* depth, int n);
+  // filtered[n][H][W] = IP-Basic target, recon[n][H][W] = reconstruction from mu.
+  void reconstruct(const float* depth, int n, float* filtered, float* recon);
+
+  // Model + optimiser + step counter, bit-exact round trip.
+  std::vector<std::uint8_t> checkpoint() const;
+  void restore(const std::vector<std::uint8_t>& checkpoint);
+  // The encoder alone, for actors (WeightsKind ENCODER; nets::encoder_architecture).
+  std::vector<std::uint8_t> encoder_blob() const;
+  std::string encoder_architecture() const;
+  std::int64_t steps() const;
+  // Seeds libtorch's global generator (the reparametrisation noise), for reproducible runs.
+  static void seed_global_rng(std::uint64_t seed);
+  // libtorch intra-op threads for this process (0: one per core). Libtorch picks one per
+  // physical core by default, which is 1 on a 2-vCPU machine.
+  static void set_threads(int threads);
+  int height() const { return height_; }
+  int width() const { return width_; }
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+  int height_, width_;
+};
+
+}  // namespace navrl::learner

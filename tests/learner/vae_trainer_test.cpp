@@ -1,0 +1,78 @@
+// The VAE trainer on depth images rendered by the simulator.
+#include "learner/vae_trainer.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "actors/env_pool.h"
+
+namespace navrl::learner {
+namespace {
+
+void torch_seed_for_test(std::uint64_t seed) { VaeTrainer::seed_global_rng(seed); }
+
+// 32 fast-preset depth images from level-5 worlds: 8 envs, 4 steps of forward flight.
+std::vector<float> rendered_images() {
+  SimConfig sim;
+  sim.level = 5;
+  actors::EnvPool pool(actors::make_env_params(sim), 8, 3, 0);
+  pool.reset_all();
+  std::vector<float> images;
+  const std::vector<float> forward(8 * 3, 0.5f);
+  for (int t = 0; t < 4; ++t) {
+    images.insert(images.end(), pool.depth(), pool.depth() + 8 * 72 * 128);
+    pool.step(forward.data());
+  }
+  return images;
+}
+
+TEST(VaeTrainer, OverfitsThirtyTwoRenderedImages) {
+  // Depth-weighted MSE: unlike BCE against non-binary targets it has no entropy floor, and
+  // unlike the MAE edge term its gradient shrinks near the optimum, so "falls by 5x"
+  // measures fitting (measured here: 5124 -> 1046 after 120 steps, ~50 images/s).
+  const std::vector<float> images = rendered_images();
+  VaeConfig cfg;
+  cfg.reconstruction = "mse";
+  cfg.edge = false;
+  cfg.lr = 1e-3;
+  VaeTrainer trainer(72, 128, cfg, 1);
+  const double initial = trainer.evaluate(images.data(), 32).total;
+  const auto t0 = std::chrono::steady_clock::now();
+  VaeLossValues last;
+  for (int step = 0; step < 200; ++step) last = trainer.train_step(images.data(), 32);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double final_loss = trainer.evaluate(images.data(), 32).total;
+  std::cout << "VAE overfit: loss " << initial << " -> " << final_loss << " in 200 steps, "
+            << 200 * 32 / seconds << " images/s\n";
+  EXPECT_LT(final_loss, initial / 5.0);
+  EXPECT_GT(last.reconstruction, 0.0);
+  EXPECT_EQ(trainer.steps(), 200);
+}
+
+TEST(VaeTrainer, CheckpointRestoresExactly) {
+  const std::vector<float> images = rendered_images();
+  VaeConfig cfg;
+  VaeTrainer a(72, 128, cfg, 1);
+  for (int i = 0; i < 3; ++i) a.train_step(images.data(), 8);
+  const auto ck = a.checkpoint();
+  VaeTrainer b(72, 128, cfg, 2);
+  b.restore(ck);
+  EXPECT_EQ(b.steps(), 3);
+  EXPECT_EQ(a.evaluate(images.data(), 8).total, b.evaluate(images.data(), 8).total);
+  // Training continues identically (libtorch keys Adam state by tensor address, so the
+  // checkpoint bytes themselves differ between processes; the behaviour must not).
+  torch_seed_for_test(7);
+  const double la = a.train_step(images.data(), 8).total;
+  torch_seed_for_test(7);
+  const double lb = b.train_step(images.data(), 8).total;
+  EXPECT_EQ(la, lb);
+  EXPECT_EQ(a.encoder_blob(), b.encoder_blob());
+  std::vector<std::uint8_t> cut(ck.begin(), ck.begin() + 100);
+  EXPECT_THROW(b.restore(cut), std::runtime_error);
+  VaeTrainer other(144, 256, cfg, 1);
+  EXPECT_THROW(other.restore(ck), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace navrl::learner
