@@ -33,8 +33,8 @@ struct DatasetOptions {
   int workers = 2;
   std::string output = "runs/dataset/depth.h5";
   std::vector<int> levels = {2, 3, 4, 5, 6, 7};
-  int worker_index = 0;                 // dataset-worker only
-  std::string progress_file;            // dataset-worker only
+  int worker_index = 0;       // dataset-worker only
+  std::string progress_file;  // dataset-worker only
 };
 
 // One worker: random commands, held for 1-5 steps, biased forward so drones meet obstacles.
@@ -111,15 +111,19 @@ std::string format_duration(double s) {
   return os.str();
 }
 
-int run_dataset(const Config& cfg, const DatasetOptions& o, const std::vector<std::string>& config_args) {
+int run_dataset(const Config& cfg, const DatasetOptions& o,
+                const std::vector<std::string>& config_args) {
   const fs::path out(o.output);
   if (out.has_parent_path()) fs::create_directories(out.parent_path());
-  const std::string cfg_file = (fs::temp_directory_path() / ("navrl-dataset-" + std::to_string(getpid()) + ".yaml")).string();
+  const std::string cfg_file =
+      (fs::temp_directory_path() / ("navrl-dataset-" + std::to_string(getpid()) + ".yaml"))
+          .string();
   save_config(cfg, cfg_file);
   std::vector<std::unique_ptr<ChildProcess>> workers;
   std::vector<std::string> parts, progress;
   std::string levels;
-  for (std::size_t i = 0; i < o.levels.size(); ++i) levels += (i ? "," : "") + std::to_string(o.levels[i]);
+  for (std::size_t i = 0; i < o.levels.size(); ++i)
+    levels += (i ? "," : "") + std::to_string(o.levels[i]);
   for (int k = 0; k < o.workers; ++k) {
     const std::int64_t share = o.frames / o.workers + (k < o.frames % o.workers ? 1 : 0);
     parts.push_back(o.output + ".part" + std::to_string(k));
@@ -159,7 +163,8 @@ int run_dataset(const Config& cfg, const DatasetOptions& o, const std::vector<st
     const int code = workers[k]->wait(std::chrono::milliseconds(0)).value_or(-1);
     if (code != 0) {
       throw std::runtime_error("dataset worker " + std::to_string(k) + " failed (exit " +
-                               std::to_string(code) + "); rerun it alone: navrl dataset --workers 1");
+                               std::to_string(code) +
+                               "); rerun it alone: navrl dataset --workers 1");
     }
   }
   data::merge_datasets(parts, o.output);
@@ -169,8 +174,8 @@ int run_dataset(const Config& cfg, const DatasetOptions& o, const std::vector<st
   }
   const data::DepthDatasetReader check(o.output);
   std::cout << "dataset: wrote " << o.output << ": " << check.frames() << " frames of "
-            << check.meta().width << "x" << check.meta().height << " from levels " << levels
-            << ", " << fs::file_size(o.output) / (1 << 20) << " MiB\n";
+            << check.meta().width << "x" << check.meta().height << " from levels " << levels << ", "
+            << fs::file_size(o.output) / (1 << 20) << " MiB\n";
   save_config(cfg, (out.parent_path() / "dataset_config.yaml").string());
   return 0;
 }
@@ -192,8 +197,9 @@ void register_dataset_command(cli::CommandRegistry& registry) {
       ->check(CLI::Range(0, 7));
 
   auto w = std::make_shared<DatasetOptions>();
-  CLI::App& worker = registry.add(nullptr, "dataset-worker", "one worker of 'navrl dataset' (internal)",
-                                  [w](const Config& cfg) { return run_worker(cfg, *w); }, false);
+  CLI::App& worker = registry.add(
+      nullptr, "dataset-worker", "one worker of 'navrl dataset' (internal)",
+      [w](const Config& cfg) { return run_worker(cfg, *w); }, false);
   worker.add_option("--worker", w->worker_index)->required();
   worker.add_option("--frames", w->frames)->required();
   worker.add_option("--levels", w->levels)->delimiter(',');

@@ -12,8 +12,8 @@
 #include "actors/env_pool.h"
 #include "actors/sim_commands.h"
 #include "actors/topdown.h"
-#include "plot/plot.h"
 #include "cli/app.h"
+#include "plot/plot.h"
 #include "util/clock.h"
 #include "util/flat_json.h"
 #include "util/stop.h"
@@ -36,7 +36,8 @@ int run_render(const Config& cfg, std::uint64_t seed, const std::string& out_dir
   const std::string stem =
       params.fixed_layout ? layout.name
                           : "level" + std::to_string(params.level) + "_seed" + std::to_string(seed);
-  cv::Mat depth = plot::colorize_depth(env.depth().data(), params.camera.width, params.camera.height);
+  cv::Mat depth =
+      plot::colorize_depth(env.depth().data(), params.camera.width, params.camera.height);
   // Small presets are upscaled so a person can see them; nearest keeps pixels honest.
   if (depth.cols < 480) {
     cv::resize(depth, depth, cv::Size(), 480.0 / depth.cols, 480.0 / depth.cols, cv::INTER_NEAREST);

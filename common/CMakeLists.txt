@@ -37,6 +37,9 @@ add_library(navrl_common STATIC
     nets/net_blob.cpp
     nets/depth_filter.cpp
     nets/vae_loss.cpp
+    nets/encoder_inference.cpp
+    nets/opencv_encoder.cpp
+    nets/avx512_encoder.cpp
     plot/plot.cpp
     data/depth_dataset.cpp
     util/hash.cpp
@@ -51,7 +54,7 @@ target_include_directories(navrl_common SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(navrl_common
     PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES} opencv_core
     PRIVATE navrl_warnings yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
-            embree opencv_imgproc opencv_imgcodecs ${HDF5_LIBRARIES})
+            embree opencv_imgproc opencv_imgcodecs opencv_dnn ${HDF5_LIBRARIES})
 
 # The navrl executable: git-style subcommands registered by each folder's library.
 add_executable(navrl cli/navrl_main.cpp)

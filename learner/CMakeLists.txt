@@ -4,6 +4,7 @@ add_library(navrl_learner STATIC
     learner_endpoints.cpp
     vae_trainer.cpp
     vae_train_command.cpp
+    bench_nets.cpp
     commands.cpp)
 target_include_directories(navrl_learner PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(navrl_learner PUBLIC navrl_common PRIVATE navrl_warnings)

@@ -1,12 +1,14 @@
 #include "learner/commands.h"
 
 #include "cli/app.h"
+#include "learner/bench_nets.h"
 #include "learner/vae_train_command.h"
 
 namespace navrl::learner {
 
 void register_commands(cli::CommandRegistry& registry) {
   register_vae_train_command(registry);
+  register_bench_nets(registry);
   // `navrl learner` and `navrl train` join here with the training issue.
 }
 

@@ -37,7 +37,8 @@ struct Frames {
   double max_range_m = 10;
   std::vector<std::uint16_t> mm;
   std::size_t count() const { return mm.size() / (static_cast<std::size_t>(width) * height); }
-  void fill(const std::vector<std::size_t>& idx, std::size_t first, std::size_t n, float* out) const {
+  void fill(const std::vector<std::size_t>& idx, std::size_t first, std::size_t n,
+            float* out) const {
     const std::size_t px = static_cast<std::size_t>(width) * height;
     const float scale = static_cast<float>(1.0 / (max_range_m * 1000.0));
     for (std::size_t i = 0; i < n; ++i) {
@@ -102,9 +103,10 @@ void write_curves(const fs::path& dir, const std::vector<EpochRow>& rows) {
          "test_reconstruction,test_edge,test_kl,images_per_s\n";
   plot::Series train{"train", {}, {}}, test{"test", {}, {}};
   for (const EpochRow& r : rows) {
-    csv << r.epoch << ',' << r.wall_s << ',' << r.train.total << ',' << r.train.reconstruction << ','
-        << r.train.edge << ',' << r.train.kl << ',' << r.test.total << ',' << r.test.reconstruction
-        << ',' << r.test.edge << ',' << r.test.kl << ',' << r.images_per_s << '\n';
+    csv << r.epoch << ',' << r.wall_s << ',' << r.train.total << ',' << r.train.reconstruction
+        << ',' << r.train.edge << ',' << r.train.kl << ',' << r.test.total << ','
+        << r.test.reconstruction << ',' << r.test.edge << ',' << r.test.kl << ',' << r.images_per_s
+        << '\n';
     train.x.push_back(r.epoch);
     train.y.push_back(r.train.total);
     test.x.push_back(r.epoch);
@@ -147,7 +149,8 @@ void write_atomic(const fs::path& path, const std::vector<std::uint8_t>& bytes) 
   const fs::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
     if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
   }
   fs::rename(tmp, path);
@@ -166,14 +169,17 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
   save_config(cfg, (dir / "config.yaml").string());
   const Frames frames = load_frames(o.data, cfg.vae.max_memory_mb);
   const std::size_t n = frames.count();
-  if (n < 2) throw std::runtime_error("vae-train: the data holds " + std::to_string(n) + " frames; need at least 2");
+  if (n < 2)
+    throw std::runtime_error("vae-train: the data holds " + std::to_string(n) +
+                             " frames; need at least 2");
 
   // Deterministic split: a seeded shuffle, the first test_fraction for test.
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
   std::mt19937_64 rng(static_cast<std::uint64_t>(cfg.run.seed));
   std::shuffle(order.begin(), order.end(), rng);
-  const std::size_t n_test = std::max<std::size_t>(1, static_cast<std::size_t>(cfg.vae.test_fraction * n));
+  const std::size_t n_test =
+      std::max<std::size_t>(1, static_cast<std::size_t>(cfg.vae.test_fraction * n));
   std::vector<std::size_t> test(order.begin(), order.begin() + static_cast<long>(n_test));
   std::vector<std::size_t> train(order.begin() + static_cast<long>(n_test), order.end());
   std::cerr << "vae-train: " << n << " frames of " << frames.width << "x" << frames.height << " ("
@@ -182,14 +188,17 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
             << (cfg.vae.edge ? " + edge" : "") << " + KL\n";
 
   VaeTrainer::set_threads(cfg.vae.threads);
-  VaeTrainer trainer(frames.height, frames.width, cfg.vae, static_cast<std::uint64_t>(cfg.run.seed));
+  VaeTrainer trainer(frames.height, frames.width, cfg.vae,
+                     static_cast<std::uint64_t>(cfg.run.seed));
   std::vector<EpochRow> rows;
   const fs::path ck_path = dir / "vae_checkpoint.bin";
   if (o.resume) {
-    if (!fs::exists(ck_path)) throw std::runtime_error("vae-train --resume: no checkpoint '" + ck_path.string() + "'");
+    if (!fs::exists(ck_path))
+      throw std::runtime_error("vae-train --resume: no checkpoint '" + ck_path.string() + "'");
     trainer.restore(read_bytes(ck_path));
     rows = read_rows(dir / "losses.csv");
-    std::cerr << "vae-train: resumed at epoch " << rows.size() << " (" << trainer.steps() << " steps)\n";
+    std::cerr << "vae-train: resumed at epoch " << rows.size() << " (" << trainer.steps()
+              << " steps)\n";
   }
 
   const std::size_t px = static_cast<std::size_t>(frames.width) * frames.height;
@@ -198,7 +207,8 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
   const double wall0 = rows.empty() ? 0.0 : rows.back().wall_s;
   const auto start = std::chrono::steady_clock::now();
   const std::size_t batches = std::max<std::size_t>(1, train.size() / bs);
-  for (int epoch = static_cast<int>(rows.size()) + 1; epoch <= cfg.vae.epochs && !stop_requested(); ++epoch) {
+  for (int epoch = static_cast<int>(rows.size()) + 1; epoch <= cfg.vae.epochs && !stop_requested();
+       ++epoch) {
     std::mt19937_64 epoch_rng(static_cast<std::uint64_t>(cfg.run.seed) * 7919 + epoch);
     std::shuffle(train.begin(), train.end(), epoch_rng);
     VaeLossValues acc;
@@ -212,7 +222,8 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
       if (now - last_line > std::chrono::seconds(2) || b + 1 == batches) {
         const double s = std::chrono::duration<double>(now - t_epoch).count();
         const double ips = acc.images / s;
-        const double left = ((batches - b - 1) * bs + (cfg.vae.epochs - epoch) * train.size()) / ips;
+        const double left =
+            ((batches - b - 1) * bs + (cfg.vae.epochs - epoch) * train.size()) / ips;
         std::cerr << "\rvae-train: epoch " << epoch << "/" << cfg.vae.epochs << " batch " << b + 1
                   << "/" << batches << " loss " << std::fixed << std::setprecision(1) << acc.total
                   << " (rec " << acc.reconstruction << " edge " << acc.edge << " kl " << acc.kl
@@ -221,14 +232,16 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
         last_line = now;
       }
     }
-    const double train_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_epoch).count();
+    const double train_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_epoch).count();
     VaeLossValues test_acc;
     for (std::size_t b = 0; b < test.size(); b += bs) {
       const std::size_t m = std::min(bs, test.size() - b);
       frames.fill(test, b, m, batch.data());
       test_acc = weighted_mean(test_acc, trainer.evaluate(batch.data(), static_cast<int>(m)));
     }
-    const double wall = wall0 + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double wall =
+        wall0 + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     rows.push_back(EpochRow{epoch, wall, acc, test_acc, acc.images / train_s});
     std::cerr << "\nvae-train: epoch " << epoch << " train " << std::setprecision(1) << acc.total
               << " test " << test_acc.total << "\n";
@@ -244,9 +257,12 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
   trainer.reconstruct(input.data(), static_cast<int>(g), filtered.data(), recon.data());
   std::vector<std::vector<cv::Mat>> grid_rows(3);
   for (std::size_t i = 0; i < g; ++i) {
-    grid_rows[0].push_back(plot::colorize_depth(input.data() + i * px, frames.width, frames.height));
-    grid_rows[1].push_back(plot::colorize_depth(filtered.data() + i * px, frames.width, frames.height));
-    grid_rows[2].push_back(plot::colorize_depth(recon.data() + i * px, frames.width, frames.height));
+    grid_rows[0].push_back(
+        plot::colorize_depth(input.data() + i * px, frames.width, frames.height));
+    grid_rows[1].push_back(
+        plot::colorize_depth(filtered.data() + i * px, frames.width, frames.height));
+    grid_rows[2].push_back(
+        plot::colorize_depth(recon.data() + i * px, frames.width, frames.height));
   }
   plot::write_png((dir / "reconstructions.png").string(),
                   plot::grid(grid_rows, {"input", "IP-Basic", "VAE"}));
@@ -259,8 +275,9 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
 
 void register_vae_train_command(cli::CommandRegistry& registry) {
   auto o = std::make_shared<VaeTrainOptions>();
-  CLI::App& cmd = registry.add(nullptr, "vae-train", "train and evaluate the depth VAE on dataset files",
-                               [o](const Config& cfg) { return run_vae_train(cfg, *o); });
+  CLI::App& cmd =
+      registry.add(nullptr, "vae-train", "train and evaluate the depth VAE on dataset files",
+                   [o](const Config& cfg) { return run_vae_train(cfg, *o); });
   cmd.add_option("--data", o->data, "HDF5 file(s) from 'navrl dataset'")->check(CLI::ExistingFile);
   cmd.add_option("--output-dir,-o", o->out_dir, "where checkpoints, curves and PNGs go");
   cmd.add_flag("--resume", o->resume, "continue from the checkpoint in the output directory");

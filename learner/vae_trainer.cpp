@@ -120,7 +120,8 @@ std::vector<std::uint8_t> VaeTrainer::checkpoint() const {
 
 void VaeTrainer::restore(const std::vector<std::uint8_t>& ck) {
   std::uint64_t steps = 0, size = 0;
-  if (ck.size() < 16) throw nets::BlobError("VAE checkpoint of " + std::to_string(ck.size()) + " bytes is truncated");
+  if (ck.size() < 16)
+    throw nets::BlobError("VAE checkpoint of " + std::to_string(ck.size()) + " bytes is truncated");
   std::memcpy(&steps, ck.data(), 8);
   std::memcpy(&size, ck.data() + 8, 8);
   if (size > ck.size() - 16) throw nets::BlobError("VAE checkpoint is truncated (model part)");
@@ -135,9 +136,7 @@ std::vector<std::uint8_t> VaeTrainer::encoder_blob() const {
   return nets::save_module(*impl_->vae->encoder, impl_->vae->encoder->architecture());
 }
 
-std::string VaeTrainer::encoder_architecture() const {
-  return impl_->vae->encoder->architecture();
-}
+std::string VaeTrainer::encoder_architecture() const { return impl_->vae->encoder->architecture(); }
 
 std::int64_t VaeTrainer::steps() const { return impl_->steps; }
 

@@ -16,6 +16,7 @@ add_executable(navrl_common_tests
     common/nets/vae_test.cpp
     common/nets/depth_filter_test.cpp
     common/nets/vae_loss_test.cpp
+    common/nets/encoder_inference_test.cpp
     common/data/depth_dataset_test.cpp)
 target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main
                       ${HDF5_LIBRARIES})

@@ -61,13 +61,13 @@ cv::Mat line_plot(const std::string& title, const std::string& x_label,
     const double yv = y0 + k * (y1 - y0) / 5, xv = x0 + k * (x1 - x0) / 5;
     cv::putText(img, tick_label(log_y ? std::pow(10.0, yv) : yv), {5, yy + 4},
                 cv::FONT_HERSHEY_SIMPLEX, 0.4, axis, 1, cv::LINE_AA);
-    cv::putText(img, tick_label(xv), {xx - 10, top + ph + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-                axis, 1, cv::LINE_AA);
+    cv::putText(img, tick_label(xv), {xx - 10, top + ph + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4, axis,
+                1, cv::LINE_AA);
   }
   cv::rectangle(img, {left, top}, {left + pw, top + ph}, axis, 1);
   cv::putText(img, title, {left, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, axis, 1, cv::LINE_AA);
-  cv::putText(img, x_label, {left + pw / 2 - 30, height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
-              axis, 1, cv::LINE_AA);
+  cv::putText(img, x_label, {left + pw / 2 - 30, height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, axis,
+              1, cv::LINE_AA);
   for (std::size_t k = 0; k < series.size(); ++k) {
     const Series& s = series[k];
     const cv::Scalar c = kColours[k % 6];
@@ -113,7 +113,8 @@ cv::Mat grid(const std::vector<std::vector<cv::Mat>>& rows,
     }
     for (std::size_t c = 0; c < rows[r].size(); ++c) {
       cv::Mat cell = rows[r][c];
-      if (cell.cols != cw || cell.rows != ch) cv::resize(cell, cell, {cw, ch}, 0, 0, cv::INTER_NEAREST);
+      if (cell.cols != cw || cell.rows != ch)
+        cv::resize(cell, cell, {cw, ch}, 0, 0, cv::INTER_NEAREST);
       cell.copyTo(out(cv::Rect(label_w + gap + static_cast<int>(c) * (cw + gap), y, cw, ch)));
     }
   }

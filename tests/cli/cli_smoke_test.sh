@@ -113,6 +113,12 @@ for key in render_fps_thesis steps_per_s_fast_rigid steps_per_s_thesis_rigid phy
   fi
 done
 
+# A very short bench nets; its JSON has the documented keys.
+check "bench nets" 0 "$navrl" bench nets --seconds 0.02 --json "$tmp/nets.json"
+for key in encoder_fast_img_per_s_thesis encoder_torch_img_per_s_thesis encoder_fast_img_per_s_fast vae_train_img_per_s_fast; do
+  if grep -q "\"$key\": [0-9]" "$tmp/nets.json"; then passes=$((passes + 1)); else echo "FAIL bench nets json lacks $key"; failures=$((failures + 1)); fi
+done
+
 # navrl dataset (two worker processes) then navrl vae-train on it, then --resume.
 check "dataset" 0 "$navrl" dataset --frames 96 --workers 2 --levels 3,5 -o "$tmp/ds/depth.h5"
 expect_output "dataset summary" "96 frames of 128x72"

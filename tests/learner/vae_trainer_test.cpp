@@ -41,7 +41,8 @@ TEST(VaeTrainer, OverfitsThirtyTwoRenderedImages) {
   const auto t0 = std::chrono::steady_clock::now();
   VaeLossValues last;
   for (int step = 0; step < 200; ++step) last = trainer.train_step(images.data(), 32);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double final_loss = trainer.evaluate(images.data(), 32).total;
   std::cout << "VAE overfit: loss " << initial << " -> " << final_loss << " in 200 steps, "
             << 200 * 32 / seconds << " images/s\n";

@@ -1,0 +1,144 @@
+// `navrl bench nets` (DESIGN.md §3): images/s per core of the VAE encoder (libtorch's module
+// forward vs the fast path) at both presets and batch 1/8/32, VAE training images/s, and
+// actor-critic forward/backward, pinned to one core.
+#include <sched.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <iomanip>
+#include <iostream>
+#include <random>
+
+#include "cli/app.h"
+#include "learner/bench_nets.h"
+#include "learner/vae_trainer.h"
+#include "nets/actor_critic.h"
+#include "nets/encoder_inference.h"
+#include "nets/net_blob.h"
+#include "nets/vae.h"
+#include "util/flat_json.h"
+
+namespace navrl::learner {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Runs `fn` (one call = `per_call` items) at least 3 times and `seconds` long; items/s.
+template <class Fn>
+double rate(Fn fn, int per_call, double seconds) {
+  fn();  // warm-up: allocations, first-touch pages
+  int calls = 0;
+  const auto t0 = Clock::now();
+  double s = 0;
+  while (calls < 3 || s < seconds) {
+    fn();
+    ++calls;
+    s = std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+  return calls * per_call / s;
+}
+
+void pin_to_current_core() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(sched_getcpu(), &set);
+  sched_setaffinity(0, sizeof set, &set);
+}
+
+int run_bench_nets(double seconds, const std::string& json) {
+  pin_to_current_core();
+  at::set_num_threads(1);
+  FlatJson js;
+  std::cout << "one core, pinned; images/s (higher is better)\n"
+            << std::left << std::setw(16) << "what" << std::setw(10) << "image" << std::right
+            << std::setw(7) << "batch" << std::setw(12) << "libtorch" << std::setw(12) << "fast"
+            << std::setw(10) << "ratio"
+            << "\n";
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  for (auto [preset, h, w] : {std::tuple{"thesis", 270, 480}, std::tuple{"fast", 72, 128}}) {
+    torch::manual_seed(1);
+    nets::VaeEncoder enc(h, w);
+    const auto blob = nets::save_module(*enc, enc->architecture());
+    auto ref = nets::make_torch_encoder(blob, h, w);
+    auto fast = nets::make_fast_encoder(blob, h, w);
+    for (int batch : {1, 8, 32}) {
+      std::vector<float> depth(static_cast<std::size_t>(batch) * h * w);
+      for (float& v : depth) v = u(rng);
+      std::vector<float> mu(static_cast<std::size_t>(batch) * nets::kLatentDim);
+      const double t = rate([&] { ref->mu(depth.data(), batch, mu.data()); }, batch, seconds);
+      const double f = rate([&] { fast->mu(depth.data(), batch, mu.data()); }, batch, seconds);
+      std::cout << std::left << std::setw(16) << "encoder mu" << std::setw(10)
+                << (std::to_string(w) + "x" + std::to_string(h)) << std::right << std::setw(7)
+                << batch << std::fixed << std::setprecision(1) << std::setw(12) << t
+                << std::setw(12) << f << std::setprecision(2) << std::setw(9) << f / t << "x  ("
+                << fast->name() << ")\n"
+                << std::flush;
+      const std::string sfx =
+          std::string("_") + preset + (batch == 1 ? "" : "_b" + std::to_string(batch));
+      js.add("encoder_torch_img_per_s" + sfx, t);
+      js.add("encoder_fast_img_per_s" + sfx, f);
+    }
+  }
+  // VAE training, fast preset, batch 32, the default loss (BCE, depth-weighted, edge, KL).
+  {
+    VaeConfig cfg;
+    VaeTrainer trainer(72, 128, cfg, 1);
+    std::vector<float> depth(32 * 72 * 128);
+    for (float& v : depth) v = u(rng);
+    const double r = rate([&] { trainer.train_step(depth.data(), 32); }, 32, seconds);
+    std::cout << std::left << std::setw(16) << "VAE train step" << std::setw(10) << "128x72"
+              << std::right << std::setw(7) << 32 << std::setprecision(1) << std::setw(12) << r
+              << "   (images/s, IP-Basic targets included)\n";
+    js.add("vae_train_img_per_s_fast", r);
+  }
+  // Actor-critic: inference for an actor (batch 64) and a PPO minibatch step (1024).
+  {
+    nets::ActorCritic ac;
+    torch::optim::Adam adam(ac->parameters(), 1e-3);
+    const torch::Tensor obs64 = torch::randn({64, nets::kObsDim});
+    const torch::Tensor obs1024 = torch::randn({1024, nets::kObsDim});
+    double fwd = 0;
+    {
+      torch::NoGradGuard g;
+      fwd = rate([&] { ac->forward(obs64); }, 64, seconds);
+    }
+    const double bwd = rate(
+        [&] {
+          const auto out = ac->forward(obs1024);
+          adam.zero_grad();
+          (out.mean.pow(2).sum() + out.value.pow(2).sum()).backward();
+          adam.step();
+        },
+        1024, seconds);
+    std::cout << std::left << std::setw(16) << "actor-critic" << std::setw(10) << "77" << std::right
+              << std::setw(7) << 64 << std::setprecision(0) << std::setw(12) << fwd
+              << "   (observations/s, forward)\n"
+              << std::left << std::setw(16) << "actor-critic" << std::setw(10) << "77" << std::right
+              << std::setw(7) << 1024 << std::setw(12) << bwd
+              << "   (samples/s, forward + backward + Adam)\n";
+    js.add("actor_critic_forward_obs_per_s", fwd);
+    js.add("actor_critic_train_samples_per_s", bwd);
+  }
+  if (!json.empty()) {
+    js.write(json);
+    std::cerr << "bench nets: wrote " << json << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_bench_nets(cli::CommandRegistry& registry) {
+  CLI::App& bench = registry.group("bench", "benchmarks that print a table (and --json)");
+  auto seconds = std::make_shared<double>(1.0);
+  auto json = std::make_shared<std::string>();
+  CLI::App& nets =
+      registry.add(&bench, "nets", "encoder, VAE training and actor-critic speed per core",
+                   [=](const Config&) { return run_bench_nets(*seconds, *json); });
+  nets.add_option("--seconds", *seconds, "measuring time per row [s]")
+      ->check(CLI::Range(0.01, 600.0));
+  nets.add_option("--json", *json, "also write a flat JSON object");
+}
+
+}  // namespace navrl::learner
