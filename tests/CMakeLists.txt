@@ -28,7 +28,7 @@ target_link_libraries(navrl_actors_tests PRIVATE navrl_actors navrl_warnings GTe
 gtest_discover_tests(navrl_actors_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 gtest_discover_tests(navrl_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
-add_executable(navrl_learner_tests learner/vae_trainer_test.cpp)
+add_executable(navrl_learner_tests learner/vae_trainer_test.cpp learner/encoder_rendered_test.cpp)
 target_link_libraries(navrl_learner_tests PRIVATE navrl_learner navrl_actors navrl_warnings
                       GTest::gtest_main)
 gtest_discover_tests(navrl_learner_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
