@@ -124,8 +124,11 @@ int run_dataset(const Config& cfg, const DatasetOptions& o,
   std::string levels;
   for (std::size_t i = 0; i < o.levels.size(); ++i)
     levels += (i ? "," : "") + std::to_string(o.levels[i]);
-  for (int k = 0; k < o.workers; ++k) {
-    const std::int64_t share = o.frames / o.workers + (k < o.frames % o.workers ? 1 : 0);
+  // Frames come in (frame, flip) pairs: never more workers than pairs.
+  const int n_workers =
+      static_cast<int>(std::max<std::int64_t>(1, std::min<std::int64_t>(o.workers, o.frames / 2)));
+  for (int k = 0; k < n_workers; ++k) {
+    const std::int64_t share = o.frames / n_workers + (k < o.frames % n_workers ? 1 : 0);
     parts.push_back(o.output + ".part" + std::to_string(k));
     progress.push_back(parts.back() + ".progress");
     SpawnOptions spawn;
@@ -159,6 +162,15 @@ int run_dataset(const Config& cfg, const DatasetOptions& o,
   }
   std::cerr << "\n";
   fs::remove(cfg_file);
+  if (stop_requested()) {
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      fs::remove(parts[k]);
+      fs::remove(parts[k] + ".partial");
+      fs::remove(progress[k]);
+    }
+    std::cerr << "dataset: interrupted; nothing written\n";
+    return 130;
+  }
   for (std::size_t k = 0; k < workers.size(); ++k) {
     const int code = workers[k]->wait(std::chrono::milliseconds(0)).value_or(-1);
     if (code != 0) {

@@ -59,6 +59,10 @@ Frames load_frames(const std::vector<std::string>& files, std::int64_t max_memor
       f.width = m.width;
       f.height = m.height;
       f.max_range_m = m.max_range_m;
+    } else if (m.max_range_m != f.max_range_m) {
+      throw std::runtime_error("vae-train: '" + file + "' normalises depth by " +
+                               std::to_string(m.max_range_m) + " m, expected " +
+                               std::to_string(f.max_range_m) + " m like the first file");
     } else if (m.width != f.width || m.height != f.height) {
       throw std::runtime_error("vae-train: '" + file + "' has " + std::to_string(m.width) + "x" +
                                std::to_string(m.height) + " frames, expected " +
@@ -151,9 +155,10 @@ void write_atomic(const fs::path& path, const std::vector<std::uint8_t>& bytes) 
     std::ofstream out(tmp, std::ios::binary);
     out.write(reinterpret_cast<const char*>(bytes.data()),
               static_cast<std::streamsize>(bytes.size()));
+    out.close();  // a failed final flush (disk full) shows only after close
     if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
   }
-  fs::rename(tmp, path);
+  fs::rename(tmp, path);  // the previous good file is replaced only by a complete one
 }
 
 std::vector<std::uint8_t> read_bytes(const fs::path& path) {
@@ -173,23 +178,31 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
     throw std::runtime_error("vae-train: the data holds " + std::to_string(n) +
                              " frames; need at least 2");
 
-  // Deterministic split: a seeded shuffle, the first test_fraction for test.
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
+  // Deterministic split by blocks of 16 consecutive frames: `navrl dataset` writes each frame
+  // next to its flip, and neighbours are 0.2 s apart, so a per-frame split would leak near
+  // copies of test images into training.
+  constexpr std::size_t kBlock = 16;
+  std::vector<std::size_t> blocks((n + kBlock - 1) / kBlock);
+  std::iota(blocks.begin(), blocks.end(), 0);
   std::mt19937_64 rng(static_cast<std::uint64_t>(cfg.run.seed));
-  std::shuffle(order.begin(), order.end(), rng);
-  const std::size_t n_test =
-      std::max<std::size_t>(1, static_cast<std::size_t>(cfg.vae.test_fraction * n));
-  std::vector<std::size_t> test(order.begin(), order.begin() + static_cast<long>(n_test));
-  std::vector<std::size_t> train(order.begin() + static_cast<long>(n_test), order.end());
+  std::shuffle(blocks.begin(), blocks.end(), rng);
+  const std::size_t n_test_blocks = std::max<std::size_t>(
+      1, static_cast<std::size_t>(cfg.vae.test_fraction * static_cast<double>(blocks.size())));
+  std::vector<std::size_t> test, train;
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    for (std::size_t i = blocks[k] * kBlock; i < std::min(n, (blocks[k] + 1) * kBlock); ++i) {
+      (k < n_test_blocks ? test : train).push_back(i);
+    }
+  }
+  if (train.empty()) throw std::runtime_error("vae-train: too few frames for a train/test split");
   std::cerr << "vae-train: " << n << " frames of " << frames.width << "x" << frames.height << " ("
             << train.size() << " train, " << test.size() << " test), loss "
             << cfg.vae.reconstruction << (cfg.vae.depth_weighted ? " depth-weighted" : "")
             << (cfg.vae.edge ? " + edge" : "") << " + KL\n";
 
   VaeTrainer::set_threads(cfg.vae.threads);
-  VaeTrainer trainer(frames.height, frames.width, cfg.vae,
-                     static_cast<std::uint64_t>(cfg.run.seed));
+  VaeTrainer trainer(frames.height, frames.width, cfg.vae, static_cast<std::uint64_t>(cfg.run.seed),
+                     frames.max_range_m);
   std::vector<EpochRow> rows;
   const fs::path ck_path = dir / "vae_checkpoint.bin";
   if (o.resume) {
@@ -231,6 +244,12 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
                   << std::flush;
         last_line = now;
       }
+    }
+    if (stop_requested()) {
+      // An interrupted epoch is not recorded: --resume repeats it from the last checkpoint.
+      std::cerr << "\nvae-train: interrupted in epoch " << epoch << "; the last checkpoint is "
+                << "from epoch " << rows.size() << " (resume with --resume)\n";
+      return 130;
     }
     const double train_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_epoch).count();

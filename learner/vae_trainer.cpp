@@ -24,6 +24,7 @@ struct VaeTrainer::Impl {
   nets::Vae vae;
   torch::optim::Adam adam;
   nets::VaeLossParams loss;
+  nets::IpBasicParams filter;
   std::int64_t steps = 0;
   std::vector<float> targets, masks;  // scratch, reused between batches
 
@@ -33,7 +34,7 @@ struct VaeTrainer::Impl {
     targets.resize(n * px);
     masks.resize(need_masks ? n * px : 0);
     for (int i = 0; i < n; ++i) {
-      nets::ip_basic(depth + i * px, w, h, targets.data() + i * px);
+      nets::ip_basic(depth + i * px, w, h, targets.data() + i * px, filter);
       if (need_masks) nets::edge_mask(targets.data() + i * px, w, h, masks.data() + i * px);
     }
   }
@@ -48,10 +49,12 @@ VaeLossValues values(const nets::VaeLossTerms& t, int n) {
 
 }  // namespace
 
-VaeTrainer::VaeTrainer(int height, int width, const VaeConfig& config, std::uint64_t seed)
+VaeTrainer::VaeTrainer(int height, int width, const VaeConfig& config, std::uint64_t seed,
+                       double max_range_m)
     : height_(height), width_(width) {
   torch::manual_seed(seed);  // seeded initialisation (and the reparametrisation noise)
   impl_ = std::make_unique<Impl>(height, width, config);
+  impl_->filter.max_range_m = max_range_m;
 }
 
 VaeTrainer::~VaeTrainer() = default;

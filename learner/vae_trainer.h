@@ -19,7 +19,9 @@ struct VaeLossValues {
 
 class VaeTrainer {
  public:
-  VaeTrainer(int height, int width, const VaeConfig& config, std::uint64_t seed);
+  // max_range_m: the depth that normalises to 1 (IP-Basic's bilateral sigma is in metres).
+  VaeTrainer(int height, int width, const VaeConfig& config, std::uint64_t seed,
+             double max_range_m = 10.0);
   ~VaeTrainer();
   VaeTrainer(const VaeTrainer&) = delete;
   VaeTrainer& operator=(const VaeTrainer&) = delete;

@@ -53,7 +53,8 @@ void SimConfig::describe(config::Fields& f) {
   f.add("camera_height", camera_height, range(9, 1080), "depth image height [px]");
   f.add("camera_hfov_rad", camera_hfov_rad, range(0.2, 3.0), "horizontal field of view [rad]");
   f.add("camera_min_range_m", camera_min_range_m, range(0.0, 5), "nearer reads 0 [m]");
-  f.add("camera_max_range_m", camera_max_range_m, range(1, 100), "no return reads 1 [m]");
+  // uint16 millimetres (DepthFrame, datasets) hold at most 65.535 m.
+  f.add("camera_max_range_m", camera_max_range_m, range(1, 65), "no return reads 1 [m]");
   f.add("camera_x_m", camera_x_m, range(-1, 1), "camera x in the body frame [m]");
   f.add("camera_z_m", camera_z_m, range(-1, 1), "camera z in the body frame [m]");
   f.add("camera_pitch_rad", camera_pitch_rad, range(-1.5, 1.5), "camera pitch, + down [rad]");
@@ -211,6 +212,7 @@ void save_config(const Config& config, const std::string& path) {
   if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
   std::ofstream out(p);
   out << "# effective navrl configuration\n" << to_yaml(config);
+  out.close();
   if (!out) throw std::runtime_error("cannot write config to '" + path + "'");
 }
 

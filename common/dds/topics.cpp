@@ -43,9 +43,15 @@ void keep_all_bounded(fdds::HistoryQosPolicy& history, fdds::ResourceLimitsQosPo
   limits.allocated_samples = std::min(depth, 16);
 }
 
-void keep_last(fdds::HistoryQosPolicy& history, int depth) {
+void keep_last(fdds::HistoryQosPolicy& history, fdds::ResourceLimitsQosPolicy& limits, int depth) {
   history.kind = fdds::KEEP_LAST_HISTORY_QOS;
   history.depth = depth;
+  // Fast DDS caps KEEP_LAST depth at max_samples_per_instance (default 400) with only a log
+  // warning; raise the limits with the depth.
+  limits.max_samples_per_instance = std::max(limits.max_samples_per_instance, depth);
+  if (limits.max_samples > 0) {
+    limits.max_samples = std::max(limits.max_samples, depth * std::max(1, limits.max_instances));
+  }
 }
 }  // namespace
 
@@ -63,10 +69,10 @@ fdds::DataWriterQos writer_qos(TopicKind kind, const DdsConfig& cfg) {
       keep_all_bounded(q.history(), q.resource_limits(), cfg.experience_writer_depth);
       break;
     case TopicKind::kDepthFrame:
-      keep_last(q.history(), cfg.depth_writer_depth);
+      keep_last(q.history(), q.resource_limits(), cfg.depth_writer_depth);
       break;
     case TopicKind::kWeights:
-      keep_last(q.history(), 1);
+      keep_last(q.history(), q.resource_limits(), 1);
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
       // MB-sized blobs are fragmented; an asynchronous writer sends them from its own
       // thread so the learner's write() returns at once.
@@ -76,10 +82,10 @@ fdds::DataWriterQos writer_qos(TopicKind kind, const DdsConfig& cfg) {
       keep_all_bounded(q.history(), q.resource_limits(), kEpisodeEndDepth);
       break;
     case TopicKind::kActorStatus:
-      keep_last(q.history(), 1);
+      keep_last(q.history(), q.resource_limits(), 1);
       break;
     case TopicKind::kControl:
-      keep_last(q.history(), 1);
+      keep_last(q.history(), q.resource_limits(), 1);
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
       break;
   }
@@ -97,10 +103,10 @@ fdds::DataReaderQos reader_qos(TopicKind kind, const DdsConfig& cfg) {
       keep_all_bounded(q.history(), q.resource_limits(), cfg.experience_reader_depth);
       break;
     case TopicKind::kDepthFrame:
-      keep_last(q.history(), cfg.depth_reader_depth);
+      keep_last(q.history(), q.resource_limits(), cfg.depth_reader_depth);
       break;
     case TopicKind::kWeights:
-      keep_last(q.history(), 1);
+      keep_last(q.history(), q.resource_limits(), 1);
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
       break;
     case TopicKind::kEpisodeEnd:
@@ -108,13 +114,13 @@ fdds::DataReaderQos reader_qos(TopicKind kind, const DdsConfig& cfg) {
       break;
     case TopicKind::kActorStatus:
       // One instance per actor (the key): allow far more actors than the default 10.
-      keep_last(q.history(), 1);
+      keep_last(q.history(), q.resource_limits(), 1);
       q.resource_limits().max_instances = kMaxActors;
       q.resource_limits().max_samples = kMaxActors;
       q.resource_limits().max_samples_per_instance = 1;
       break;
     case TopicKind::kControl:
-      keep_last(q.history(), 1);
+      keep_last(q.history(), q.resource_limits(), 1);
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
       break;
   }

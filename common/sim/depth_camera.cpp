@@ -66,6 +66,12 @@ void DepthScene::set_mesh(const TriangleMesh& mesh_W) {
   }
   rtcCommitScene(scene);
   scene_ = scene;
+  // Errors only reach the callback (which may not throw); a failed build would render an
+  // empty world, so check and fail here instead.
+  if (const RTCError e = rtcGetDeviceError(dev(device_)); e != RTC_ERROR_NONE) {
+    throw std::runtime_error("Embree: building the depth scene failed (error " +
+                             std::to_string(static_cast<int>(e)) + ")");
+  }
 }
 
 Eigen::Quaterniond CameraMount::q_BC() const {

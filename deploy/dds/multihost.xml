@@ -10,7 +10,7 @@
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
-      <transport_id>navrl_udp</transport_id>
+      <transport_id>navrl_udp_multihost</transport_id>
       <type>UDPv4</type>
       <sendBufferSize>8388608</sendBufferSize>
       <receiveBufferSize>8388608</receiveBufferSize>
@@ -21,7 +21,7 @@
     <rtps>
       <name>navrl</name>
       <userTransports>
-        <transport_id>navrl_udp</transport_id>
+        <transport_id>navrl_udp_multihost</transport_id>
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
       <builtin>

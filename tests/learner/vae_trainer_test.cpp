@@ -63,9 +63,12 @@ TEST(VaeTrainer, CheckpointRestoresExactly) {
   EXPECT_EQ(a.evaluate(images.data(), 8).total, b.evaluate(images.data(), 8).total);
   // Training continues identically (libtorch keys Adam state by tensor address, so the
   // checkpoint bytes themselves differ between processes; the behaviour must not).
+  // (train_step reports the loss before its update, so compare the step after.)
   torch_seed_for_test(7);
+  a.train_step(images.data(), 8);
   const double la = a.train_step(images.data(), 8).total;
   torch_seed_for_test(7);
+  b.train_step(images.data(), 8);
   const double lb = b.train_step(images.data(), 8).total;
   EXPECT_EQ(la, lb);
   EXPECT_EQ(a.encoder_blob(), b.encoder_blob());
