@@ -17,6 +17,8 @@ packages=(
   libyaml-cpp-dev libcli11-dev libsqlite3-dev libhdf5-dev libssl-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # an optimised BLAS for libtorch (Debian otherwise falls back to ATLAS's generic one)
+  libopenblas0-openmp
   # multi-host test harness (network namespaces) and process tools
   iproute2 procps
 )

@@ -17,6 +17,14 @@ using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 constexpr auto kPoll = std::chrono::milliseconds(20);
+constexpr auto kGapBackoff = std::chrono::milliseconds(1);
+
+// True when a sample can be taken now. get_unread_count() also counts samples received out of
+// order that are not yet takeable, which would make waiters spin until the gap is repaired.
+bool has_takeable(fdds::DataReader& reader) {
+  fdds::SampleInfo info;
+  return reader.get_first_untaken_info(&info) == ReturnCode::RETCODE_OK;
+}
 
 std::string retcode_text(const ReturnCode& rc) {
   switch (rc()) {
@@ -126,10 +134,16 @@ bool ReaderBase::wait_for_writers(int n, std::chrono::milliseconds timeout) cons
 bool ReaderBase::wait_for_data(std::chrono::milliseconds timeout) const {
   const auto until = std::chrono::steady_clock::now() + timeout;
   while (!stop_requested()) {
-    if (reader_->get_unread_count() > 0) return true;
+    if (has_takeable(*reader_)) return true;
     const auto left = until - std::chrono::steady_clock::now();
     if (left <= std::chrono::nanoseconds(0)) return false;
     const auto slice = std::min<std::chrono::nanoseconds>(left, kPoll);
+    if (reader_->get_unread_count() > 0) {
+      // Unread but not takeable yet (a reliability gap being repaired): the wait below would
+      // return at once, so back off briefly instead of spinning.
+      std::this_thread::sleep_for(std::min<std::chrono::nanoseconds>(slice, kGapBackoff));
+      continue;
+    }
     reader_->wait_for_unread_message(
         eprosima::fastrtps::Duration_t(0, static_cast<std::uint32_t>(slice.count())));
   }
@@ -176,11 +190,17 @@ bool ReaderWaitSet::wait(std::chrono::milliseconds timeout) {
   const auto until = std::chrono::steady_clock::now() + timeout;
   while (!stop_requested()) {
     for (ReaderBase* r : impl_->readers) {
-      if (r->reader_->get_unread_count() > 0) return true;
+      if (has_takeable(*r->reader_)) return true;
     }
     const auto left = until - std::chrono::steady_clock::now();
     if (left <= std::chrono::nanoseconds(0)) return false;
     const auto slice = std::min<std::chrono::nanoseconds>(left, kPoll);
+    bool gap = false;
+    for (ReaderBase* r : impl_->readers) gap |= r->reader_->get_unread_count() > 0;
+    if (gap) {  // as in ReaderBase::wait_for_data
+      std::this_thread::sleep_for(std::min<std::chrono::nanoseconds>(slice, kGapBackoff));
+      continue;
+    }
     fdds::ConditionSeq active;
     impl_->waitset.wait(
         active, eprosima::fastrtps::Duration_t(0, static_cast<std::uint32_t>(slice.count())));

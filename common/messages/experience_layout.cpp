@@ -88,6 +88,14 @@ std::string check_chunk(const msg::ExperienceChunk& c, const ChunkShape* expecte
            ", B=" + std::to_string(s.num_envs) + ", obs_dim=" + std::to_string(s.obs_dim) +
            ", act_dim=" + std::to_string(s.act_dim) + ")";
   }
+  // Bound each dimension before multiplying: they come off the wire, and a crafted product
+  // could wrap around size_t and pass the size checks below.
+  constexpr std::uint32_t kMaxDim = 1u << 16;
+  if (s.num_steps > kMaxDim || s.num_envs > kMaxDim || s.obs_dim > kMaxDim || s.act_dim > kMaxDim) {
+    return "dimension above " + std::to_string(kMaxDim) + " (T=" + std::to_string(s.num_steps) +
+           ", B=" + std::to_string(s.num_envs) + ", obs_dim=" + std::to_string(s.obs_dim) +
+           ", act_dim=" + std::to_string(s.act_dim) + ")";
+  }
   if (expected && (s.num_steps != expected->num_steps || s.num_envs != expected->num_envs ||
                    s.obs_dim != expected->obs_dim || s.act_dim != expected->act_dim)) {
     return "shape T=" + std::to_string(s.num_steps) + " B=" + std::to_string(s.num_envs) +

@@ -17,6 +17,11 @@ namespace navrl {
 
 ChildProcess::ChildProcess(const std::vector<std::string>& argv, const SpawnOptions& options) {
   if (argv.empty()) throw std::runtime_error("spawn: empty argv");
+  for (const std::string& e : options.extra_env) {
+    if (e.find('=') == std::string::npos || e.front() == '=') {
+      throw std::runtime_error("spawn: environment entry '" + e + "' is not NAME=value");
+    }
+  }
   int pipe_fds[2] = {-1, -1};
   if (options.capture_stdout && pipe2(pipe_fds, O_CLOEXEC) != 0) {
     throw std::runtime_error(std::string("spawn: pipe failed: ") + std::strerror(errno));
@@ -42,8 +47,14 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const SpawnOpti
   env.push_back(nullptr);
 
   pid_ = fork();
-  if (pid_ < 0)
-    throw std::runtime_error(std::string("spawn: fork failed: ") + std::strerror(errno));
+  if (pid_ < 0) {
+    const int err = errno;
+    if (options.capture_stdout) {
+      close(pipe_fds[0]);
+      close(pipe_fds[1]);
+    }
+    throw std::runtime_error(std::string("spawn: fork failed: ") + std::strerror(err));
+  }
   if (pid_ == 0) {
     if (options.capture_stdout) dup2(pipe_fds[1], STDOUT_FILENO);
     if (options.quiet_stderr) {

@@ -59,6 +59,17 @@ TEST(ExperienceLayout, WrongShapeIsRejected) {
   EXPECT_NE(check_chunk(e).find("zero dimension"), std::string::npos);
 }
 
+TEST(ExperienceLayout, HugeDimensionsAreRejectedBeforeMultiplying) {
+  // 2^21 x 2^21 x 2^22 wraps a 64-bit size to 0: without the bound an empty chunk could
+  // claim such a shape and pass the size checks.
+  msg::ExperienceChunk c;
+  resize_chunk(c, ChunkShape{1, 1, 1, 1});
+  c.num_steps(1u << 21);
+  c.num_envs(1u << 21);
+  c.obs_dim(1u << 22);
+  EXPECT_NE(check_chunk(c).find("dimension above"), std::string::npos);
+}
+
 TEST(ExperienceLayout, FlagsMustBeBinary) {
   msg::ExperienceChunk c = good_chunk();
   c.terminated()[0] = 2;
