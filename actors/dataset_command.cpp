@@ -20,6 +20,7 @@
 #include "actors/env_pool.h"
 #include "cli/app.h"
 #include "data/depth_dataset.h"
+#include "util/duration.h"
 #include "util/stop.h"
 #include "util/subprocess.h"
 
@@ -101,14 +102,6 @@ std::int64_t read_progress(const std::string& path) {
   std::int64_t n = 0;
   in >> n;
   return n;
-}
-
-std::string format_duration(double s) {
-  std::ostringstream os;
-  if (s >= 3600) os << static_cast<int>(s / 3600) << "h";
-  if (s >= 60) os << static_cast<int>(s / 60) % 60 << "m";
-  os << static_cast<int>(s) % 60 << "s";
-  return os.str();
 }
 
 int run_dataset(const Config& cfg, const DatasetOptions& o,

@@ -44,6 +44,7 @@ add_library(navrl_common STATIC
     data/depth_dataset.cpp
     util/hash.cpp
     util/flat_json.cpp
+    util/duration.cpp
     util/stop.cpp
     util/subprocess.cpp
     dds/bench_dds.cpp

@@ -17,6 +17,7 @@
 #include "learner/vae_train_command.h"
 #include "learner/vae_trainer.h"
 #include "plot/plot.h"
+#include "util/duration.h"
 #include "util/stop.h"
 
 namespace navrl::learner {
@@ -84,14 +85,6 @@ Frames load_frames(const std::vector<std::string>& files, std::int64_t max_memor
     at += n * f.width * f.height;
   }
   return f;
-}
-
-std::string eta(double s) {
-  std::ostringstream os;
-  if (s >= 3600) os << static_cast<int>(s / 3600) << "h";
-  if (s >= 60) os << static_cast<int>(s / 60) % 60 << "m";
-  os << static_cast<int>(s) % 60 << "s";
-  return os.str();
 }
 
 struct EpochRow {
@@ -240,8 +233,8 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
         std::cerr << "\rvae-train: epoch " << epoch << "/" << cfg.vae.epochs << " batch " << b + 1
                   << "/" << batches << " loss " << std::fixed << std::setprecision(1) << acc.total
                   << " (rec " << acc.reconstruction << " edge " << acc.edge << " kl " << acc.kl
-                  << ") " << std::setprecision(0) << ips << " img/s ETA " << eta(left) << "    "
-                  << std::flush;
+                  << ") " << std::setprecision(0) << ips << " img/s ETA " << format_duration(left)
+                  << "    " << std::flush;
         last_line = now;
       }
     }

@@ -38,6 +38,18 @@ struct VaeTrainer::Impl {
       if (need_masks) nets::edge_mask(targets.data() + i * px, w, h, masks.data() + i * px);
     }
   }
+
+  // Targets for the batch, the forward pass (z sampled or mu) and the configured loss.
+  nets::VaeLossTerms loss_of(const float* depth, int n, int h, int w, bool sample) {
+    prepare(depth, n, h, w, loss.edge);
+    const auto opts = torch::TensorOptions().dtype(torch::kFloat32);
+    const torch::Tensor x = torch::from_blob(const_cast<float*>(depth), {n, 1, h, w}, opts);
+    const torch::Tensor target = torch::from_blob(targets.data(), {n, 1, h, w}, opts);
+    const torch::Tensor mask =
+        loss.edge ? torch::from_blob(masks.data(), {n, 1, h, w}, opts) : torch::Tensor();
+    const nets::VaeOutput out = vae->forward(x, sample);
+    return nets::vae_loss(out.reconstruction, target, mask, out.mu, out.log_var, loss);
+  }
 };
 
 namespace {
@@ -61,18 +73,8 @@ VaeTrainer::~VaeTrainer() = default;
 
 VaeLossValues VaeTrainer::train_step(const float* depth, int n) {
   Impl& m = *impl_;
-  m.prepare(depth, n, height_, width_, m.loss.edge);
   m.vae->train();
-  const auto opts = torch::TensorOptions().dtype(torch::kFloat32);
-  const torch::Tensor x =
-      torch::from_blob(const_cast<float*>(depth), {n, 1, height_, width_}, opts);
-  const torch::Tensor target = torch::from_blob(m.targets.data(), {n, 1, height_, width_}, opts);
-  const torch::Tensor mask = m.loss.edge
-                                 ? torch::from_blob(m.masks.data(), {n, 1, height_, width_}, opts)
-                                 : torch::Tensor();
-  const nets::VaeOutput out = m.vae->forward(x, /*sample=*/true);
-  const nets::VaeLossTerms t =
-      nets::vae_loss(out.reconstruction, target, mask, out.mu, out.log_var, m.loss);
+  const nets::VaeLossTerms t = m.loss_of(depth, n, height_, width_, /*sample=*/true);
   m.adam.zero_grad();
   t.total.backward();
   m.adam.step();
@@ -82,18 +84,9 @@ VaeLossValues VaeTrainer::train_step(const float* depth, int n) {
 
 VaeLossValues VaeTrainer::evaluate(const float* depth, int n) {
   Impl& m = *impl_;
-  m.prepare(depth, n, height_, width_, m.loss.edge);
   torch::NoGradGuard no_grad;
   m.vae->eval();
-  const auto opts = torch::TensorOptions().dtype(torch::kFloat32);
-  const torch::Tensor x =
-      torch::from_blob(const_cast<float*>(depth), {n, 1, height_, width_}, opts);
-  const torch::Tensor target = torch::from_blob(m.targets.data(), {n, 1, height_, width_}, opts);
-  const torch::Tensor mask = m.loss.edge
-                                 ? torch::from_blob(m.masks.data(), {n, 1, height_, width_}, opts)
-                                 : torch::Tensor();
-  const nets::VaeOutput out = m.vae->forward(x, /*sample=*/false);
-  return values(nets::vae_loss(out.reconstruction, target, mask, out.mu, out.log_var, m.loss), n);
+  return values(m.loss_of(depth, n, height_, width_, /*sample=*/false), n);
 }
 
 void VaeTrainer::reconstruct(const float* depth, int n, float* filtered, float* recon) {
