@@ -77,12 +77,12 @@ struct VaeConfig {
   double alpha_depth = 10.0;
   double k_edge = 100.0;
   double kl_weight = 1.0;
-  double lr = 1e-3;                    // Adam
+  double lr = 1e-3;  // Adam
   int batch_size = 32;
   int epochs = 20;
   double test_fraction = 0.1;
-  std::int64_t max_memory_mb = 4096;   // datasets are loaded into memory up to this size
-  int threads = 0;                     // libtorch intra-op threads in vae-train; 0 = all cores
+  std::int64_t max_memory_mb = 4096;  // datasets are loaded into memory up to this size
+  int threads = 0;                    // libtorch intra-op threads in vae-train; 0 = all cores
 
   void describe(config::Fields& f);
 };
