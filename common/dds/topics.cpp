@@ -1,5 +1,7 @@
 #include "dds/topics.h"
 
+#include <algorithm>
+
 namespace navrl::dds {
 
 namespace fdds = eprosima::fastdds::dds;
@@ -34,96 +36,79 @@ eprosima::fastrtps::Duration_t millis(int ms) {
   return eprosima::fastrtps::Duration_t(ms / 1000, (ms % 1000) * 1000000u);
 }
 
-void keep_all_bounded(fdds::HistoryQosPolicy& history, fdds::ResourceLimitsQosPolicy& limits,
-                      int depth) {
-  history.kind = fdds::KEEP_ALL_HISTORY_QOS;
-  limits.max_samples = depth;
-  limits.max_instances = 1;
-  limits.max_samples_per_instance = depth;
-  limits.allocated_samples = std::min(depth, 16);
+// What a topic's endpoints keep: the delivery contract of DESIGN.md §8, one row per topic,
+// shared by writers and readers (they differ only in depths).
+struct Contract {
+  bool keep_all;  // KEEP_ALL bounded by depth (backpressure) vs KEEP_LAST depth
+  int depth;
+  bool transient_local;  // late joiners receive the newest samples
+  int instances = 1;     // keyed topics: how many instances to make room for
+};
+
+Contract contract(TopicKind kind, const DdsConfig& cfg, bool writer) {
+  switch (kind) {
+    case TopicKind::kExperience:
+      return {true, writer ? cfg.experience_writer_depth : cfg.experience_reader_depth, false};
+    case TopicKind::kDepthFrame:
+      return {false, writer ? cfg.depth_writer_depth : cfg.depth_reader_depth, false};
+    case TopicKind::kWeights:
+      return {false, 1, true, 2};  // keyed by kind: policy, encoder
+    case TopicKind::kEpisodeEnd:
+      return {true, writer ? kEpisodeEndDepth : kEpisodeEndDepth * 4, false};
+    case TopicKind::kActorStatus:
+      // Keyed by actor: a writer has one instance, a reader one per actor.
+      return {false, 1, false, writer ? 1 : kMaxActors};
+    case TopicKind::kControl:
+      return {false, 1, true};
+  }
+  return {false, 1, false};
 }
 
-void keep_last(fdds::HistoryQosPolicy& history, fdds::ResourceLimitsQosPolicy& limits, int depth) {
-  history.kind = fdds::KEEP_LAST_HISTORY_QOS;
-  history.depth = depth;
-  // Fast DDS caps KEEP_LAST depth at max_samples_per_instance (default 400) with only a log
-  // warning; raise the limits with the depth.
-  limits.max_samples_per_instance = std::max(limits.max_samples_per_instance, depth);
-  if (limits.max_samples > 0) {
-    limits.max_samples = std::max(limits.max_samples, depth * std::max(1, limits.max_instances));
+// DataWriterQos and DataReaderQos share these policies' accessors.
+template <class Qos>
+void apply(Qos& q, const Contract& c) {
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind =
+      c.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  // Unbounded sequences grow their preallocated payloads on demand (DESIGN.md §8).
+  q.endpoint().history_memory_policy =
+      eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+  auto& limits = q.resource_limits();
+  if (c.keep_all) {
+    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+    limits.max_samples = c.depth * c.instances;
+    limits.max_instances = c.instances;
+    limits.max_samples_per_instance = c.depth;
+    limits.allocated_samples = std::min(c.depth, 16);
+  } else {
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = c.depth;
+    // Fast DDS caps KEEP_LAST depth at max_samples_per_instance (default 400) with only a
+    // log warning, and keyed topics at max_instances (default 10): size both explicitly.
+    limits.max_instances = c.instances;
+    limits.max_samples_per_instance = c.depth;
+    limits.max_samples = c.depth * c.instances;
+    limits.allocated_samples = std::min(c.depth * c.instances, 16);
   }
 }
 }  // namespace
 
 fdds::DataWriterQos writer_qos(TopicKind kind, const DdsConfig& cfg) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
-  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  apply(q, contract(kind, cfg, /*writer=*/true));
   q.reliability().max_blocking_time = millis(cfg.write_block_timeout_ms);
-  q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   q.reliable_writer_qos().times.heartbeatPeriod = millis(cfg.heartbeat_period_ms);
-  // Unbounded sequences grow their preallocated payloads on demand (DESIGN.md §8).
-  q.endpoint().history_memory_policy =
-      eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
-  switch (kind) {
-    case TopicKind::kExperience:
-      keep_all_bounded(q.history(), q.resource_limits(), cfg.experience_writer_depth);
-      break;
-    case TopicKind::kDepthFrame:
-      keep_last(q.history(), q.resource_limits(), cfg.depth_writer_depth);
-      break;
-    case TopicKind::kWeights:
-      keep_last(q.history(), q.resource_limits(), 1);
-      q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-      // MB-sized blobs are fragmented; an asynchronous writer sends them from its own
-      // thread so the learner's write() returns at once.
-      q.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
-      break;
-    case TopicKind::kEpisodeEnd:
-      keep_all_bounded(q.history(), q.resource_limits(), kEpisodeEndDepth);
-      break;
-    case TopicKind::kActorStatus:
-      keep_last(q.history(), q.resource_limits(), 1);
-      break;
-    case TopicKind::kControl:
-      keep_last(q.history(), q.resource_limits(), 1);
-      q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-      break;
+  if (kind == TopicKind::kWeights) {
+    // MB-sized blobs are fragmented; an asynchronous writer sends them from its own thread
+    // so the learner's write() returns at once.
+    q.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
   }
   return q;
 }
 
 fdds::DataReaderQos reader_qos(TopicKind kind, const DdsConfig& cfg) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
-  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-  q.endpoint().history_memory_policy =
-      eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
-  switch (kind) {
-    case TopicKind::kExperience:
-      keep_all_bounded(q.history(), q.resource_limits(), cfg.experience_reader_depth);
-      break;
-    case TopicKind::kDepthFrame:
-      keep_last(q.history(), q.resource_limits(), cfg.depth_reader_depth);
-      break;
-    case TopicKind::kWeights:
-      keep_last(q.history(), q.resource_limits(), 1);
-      q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-      break;
-    case TopicKind::kEpisodeEnd:
-      keep_all_bounded(q.history(), q.resource_limits(), kEpisodeEndDepth * 4);
-      break;
-    case TopicKind::kActorStatus:
-      // One instance per actor (the key): allow far more actors than the default 10.
-      keep_last(q.history(), q.resource_limits(), 1);
-      q.resource_limits().max_instances = kMaxActors;
-      q.resource_limits().max_samples = kMaxActors;
-      q.resource_limits().max_samples_per_instance = 1;
-      break;
-    case TopicKind::kControl:
-      keep_last(q.history(), q.resource_limits(), 1);
-      q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-      break;
-  }
+  apply(q, contract(kind, cfg, /*writer=*/false));
   return q;
 }
 

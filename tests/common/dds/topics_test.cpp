@@ -55,5 +55,18 @@ TEST(Topics, DepthFramesKeepOnlyRecentOnes) {
   EXPECT_EQ(reader_qos(TopicKind::kDepthFrame, cfg).history().depth, cfg.depth_reader_depth);
 }
 
+TEST(Topics, KeyedAndDeepHistoriesGetRoomForThem) {
+  // Fast DDS would silently cap KEEP_LAST at 400 samples per instance and 10 instances.
+  DdsConfig cfg;
+  cfg.depth_reader_depth = 1000;
+  const auto depth = reader_qos(TopicKind::kDepthFrame, cfg).resource_limits();
+  EXPECT_GE(depth.max_samples_per_instance, 1000);
+  EXPECT_GE(depth.max_samples, 1000);
+  const auto status = reader_qos(TopicKind::kActorStatus, cfg).resource_limits();
+  EXPECT_GE(status.max_instances, 1000);  // one instance per actor
+  EXPECT_GE(status.max_samples, status.max_instances);
+  EXPECT_GE(writer_qos(TopicKind::kWeights, cfg).resource_limits().max_instances, 2);  // kinds
+}
+
 }  // namespace
 }  // namespace navrl::dds
