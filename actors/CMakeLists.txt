@@ -6,6 +6,7 @@ add_library(navrl_actors STATIC
     topdown.cpp
     sim_commands.cpp
     dataset_command.cpp
+    actor.cpp
     commands.cpp)
 target_include_directories(navrl_actors PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(navrl_actors PUBLIC navrl_common opencv_core PRIVATE navrl_warnings

@@ -1,5 +1,6 @@
 #include "actors/commands.h"
 
+#include "actors/actor.h"
 #include "actors/dataset_command.h"
 #include "actors/sim_commands.h"
 #include "cli/app.h"
@@ -9,7 +10,8 @@ namespace navrl::actors {
 void register_commands(cli::CommandRegistry& registry) {
   register_sim_commands(registry);
   register_dataset_command(registry);
-  // `navrl actor` and `navrl eval` join here with their issues.
+  register_actor_command(registry);
+  // `navrl eval` joins here with its issue.
 }
 
 }  // namespace navrl::actors

@@ -1,31 +1,13 @@
 #include "actors/env.h"
 
 #include <algorithm>
-#include <filesystem>
 
 #include "config/config_io.h"
 #include "sim/scene.h"
 #include "util/clock.h"
+#include "util/paths.h"
 
 namespace navrl::actors {
-
-namespace {
-// A relative envs_dir is looked up from the working directory, then beside the executable
-// (build tree: build/bin/navrl -> deploy/envs; install: bin/navrl -> share/navrl/envs).
-std::string resolve_envs_dir(const std::string& dir) {
-  namespace fs = std::filesystem;
-  if (fs::path(dir).is_absolute() || fs::is_directory(dir)) return dir;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    for (const fs::path& p : {exe.parent_path() / ".." / ".." / dir,
-                              exe.parent_path() / ".." / "share" / "navrl" / "envs"}) {
-      if (fs::is_directory(p)) return fs::weakly_canonical(p).string();
-    }
-  }
-  return dir;
-}
-}  // namespace
 
 EnvParams make_env_params(const SimConfig& s) {
   EnvParams p;
@@ -52,7 +34,7 @@ EnvParams make_env_params(const SimConfig& s) {
     try {
       const bool is_file = s.layout.find_first_of("/.") != std::string::npos;
       p.layout = is_file ? sim::load_layout(s.layout)
-                         : sim::load_named_layout(s.layout, resolve_envs_dir(s.envs_dir));
+                         : sim::load_named_layout(s.layout, find_project_path(s.envs_dir));
     } catch (const std::exception& e) {
       throw config::ConfigError("config error: key 'sim.layout': value '" + s.layout +
                                 "' cannot be used: " + e.what());

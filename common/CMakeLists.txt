@@ -34,6 +34,9 @@ add_library(navrl_common STATIC
     sim/depth_camera.cpp
     nets/vae.cpp
     nets/actor_critic.cpp
+    nets/policy.cpp
+    nets/policy_inference.cpp
+    nets/running_stats.cpp
     nets/net_blob.cpp
     nets/depth_filter.cpp
     nets/vae_loss.cpp
@@ -47,6 +50,8 @@ add_library(navrl_common STATIC
     util/duration.cpp
     util/stop.cpp
     util/subprocess.cpp
+    util/sections.cpp
+    util/paths.cpp
     dds/bench_dds.cpp
     cli/common_commands.cpp
     cli/app.cpp)

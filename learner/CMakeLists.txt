@@ -5,6 +5,11 @@ add_library(navrl_learner STATIC
     vae_trainer.cpp
     vae_train_command.cpp
     bench_nets.cpp
+    ppo.cpp
+    experience.cpp
+    episode_stats.cpp
+    metrics.cpp
+    learner.cpp
     commands.cpp)
 target_include_directories(navrl_learner PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(navrl_learner PUBLIC navrl_common PRIVATE navrl_warnings)

@@ -2,6 +2,7 @@
 
 #include "cli/app.h"
 #include "learner/bench_nets.h"
+#include "learner/learner.h"
 #include "learner/vae_train_command.h"
 
 namespace navrl::learner {
@@ -9,7 +10,7 @@ namespace navrl::learner {
 void register_commands(cli::CommandRegistry& registry) {
   register_vae_train_command(registry);
   register_bench_nets(registry);
-  // `navrl learner` and `navrl train` join here with the training issue.
+  register_learner_command(registry);
 }
 
 }  // namespace navrl::learner

@@ -18,6 +18,7 @@
 #include "learner/vae_trainer.h"
 #include "plot/plot.h"
 #include "util/duration.h"
+#include "util/sections.h"
 #include "util/stop.h"
 
 namespace navrl::learner {
@@ -142,24 +143,6 @@ VaeLossValues weighted_mean(const VaeLossValues& acc, const VaeLossValues& b) {
   return m;
 }
 
-void write_atomic(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-    out.close();  // a failed final flush (disk full) shows only after close
-    if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
-  }
-  fs::rename(tmp, path);  // the previous good file is replaced only by a complete one
-}
-
-std::vector<std::uint8_t> read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read '" + path.string() + "'");
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-
 int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
   if (o.data.empty()) throw std::runtime_error("vae-train: give at least one --data FILE.h5");
   const fs::path dir(o.out_dir);
@@ -201,7 +184,7 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
   if (o.resume) {
     if (!fs::exists(ck_path))
       throw std::runtime_error("vae-train --resume: no checkpoint '" + ck_path.string() + "'");
-    trainer.restore(read_bytes(ck_path));
+    trainer.restore(read_file(ck_path.string()));
     rows = read_rows(dir / "losses.csv");
     std::cerr << "vae-train: resumed at epoch " << rows.size() << " (" << trainer.steps()
               << " steps)\n";
@@ -257,10 +240,13 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
     rows.push_back(EpochRow{epoch, wall, acc, test_acc, acc.images / train_s});
     std::cerr << "\nvae-train: epoch " << epoch << " train " << std::setprecision(1) << acc.total
               << " test " << test_acc.total << "\n";
-    write_atomic(ck_path, trainer.checkpoint());
-    write_atomic(dir / "vae_encoder.blob", trainer.encoder_blob());
+    write_file_atomic(ck_path.string(), trainer.checkpoint());
+    write_file_atomic((dir / "vae_encoder.blob").string(), trainer.encoder_blob());
     write_curves(dir, rows);
   }
+
+  // The parameters alone: what `navrl learner` loads (learner.vae) and deploy/models holds.
+  write_file_atomic((dir / "vae_model.blob").string(), trainer.model_blob());
 
   // Reconstruction grid of test images: input / IP-Basic target / reconstruction.
   const std::size_t g = std::min<std::size_t>(static_cast<std::size_t>(o.grid_images), test.size());
@@ -279,7 +265,7 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
   plot::write_png((dir / "reconstructions.png").string(),
                   plot::grid(grid_rows, {"input", "IP-Basic", "VAE"}));
   std::cout << "vae-train: " << rows.size() << " epochs; outputs in " << dir.string()
-            << " (losses.csv/png, reconstructions.png, vae_checkpoint.bin, vae_encoder.blob)\n";
+            << " (losses.csv/png, reconstructions.png, vae_checkpoint.bin, vae_model.blob, vae_encoder.blob)\n";
   return 0;
 }
 

@@ -23,6 +23,7 @@ struct VaeTrainer::Impl {
   }
   nets::Vae vae;
   torch::optim::Adam adam;
+  nets::VaeEncoder anchor{nullptr};  // frozen copy for fine-tuning
   nets::VaeLossParams loss;
   nets::IpBasicParams filter;
   std::int64_t steps = 0;
@@ -55,8 +56,13 @@ struct VaeTrainer::Impl {
 namespace {
 
 VaeLossValues values(const nets::VaeLossTerms& t, int n) {
-  return VaeLossValues{t.total.item<double>(), t.reconstruction.item<double>(),
-                       t.edge.item<double>(), t.kl.item<double>(), n};
+  VaeLossValues v;
+  v.total = t.total.item<double>();
+  v.reconstruction = t.reconstruction.item<double>();
+  v.edge = t.edge.item<double>();
+  v.kl = t.kl.item<double>();
+  v.images = n;
+  return v;
 }
 
 }  // namespace
@@ -80,6 +86,45 @@ VaeLossValues VaeTrainer::train_step(const float* depth, int n) {
   m.adam.step();
   ++m.steps;
   return values(t, n);
+}
+
+void VaeTrainer::set_anchor() {
+  Impl& m = *impl_;
+  m.anchor = std::dynamic_pointer_cast<nets::VaeEncoderImpl>(m.vae->encoder->clone());
+  m.anchor->eval();
+  for (auto& p : m.anchor->parameters()) p.set_requires_grad(false);
+}
+
+VaeLossValues VaeTrainer::finetune_step(const float* depth, int n, double anchor_weight) {
+  Impl& m = *impl_;
+  if (!m.anchor) set_anchor();
+  m.vae->train();
+  nets::VaeLossTerms t = m.loss_of(depth, n, height_, width_, /*sample=*/true);
+  torch::Tensor anchor_term;
+  {
+    const torch::Tensor x = torch::from_blob(const_cast<float*>(depth), {n, 1, height_, width_},
+                                             torch::TensorOptions().dtype(torch::kFloat32));
+    torch::Tensor mu_old;
+    {
+      torch::NoGradGuard no_grad;
+      mu_old = m.anchor->forward(x).narrow(1, 0, nets::kLatentDim);
+    }
+    // The encoder runs again in eval mode so BatchNorm uses the running statistics the
+    // actors use: the anchor constrains the mu the policy actually sees.
+    m.vae->encoder->eval();
+    const torch::Tensor mu_new = m.vae->encoder->forward(x).narrow(1, 0, nets::kLatentDim);
+    m.vae->encoder->train();
+    anchor_term = (mu_new - mu_old).pow(2).sum(1).mean();
+  }
+  const torch::Tensor total = t.total + anchor_weight * anchor_term;
+  m.adam.zero_grad();
+  total.backward();
+  m.adam.step();
+  ++m.steps;
+  VaeLossValues v = values(t, n);
+  v.total = total.item<double>();
+  v.anchor = anchor_term.item<double>();
+  return v;
 }
 
 VaeLossValues VaeTrainer::evaluate(const float* depth, int n) {
@@ -126,6 +171,27 @@ void VaeTrainer::restore(const std::vector<std::uint8_t>& ck) {
   nets::load_module(*impl_->vae, impl_->vae->architecture(), model);
   nets::load_optimizer(impl_->adam, optim);
   impl_->steps = static_cast<std::int64_t>(steps);
+}
+
+std::vector<std::uint8_t> VaeTrainer::model_blob() const {
+  return nets::save_module(*impl_->vae, impl_->vae->architecture());
+}
+
+void VaeTrainer::load_model(const std::vector<std::uint8_t>& bytes) {
+  // A checkpoint starts with [u64 steps][u64 model size]; a model blob is a zip archive.
+  const bool zip = bytes.size() >= 4 && bytes[0] == 'P' && bytes[1] == 'K';
+  if (zip) {
+    nets::load_module(*impl_->vae, impl_->vae->architecture(), bytes);
+    return;
+  }
+  std::uint64_t size = 0;
+  if (bytes.size() < 16) throw nets::BlobError("VAE file of " + std::to_string(bytes.size()) +
+                                               " bytes is neither a model blob nor a checkpoint");
+  std::memcpy(&size, bytes.data() + 8, 8);
+  if (size > bytes.size() - 16) throw nets::BlobError("VAE checkpoint is truncated (model part)");
+  nets::load_module(*impl_->vae, impl_->vae->architecture(),
+                    std::vector<std::uint8_t>(bytes.begin() + 16,
+                                              bytes.begin() + 16 + static_cast<long>(size)));
 }
 
 std::vector<std::uint8_t> VaeTrainer::encoder_blob() const {

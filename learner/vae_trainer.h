@@ -14,6 +14,7 @@ namespace navrl::learner {
 
 struct VaeLossValues {
   double total = 0, reconstruction = 0, edge = 0, kl = 0;
+  double anchor = 0;  // fine-tuning only: |mu - mu_anchor|^2 per image (before its weight)
   int images = 0;
 };
 
@@ -28,6 +29,11 @@ class VaeTrainer {
 
   // One Adam step on `n` images depth[n][H][W] (normalised); returns the batch's losses.
   VaeLossValues train_step(const float* depth, int n);
+  // Fine-tuning step (DESIGN.md §6): the loss plus anchor_weight * |mu(d) - mu_anchor(d)|^2
+  // per image, mu_anchor from the encoder frozen by the last set_anchor().
+  VaeLossValues finetune_step(const float* depth, int n, double anchor_weight);
+  // Freezes a copy of the current encoder as the anchor of finetune_step().
+  void set_anchor();
   // Losses without gradients, decoding mu (evaluation mode).
   VaeLossValues evaluate(const float* depth, int n);
   // filtered[n][H][W] = IP-Basic target, recon[n][H][W] = reconstruction from mu.
@@ -36,6 +42,11 @@ class VaeTrainer {
   // Model + optimiser + step counter, bit-exact round trip.
   std::vector<std::uint8_t> checkpoint() const;
   void restore(const std::vector<std::uint8_t>& checkpoint);
+  // The VAE's parameters alone (no optimiser): what vae-train exports and the learner loads.
+  std::vector<std::uint8_t> model_blob() const;
+  // Loads parameters from a model blob or a full checkpoint (its optimiser state is ignored);
+  // throws nets::BlobError for another architecture or a corrupt file.
+  void load_model(const std::vector<std::uint8_t>& bytes);
   // The encoder alone, for actors (WeightsKind ENCODER; nets::encoder_architecture).
   std::vector<std::uint8_t> encoder_blob() const;
   std::string encoder_architecture() const;

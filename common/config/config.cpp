@@ -1,5 +1,6 @@
 #include "config/config.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -88,11 +89,103 @@ void VaeConfig::describe(config::Fields& f) {
   f.add("threads", threads, range(0, 1024), "libtorch threads for vae-train (0: all cores)");
 }
 
+void PpoConfig::describe(config::Fields& f) {
+  using config::range;
+  f.add("mode", mode, config::one_of({"sync", "async"}),
+        "sync (reproducible, actors wait for each update) or async (actors never wait)");
+  f.add("max_policy_lag", max_policy_lag, range(0, 1000),
+        "async: chunks older than this many policy versions are dropped");
+  f.add("horizon", horizon, range(1, 1024), "T, steps per experience chunk");
+  f.add("steps_per_iteration", steps_per_iteration, range(1, 1 << 24),
+        "transitions per PPO update (whole chunks)");
+  f.add("minibatch", minibatch, range(1, 1 << 24), "transitions per gradient step");
+  f.add("mini_epochs", mini_epochs, range(1, 1000), "passes over each iteration's batch");
+  f.add("gamma", gamma, range(0, 1), "discount factor");
+  f.add("lambda", lambda, range(0, 1), "GAE lambda");
+  f.add("clip", clip, range(0, 10), "PPO ratio clip (and value clip)");
+  f.add("critic_coef", critic_coef, range(0, 1000), "weight of the value loss");
+  f.add("clip_value", clip_value, "clip the value update like the ratio");
+  f.add("entropy_coef", entropy_coef, range(0, 10), "weight of the entropy bonus");
+  f.add("bounds_coef", bounds_coef, range(0, 10), "weight of the action-mean bounds loss");
+  f.add("bounds_soft", bounds_soft, range(0, 100), "|mu| above this is penalised");
+  f.add("grad_norm", grad_norm, range(0, 1e6), "gradient norm clip (0: none)");
+  f.add("lr", lr, range(1e-8, 1), "initial Adam learning rate");
+  f.add("lr_schedule", lr_schedule, config::one_of({"adaptive", "fixed"}),
+        "adaptive (KL-based, rl_games) or fixed");
+  f.add("kl_threshold", kl_threshold, range(1e-6, 10), "target KL of the adaptive schedule");
+  f.add("lr_min", lr_min, range(1e-10, 1), "adaptive schedule's lower bound");
+  f.add("lr_max", lr_max, range(1e-10, 1), "adaptive schedule's upper bound");
+  f.add("normalize_advantage", normalize_advantage, "standardise advantages per iteration");
+  f.add("normalize_value", normalize_value, "running mean/std normalisation of values");
+  f.add("obs_clip", obs_clip, range(0.1, 1000), "normalised states clipped to +-this");
+  f.add("initial_log_std", initial_log_std, range(-5, 2), "initial policy log sigma");
+}
+
+void ActorConfig::describe(config::Fields& f) {
+  using config::range;
+  f.add("num_envs", num_envs, range(1, 4096), "B, envs per actor process");
+  f.add("depth_every", depth_every, range(0, 1 << 20),
+        "one depth frame per this many env steps (0: none)");
+  f.add("heartbeat_ms", heartbeat_ms, range(50, 60000), "status heartbeat period [ms]");
+  f.add("stochastic", stochastic, "sample actions (false: act with the policy mean)");
+  f.add("wait_log_s", wait_log_s, range(0.1, 3600), "period of 'waiting' messages [s]");
+}
+
+void LearnerConfig::describe(config::Fields& f) {
+  using config::range;
+  f.add("vae", vae, config::any(),
+        "VAE weights file (vae_model.blob or vae_checkpoint.bin); empty: the committed "
+        "reference of the preset");
+  f.add("episode_window", episode_window, range(1, 1000000), "episodes in the outcome rates");
+  f.add("promote_metric", promote_metric, config::one_of({"goal_reached", "timeout"}),
+        "success measure for promotion: goal_reached (timeout within 1 m) or timeout");
+  f.add("promote_threshold", promote_threshold, range(0, 1), "promotion success rate");
+  f.add("promote_window", promote_window, range(1, 1000000),
+        "episodes at the current level the promotion rate is measured over");
+  f.add("max_level", max_level, range(0, 7), "highest curriculum level");
+  f.add("vae_every", vae_every, range(0, 1000000),
+        "fine-tune the VAE every this many iterations (0: never)");
+  f.add("vae_steps", vae_steps, range(1, 100000), "Adam steps per fine-tuning round");
+  f.add("vae_batch", vae_batch, range(1, 4096), "images per fine-tuning step");
+  f.add("vae_lr", vae_lr, range(1e-9, 1), "fine-tuning learning rate");
+  f.add("vae_anchor", vae_anchor, range(0, 1e9), "weight of the latent anchor term");
+  f.add("reservoir_frames", reservoir_frames, range(1, 1 << 22),
+        "depth frames kept for fine-tuning (reservoir sample)");
+  f.add("checkpoint_every", checkpoint_every, range(0, 1000000),
+        "iterations between checkpoints (0: at the end only)");
+  f.add("actor_timeout_s", actor_timeout_s, range(0.1, 3600),
+        "an actor silent this long counts as dead [s]");
+  f.add("wait_log_s", wait_log_s, range(0.1, 3600), "period of 'waiting' messages [s]");
+  f.add("sync_timeout_s", sync_timeout_s, range(0.1, 3600),
+        "sync: update without a missing actor's chunk after this [s]");
+  f.add("threads", threads, range(1, 1024), "libtorch intra-op threads");
+}
+
+void TrainConfig::describe(config::Fields& f) {
+  using config::range;
+  f.add("actors", actors, range(0, 1024), "actor processes (0: one per free core)");
+  f.add("cpus", cpus, config::any(), "cores 'a,b,...': learner first, then actors; empty: auto");
+  f.add("max_minutes", max_minutes, range(0, 1e7), "wall-clock budget [min] (0: none)");
+  f.add("until_level", until_level, range(-1, 7),
+        "stop once this level passes its promotion threshold (-1: never)");
+  f.add("until_success", until_success, range(0, 1),
+        "stop once the promotion rate at the current level reaches this (0: never)");
+  f.add("max_iterations", max_iterations, range(0, 1e9), "PPO iterations (0: no limit)");
+  f.add("restart_actors", restart_actors, "navrl train restarts a crashed actor");
+  f.add("pretrain_frames", pretrain_frames, range(64, 1e8),
+        "depth frames for VAE pretraining when no VAE exists");
+  f.add("pretrain_epochs", pretrain_epochs, range(1, 100000), "VAE pretraining epochs");
+}
+
 void Config::describe(config::Fields& f) {
   f.section("run", run);
   f.section("dds", dds);
   f.section("sim", sim);
   f.section("vae", vae);
+  f.section("ppo", ppo);
+  f.section("actor", actor);
+  f.section("learner", learner);
+  f.section("train", train);
 }
 
 namespace {
@@ -147,6 +240,23 @@ void Config::validate() const {
     throw ConfigError("config error: key 'sim.camera_min_range_m': value '" +
                       std::to_string(sim.camera_min_range_m) +
                       "' is out of range; expected < sim.camera_max_range_m");
+  }
+  if (ppo.lr_min > ppo.lr_max) {
+    throw ConfigError("config error: key 'ppo.lr_min': value '" + std::to_string(ppo.lr_min) +
+                      "' is out of range; expected <= ppo.lr_max (" + std::to_string(ppo.lr_max) +
+                      ")");
+  }
+  if (!train.cpus.empty()) {
+    for (std::size_t at = 0; at <= train.cpus.size();) {
+      const std::size_t comma = std::min(train.cpus.find(',', at), train.cpus.size());
+      const std::string item = train.cpus.substr(at, comma - at);
+      if (item.empty() || item.size() > 4 ||
+          item.find_first_not_of("0123456789") != std::string::npos) {
+        throw ConfigError("config error: key 'train.cpus': value '" + train.cpus +
+                          "' is not allowed; expected core numbers like '0,1,2'");
+      }
+      at = comma + 1;
+    }
   }
   if (dds.experience_reader_depth < dds.experience_writer_depth) {
     throw ConfigError("config error: key 'dds.experience_reader_depth': value '" +

@@ -21,6 +21,9 @@ class EncoderInference {
   virtual int width() const = 0;
 };
 
+// "vae_encoder/<H>x<W>/latent64" (defined with the network in nets/vae.cpp).
+std::string encoder_architecture(int height, int width);
+
 // `blob` is a VaeEncoder saved with save_module(encoder, encoder_architecture(h, w)); both
 // throw BlobError for a blob of another architecture. Inference runs on the calling thread
 // (one intra-op thread, as an actor pinned to one core).

@@ -46,9 +46,19 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const SpawnOpti
   for (std::string& e : env_strings) env.push_back(e.data());
   env.push_back(nullptr);
 
+  int log_fd = -1;
+  if (!options.log_file.empty()) {
+    log_fd = open(options.log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (log_fd < 0) {
+      throw std::runtime_error("spawn: cannot open log file '" + options.log_file +
+                               "': " + std::strerror(errno));
+    }
+  }
+
   pid_ = fork();
   if (pid_ < 0) {
     const int err = errno;
+    if (log_fd >= 0) close(log_fd);
     if (options.capture_stdout) {
       close(pipe_fds[0]);
       close(pipe_fds[1]);
@@ -56,6 +66,10 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const SpawnOpti
     throw std::runtime_error(std::string("spawn: fork failed: ") + std::strerror(err));
   }
   if (pid_ == 0) {
+    if (log_fd >= 0) {
+      dup2(log_fd, STDOUT_FILENO);
+      dup2(log_fd, STDERR_FILENO);
+    }
     if (options.capture_stdout) dup2(pipe_fds[1], STDOUT_FILENO);
     if (options.quiet_stderr) {
       const int devnull = open("/dev/null", O_WRONLY);
@@ -70,6 +84,8 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const SpawnOpti
     execve(args[0], args.data(), env.data());
     _exit(127);
   }
+  if (log_fd >= 0) close(log_fd);
+
   if (options.capture_stdout) {
     close(pipe_fds[1]);
     stdout_fd_ = pipe_fds[0];

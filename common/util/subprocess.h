@@ -17,6 +17,7 @@ struct SpawnOptions {
   bool quiet_stderr = false;           // send the child's stderr to /dev/null
   std::vector<std::string> extra_env;  // "NAME=value" added to the environment
   int pin_cpu = -1;                    // >= 0: pin the child to that core
+  std::string log_file;                // non-empty: the child's stdout and stderr append here
 };
 
 class ChildProcess {

@@ -3,3 +3,10 @@
 sim:
   camera_width: 480
   camera_height: 270
+# 512 envs x 8 steps per iteration across all actors, minibatch 1024, 8 mini-epochs (§6.3).
+ppo:
+  steps_per_iteration: 4096
+  minibatch: 1024
+  mini_epochs: 8
+actor:
+  num_envs: 64

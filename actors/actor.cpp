@@ -1,0 +1,391 @@
+#include "actors/actor.h"
+
+#include <sched.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <random>
+
+#include "actors/actor_endpoints.h"
+#include "actors/env_pool.h"
+#include "cli/app.h"
+#include "messages/experience_layout.h"
+#include "messages/weights_codec.h"
+#include "nets/encoder_inference.h"
+#include "nets/net_blob.h"
+#include "nets/policy_inference.h"
+#include "util/clock.h"
+#include "util/stop.h"
+
+namespace navrl::actors {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr int kLatentDim = 64;
+constexpr int kObsDim = sim::kStateObsDim + kLatentDim;
+
+void pin_to_cpu(int cpu) {
+  const long cores = sysconf(_SC_NPROCESSORS_CONF);
+  if (cpu >= cores || cpu >= CPU_SETSIZE) {
+    throw std::runtime_error("actor: --cpu " + std::to_string(cpu) + " does not exist; this " +
+                             "machine has cores 0-" + std::to_string(cores - 1));
+  }
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  if (sched_setaffinity(0, sizeof set, &set) != 0) {
+    throw std::runtime_error("actor: cannot pin to core " + std::to_string(cpu) +
+                             " (not in this process' allowed set?)");
+  }
+}
+
+msg::EpisodeOutcome to_msg(sim::Outcome o) {
+  switch (o) {
+    case sim::Outcome::kCollision:
+      return msg::COLLISION;
+    case sim::Outcome::kOutOfBounds:
+      return msg::OUT_OF_BOUNDS;
+    default:
+      return msg::TIMEOUT;
+  }
+}
+
+class Actor {
+ public:
+  Actor(const Config& cfg, const ActorOptions& o)
+      : cfg_(cfg),
+        opt_(o),
+        participant_(cfg.run, cfg.dds),
+        io_(participant_),
+        pool_(make_env_params(cfg.sim), cfg.actor.num_envs,
+              static_cast<std::uint64_t>(cfg.run.seed), o.id),
+        policy_slot_({cfg.run.run_id, msg::POLICY, nets::kPolicyArchitecture,
+                      static_cast<std::uint64_t>(cfg.dds.weights_max_bytes)}),
+        encoder_slot_({cfg.run.run_id, msg::ENCODER,
+                       nets::encoder_architecture(cfg.sim.camera_height, cfg.sim.camera_width),
+                       static_cast<std::uint64_t>(cfg.dds.weights_max_bytes)}),
+        rng_(mix_seed(static_cast<std::uint64_t>(cfg.run.seed), o.id, 0xAC7105ULL)),
+        level_(cfg.sim.level) {
+    B_ = pool_.num_envs();
+    obs_.assign(static_cast<std::size_t>(B_) * kObsDim, 0.f);
+    mean_.resize(static_cast<std::size_t>(B_) * 3);
+    value_.resize(static_cast<std::size_t>(B_));
+    actions_.resize(static_cast<std::size_t>(B_) * 3);
+    messages::resize_chunk(chunk_, messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
+                                                        static_cast<std::uint32_t>(B_), kObsDim,
+                                                        3});
+    chunk_.run_id(cfg.run.run_id);
+    chunk_.actor_id(o.id);
+    char host[256] = {};
+    gethostname(host, sizeof host - 1);
+    hostname_ = host;
+  }
+
+  int run() {
+    std::cerr << "actor " << opt_.id << ": " << B_ << " envs " << pool_.image_width() << "x"
+              << pool_.image_height() << ", " << participant_.description() << ", run '"
+              << cfg_.run.run_id << "'\n";
+    pool_.set_level(level_);
+    pool_.reset_all();
+    const auto start = Clock::now();
+    auto last_wait_log = start;
+    while (!stop_requested() && command_ != msg::STOP) {
+      if (opt_.max_seconds > 0 &&
+          std::chrono::duration<double>(Clock::now() - start).count() > opt_.max_seconds) {
+        break;
+      }
+      poll_inputs();
+      const bool ready = encoder_ && policy_;
+      const bool wait_sync = sync_chunks_ > 0 && sent_this_version_ >= sync_chunks_;
+      if (!ready || command_ == msg::PAUSE || wait_sync || command_ != msg::RUN) {
+        heartbeat(ready ? msg::PAUSED : msg::STARTING);
+        if (!ready && Clock::now() - last_wait_log > std::chrono::duration<double>(cfg_.actor.wait_log_s)) {
+          std::cerr << "actor " << opt_.id << ": waiting for "
+                    << (!policy_ ? "policy weights" : "encoder weights")
+                    << (!have_control_ ? " and control" : "") << " from the learner\n";
+          last_wait_log = Clock::now();
+        }
+        io_.weights.wait_for_data(std::chrono::milliseconds(20));
+        continue;
+      }
+      collect_chunk();
+      heartbeat(msg::RUNNING);
+      progress_line();
+    }
+    command_ = msg::STOP;
+    heartbeat(msg::STOPPING, true);
+    io_.experience.wait_for_acknowledgments(std::chrono::seconds(2));
+    std::cerr << "actor " << opt_.id << ": stopped after " << env_steps_ << " env steps, "
+              << chunks_sent_ << " chunks, " << episodes_ << " episodes\n";
+    return 0;
+  }
+
+ private:
+  void poll_inputs() {
+    msg::Control c;
+    while (io_.control.take(c)) {
+      if (c.run_id() != cfg_.run.run_id || c.sequence_number() <= control_seq_) continue;
+      if (c.target_actor() >= 0 && static_cast<std::uint32_t>(c.target_actor()) != opt_.id) continue;
+      control_seq_ = c.sequence_number();
+      have_control_ = true;
+      command_ = c.command();
+      sync_chunks_ = c.sync_chunks();
+      if (static_cast<int>(c.curriculum_level()) != level_) {
+        level_ = static_cast<int>(c.curriculum_level());
+        pool_.set_level(level_);  // new episodes start at the new level
+        std::cerr << "actor " << opt_.id << ": curriculum level " << level_ << "\n";
+      }
+    }
+    msg::Weights w;
+    while (io_.weights.take(w)) {
+      const bool policy = w.kind() == msg::POLICY;
+      messages::WeightsSlot& slot = policy ? policy_slot_ : encoder_slot_;
+      const auto offer = slot.offer(std::move(w));
+      if (offer == messages::WeightsSlot::Offer::kRejected) {
+        ++weights_rejected_;
+        std::cerr << "actor " << opt_.id << ": rejected weights: " << slot.last_error() << "\n";
+        continue;
+      }
+      if (offer != messages::WeightsSlot::Offer::kAccepted) continue;
+      try {
+        if (policy) {
+          policy_ = std::make_unique<nets::PolicyInference>(slot.current().blob());
+          policy_version_ = slot.version();
+          sent_this_version_ = 0;
+        } else {
+          encoder_ = nets::make_fast_encoder(slot.current().blob(), pool_.image_height(),
+                                             pool_.image_width());
+          encoder_version_ = slot.version();
+          obs_encoder_version_ = 0;  // re-encode the current observation
+        }
+      } catch (const nets::BlobError& e) {
+        ++weights_rejected_;
+        std::cerr << "actor " << opt_.id << ": cannot load " << (policy ? "policy" : "encoder")
+                  << " v" << slot.version() << ": " << e.what() << "\n";
+      }
+    }
+  }
+
+  // obs_ = [state | mu(depth)] for the pool's current observation.
+  void observe() {
+    const int px = pool_.image_width() * pool_.image_height();
+    latent_.resize(static_cast<std::size_t>(B_) * kLatentDim);
+    encoder_->mu(pool_.depth(), B_, latent_.data());
+    (void)px;
+    for (int b = 0; b < B_; ++b) {
+      float* o = obs_.data() + static_cast<std::size_t>(b) * kObsDim;
+      std::copy_n(pool_.state_obs() + b * sim::kStateObsDim, sim::kStateObsDim, o);
+      std::copy_n(latent_.data() + static_cast<std::size_t>(b) * kLatentDim, kLatentDim,
+                  o + sim::kStateObsDim);
+    }
+    obs_encoder_version_ = encoder_version_;
+  }
+
+  void collect_chunk() {
+    const int T = cfg_.ppo.horizon;
+    const std::size_t B = static_cast<std::size_t>(B_);
+    if (obs_encoder_version_ != encoder_version_) observe();
+    const auto& log_std = policy_->log_std();
+    float sigma[3], log_norm = 0;
+    for (int k = 0; k < 3; ++k) {
+      sigma[k] = std::exp(log_std[static_cast<std::size_t>(k)]);
+      log_norm += -log_std[static_cast<std::size_t>(k)] - 0.5f * std::log(2.0f * static_cast<float>(M_PI));
+    }
+    std::normal_distribution<float> normal(0.f, 1.f);
+    for (int t = 0; t < T; ++t) {
+      const std::size_t row = static_cast<std::size_t>(t) * B;
+      std::copy(obs_.begin(), obs_.end(), chunk_.obs().begin() + static_cast<long>(row * kObsDim));
+      policy_->act(obs_.data(), B_, mean_.data(), value_.data());
+      for (std::size_t b = 0; b < B; ++b) {
+        float lp = log_norm;
+        for (int k = 0; k < 3; ++k) {
+          const std::size_t i = b * 3 + static_cast<std::size_t>(k);
+          const float eps = cfg_.actor.stochastic ? normal(rng_) : 0.f;
+          actions_[i] = mean_[i] + sigma[k] * eps;
+          lp += -0.5f * eps * eps;
+        }
+        chunk_.log_prob()[row + b] = lp;
+        chunk_.value()[row + b] = value_[b];
+      }
+      std::copy(actions_.begin(), actions_.end(), chunk_.action().begin() + static_cast<long>(row * 3));
+      std::copy(mean_.begin(), mean_.end(), chunk_.action_mean().begin() + static_cast<long>(row * 3));
+      pool_.step(actions_.data());
+      std::copy_n(pool_.reward(), B, chunk_.reward().begin() + static_cast<long>(row));
+      std::copy_n(pool_.terminated(), B, chunk_.terminated().begin() + static_cast<long>(row));
+      std::copy_n(pool_.truncated(), B, chunk_.truncated().begin() + static_cast<long>(row));
+      env_steps_ += B;
+      send_episode_ends();
+      send_depth_frames();
+      observe();
+    }
+    std::copy(obs_.begin(), obs_.end(), chunk_.last_obs().begin());
+    policy_->act(obs_.data(), B_, mean_.data(), value_.data());
+    std::copy(value_.begin(), value_.end(), chunk_.last_value().begin());
+    std::copy(log_std.begin(), log_std.end(), chunk_.action_log_std().begin());
+    chunk_.sequence_number(chunk_seq_++);
+    chunk_.policy_version(policy_version_);
+    chunk_.encoder_version(encoder_version_);
+    chunk_.curriculum_level(static_cast<std::uint32_t>(level_));
+    chunk_.stamp_ns(steady_ns());
+    messages::seal_chunk(chunk_);
+    if (io_.experience.write(chunk_)) {
+      ++chunks_sent_;
+    } else {
+      std::cerr << "actor " << opt_.id << ": experience write failed ("
+                << io_.experience.last_error() << "); chunk " << chunk_.sequence_number()
+                << " lost\n";
+    }
+    ++sent_this_version_;
+  }
+
+  void send_episode_ends() {
+    for (const FinishedEpisode& f : pool_.finished()) {
+      msg::EpisodeEnd e;
+      e.run_id(cfg_.run.run_id);
+      e.actor_id(opt_.id);
+      e.env_id(f.env_id);
+      e.episode_index(episodes_++);
+      e.policy_version(policy_version_);
+      e.encoder_version(encoder_version_);
+      e.curriculum_level(static_cast<std::uint32_t>(f.level));
+      e.stamp_ns(steady_ns());
+      e.outcome(to_msg(f.outcome));
+      e.length_steps(static_cast<std::uint32_t>(f.length_steps));
+      e.episode_return(static_cast<float>(f.episode_return));
+      e.final_goal_distance_m(static_cast<float>(f.final_goal_distance_m));
+      e.goal_reached(f.outcome == sim::Outcome::kTimeout && f.final_goal_distance_m <= 1.0);
+      e.goal_W({static_cast<float>(f.p_WG.x()), static_cast<float>(f.p_WG.y()),
+                static_cast<float>(f.p_WG.z())});
+      e.trajectory_W().reserve(f.trajectory_W.size() * 3);
+      for (const Eigen::Vector3f& p : f.trajectory_W) {
+        e.trajectory_W().insert(e.trajectory_W().end(), {p.x(), p.y(), p.z()});
+      }
+      io_.episode_end.write(e);
+    }
+  }
+
+  void send_depth_frames() {
+    if (cfg_.actor.depth_every <= 0) return;
+    depth_budget_ += B_;
+    const std::uint32_t w = static_cast<std::uint32_t>(pool_.image_width());
+    const std::uint32_t h = static_cast<std::uint32_t>(pool_.image_height());
+    const std::size_t px = static_cast<std::size_t>(w) * h;
+    const double max_mm = cfg_.sim.camera_max_range_m * 1000.0;
+    while (depth_budget_ >= cfg_.actor.depth_every) {
+      depth_budget_ -= cfg_.actor.depth_every;
+      const std::uint32_t env = static_cast<std::uint32_t>(depth_env_++ % static_cast<std::uint64_t>(B_));
+      messages::resize_depth_frame(frame_, w, h);
+      frame_.run_id(cfg_.run.run_id);
+      frame_.actor_id(opt_.id);
+      frame_.env_id(env);
+      frame_.sequence_number(depth_seq_++);
+      frame_.policy_version(policy_version_);
+      frame_.encoder_version(encoder_version_);
+      frame_.curriculum_level(static_cast<std::uint32_t>(level_));
+      frame_.stamp_ns(steady_ns());
+      frame_.max_range_mm(static_cast<std::uint16_t>(max_mm));
+      const float* d = pool_.depth() + env * px;
+      for (std::size_t i = 0; i < px; ++i) {
+        frame_.depth_mm()[i] = static_cast<std::uint16_t>(
+            std::lround(std::clamp(d[i], 0.f, 1.f) * max_mm));
+      }
+      messages::seal_depth_frame(frame_);
+      io_.depth.write(frame_);
+    }
+  }
+
+  void heartbeat(msg::ActorState state, bool force = false) {
+    const auto now = Clock::now();
+    const double dt = std::chrono::duration<double>(now - last_beat_).count();
+    if (!force && dt * 1000.0 < cfg_.actor.heartbeat_ms) return;
+    msg::ActorStatus s;
+    s.run_id(cfg_.run.run_id);
+    s.actor_id(opt_.id);
+    s.hostname(hostname_);
+    s.pid(static_cast<std::uint32_t>(getpid()));
+    s.sequence_number(beat_seq_++);
+    s.stamp_ns(steady_ns());
+    s.state(state);
+    s.num_envs(static_cast<std::uint32_t>(B_));
+    s.env_steps_per_s(static_cast<float>(dt > 0 ? (env_steps_ - beat_steps_) / dt : 0.0));
+    s.env_steps_total(env_steps_);
+    s.episodes_total(episodes_);
+    s.chunks_sent(chunks_sent_);
+    s.write_failures(io_.experience.write_failures() + io_.depth.write_failures() +
+                     io_.episode_end.write_failures());
+    s.weights_rejected(weights_rejected_);
+    s.policy_version(policy_version_);
+    s.encoder_version(encoder_version_);
+    s.policy_lag(0);
+    s.curriculum_level(static_cast<std::uint32_t>(level_));
+    io_.status.write(s);
+    last_steps_per_s_ = s.env_steps_per_s();
+    last_beat_ = now;
+    beat_steps_ = env_steps_;
+  }
+
+  void progress_line() {
+    const auto now = Clock::now();
+    if (now - last_progress_ < std::chrono::seconds(10)) return;
+    last_progress_ = now;
+    std::cerr << "actor " << opt_.id << ": " << std::fixed << std::setprecision(0)
+              << last_steps_per_s_ << " env-steps/s, " << env_steps_ << " steps, " << chunks_sent_
+              << " chunks, " << episodes_ << " episodes, policy v" << policy_version_
+              << " encoder v" << encoder_version_ << ", level " << level_ << "\n";
+  }
+
+  Config cfg_;
+  ActorOptions opt_;
+  dds::Participant participant_;
+  ActorEndpoints io_;
+  EnvPool pool_;
+  messages::WeightsSlot policy_slot_, encoder_slot_;
+  std::unique_ptr<nets::PolicyInference> policy_;
+  std::unique_ptr<nets::EncoderInference> encoder_;
+  std::mt19937_64 rng_;
+  int B_ = 0;
+  int level_ = 0;
+  std::string hostname_;
+  std::vector<float> obs_, latent_, mean_, value_, actions_;
+  msg::ExperienceChunk chunk_;
+  msg::DepthFrame frame_;
+  msg::ControlCommand command_ = msg::PAUSE;
+  bool have_control_ = false;
+  std::uint64_t control_seq_ = 0;
+  std::uint32_t sync_chunks_ = 0;
+  std::uint32_t sent_this_version_ = 0;
+  std::uint64_t policy_version_ = 0, encoder_version_ = 0, obs_encoder_version_ = 0;
+  std::uint64_t chunk_seq_ = 0, depth_seq_ = 0, beat_seq_ = 0, depth_env_ = 0;
+  std::uint64_t env_steps_ = 0, beat_steps_ = 0, episodes_ = 0, chunks_sent_ = 0;
+  std::uint64_t weights_rejected_ = 0;
+  int depth_budget_ = 0;
+  float last_steps_per_s_ = 0;
+  Clock::time_point last_beat_{}, last_progress_ = Clock::now();
+};
+
+}  // namespace
+
+int run_actor(const Config& cfg, const ActorOptions& options) {
+  if (options.cpu >= 0) pin_to_cpu(options.cpu);
+  nets::set_torch_threads(1);
+  Actor actor(cfg, options);
+  return actor.run();
+}
+
+void register_actor_command(cli::CommandRegistry& registry) {
+  auto o = std::make_shared<ActorOptions>();
+  CLI::App& cmd = registry.add(nullptr, "actor",
+                               "run one actor process: step envs, act, stream experience",
+                               [o](const Config& cfg) { return run_actor(cfg, *o); });
+  cmd.add_option("--id", o->id, "actor id (unique per run)")->check(CLI::Range(0, 1 << 20));
+  cmd.add_option("--cpu", o->cpu, "pin the process to this core")->check(CLI::Range(0, 4095));
+  cmd.add_option("--max-seconds", o->max_seconds, "stop after this long (0: until stopped)")
+      ->check(CLI::Range(0.0, 1e9));
+}
+
+}  // namespace navrl::actors

@@ -1,0 +1,47 @@
+#include "nets/policy.h"
+
+#include <cmath>
+
+namespace navrl::nets {
+
+PolicyNetImpl::PolicyNetImpl(double initial_log_std) {
+  net = register_module("net", ActorCritic(initial_log_std));
+  obs_mean = register_buffer("obs_mean", torch::zeros({kNormalizedStateDims}));
+  obs_std = register_buffer("obs_std", torch::ones({kNormalizedStateDims}));
+  obs_clip = register_buffer("obs_clip", torch::full({1}, 5.0));
+  value_mean = register_buffer("value_mean", torch::zeros({1}));
+  value_std = register_buffer("value_std", torch::ones({1}));
+}
+
+torch::Tensor PolicyNetImpl::normalize(const torch::Tensor& obs) const {
+  const double clip = obs_clip.item<double>();
+  const torch::Tensor state = obs.narrow(1, 0, kNormalizedStateDims);
+  const torch::Tensor latent = obs.narrow(1, kNormalizedStateDims, obs.size(1) - kNormalizedStateDims);
+  return torch::cat({((state - obs_mean) / obs_std).clamp(-clip, clip), latent}, 1);
+}
+
+PolicyOutput PolicyNetImpl::forward(const torch::Tensor& obs) { return net->forward(normalize(obs)); }
+
+torch::Tensor PolicyNetImpl::denormalize_value(const torch::Tensor& v) const {
+  return v * value_std + value_mean;
+}
+
+torch::Tensor PolicyNetImpl::normalize_value(const torch::Tensor& v) const {
+  return (v - value_mean) / value_std;
+}
+
+torch::Tensor gaussian_kl(const torch::Tensor& mu, const torch::Tensor& log_std,
+                          const torch::Tensor& old_mu, const torch::Tensor& old_log_std) {
+  // KL(N(m0,s0) || N(m1,s1)) = log(s1/s0) + (s0^2 + (m0-m1)^2) / (2 s1^2) - 1/2 per dim.
+  const torch::Tensor var = torch::exp(2.0 * log_std);
+  const torch::Tensor old_var = torch::exp(2.0 * old_log_std);
+  const torch::Tensor kl =
+      (log_std - old_log_std) + (old_var + (old_mu - mu).pow(2)) / (2.0 * var) - 0.5;
+  return kl.sum(-1).mean();
+}
+
+torch::Tensor gaussian_entropy(const torch::Tensor& log_std) {
+  return (0.5 + 0.5 * std::log(2.0 * M_PI) + log_std).sum(-1);
+}
+
+}  // namespace navrl::nets

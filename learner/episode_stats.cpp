@@ -1,0 +1,58 @@
+#include "learner/episode_stats.h"
+
+namespace navrl::learner {
+
+void EpisodeWindow::add(const EpisodeRecord& r) {
+  records_.push_back(r);
+  while (records_.size() > capacity_) records_.pop_front();
+}
+
+OutcomeRates EpisodeWindow::rates() const {
+  OutcomeRates o;
+  o.episodes = records_.size();
+  if (records_.empty()) return o;
+  for (const EpisodeRecord& r : records_) {
+    o.timeout += r.outcome == EpisodeOutcome::kTimeout;
+    o.collision += r.outcome == EpisodeOutcome::kCollision;
+    o.out_of_bounds += r.outcome == EpisodeOutcome::kOutOfBounds;
+    o.goal_reached += r.goal_reached;
+    o.mean_return += r.episode_return;
+    o.mean_length += r.length_steps;
+    o.mean_final_distance += r.final_goal_distance_m;
+  }
+  const double n = static_cast<double>(records_.size());
+  for (double* v : {&o.timeout, &o.collision, &o.out_of_bounds, &o.goal_reached, &o.mean_return,
+                    &o.mean_length, &o.mean_final_distance}) {
+    *v /= n;
+  }
+  return o;
+}
+
+Curriculum::Curriculum(int level, int max_level, std::string metric, double threshold,
+                       std::size_t window)
+    : level_(level), max_level_(max_level), metric_(std::move(metric)), threshold_(threshold),
+      window_(window) {}
+
+void Curriculum::add(const EpisodeRecord& r) {
+  if (r.level == level_) window_.add(r);
+}
+
+double Curriculum::success_rate() const {
+  const OutcomeRates o = window_.rates();
+  return metric_ == "timeout" ? o.timeout : o.goal_reached;
+}
+
+bool Curriculum::passed() const { return window_.full() && success_rate() >= threshold_; }
+
+bool Curriculum::promote() {
+  if (level_ >= max_level_) return false;
+  set_level(level_ + 1);
+  return true;
+}
+
+void Curriculum::set_level(int level) {
+  level_ = level;
+  window_.clear();
+}
+
+}  // namespace navrl::learner

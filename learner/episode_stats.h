@@ -1,0 +1,67 @@
+#pragma once
+// Episode-end bookkeeping of the learner: outcome rates over the last N episodes (thesis
+// figures 7.1-7.7) and the curriculum's promotion rule (success rate over the last N
+// episodes at the current level passes a threshold). Torch- and DDS-free.
+
+#include <cstdint>
+#include <deque>
+#include <string>
+
+namespace navrl::learner {
+
+enum class EpisodeOutcome : std::uint8_t { kTimeout, kCollision, kOutOfBounds };
+
+struct EpisodeRecord {
+  int level = 0;
+  EpisodeOutcome outcome = EpisodeOutcome::kTimeout;
+  bool goal_reached = false;  // timeout within 1 m of the goal (DESIGN.md §5)
+  double episode_return = 0;
+  int length_steps = 0;
+  double final_goal_distance_m = 0;
+};
+
+struct OutcomeRates {
+  std::size_t episodes = 0;
+  double timeout = 0, collision = 0, out_of_bounds = 0, goal_reached = 0;
+  double mean_return = 0, mean_length = 0, mean_final_distance = 0;
+};
+
+class EpisodeWindow {
+ public:
+  explicit EpisodeWindow(std::size_t capacity) : capacity_(capacity) {}
+  void add(const EpisodeRecord& r);
+  void clear() { records_.clear(); }
+  std::size_t size() const { return records_.size(); }
+  bool full() const { return records_.size() >= capacity_; }
+  OutcomeRates rates() const;
+
+ private:
+  std::size_t capacity_;
+  std::deque<EpisodeRecord> records_;
+};
+
+class Curriculum {
+ public:
+  // metric: "goal_reached" or "timeout" (the thesis' success).
+  Curriculum(int level, int max_level, std::string metric, double threshold, std::size_t window);
+
+  // Episodes of other levels (still in flight after a promotion) are ignored.
+  void add(const EpisodeRecord& r);
+  int level() const { return level_; }
+  // The promotion metric over the window at this level (0 while empty).
+  double success_rate() const;
+  std::size_t episodes_at_level() const { return window_.size(); }
+  // True once the window is full and the success rate reaches the threshold.
+  bool passed() const;
+  // Moves to the next level (if below max_level) and starts a new window; false at the top.
+  bool promote();
+  void set_level(int level);
+
+ private:
+  int level_, max_level_;
+  std::string metric_;
+  double threshold_;
+  EpisodeWindow window_;
+};
+
+}  // namespace navrl::learner

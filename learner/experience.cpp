@@ -1,0 +1,81 @@
+#include "learner/experience.h"
+
+#include "messages/experience_layout.h"
+
+namespace navrl::learner {
+
+std::string ChunkGate::drop(const std::string& reason, std::string detail) {
+  ++dropped_[reason];
+  detail_ = std::move(detail);
+  return reason;
+}
+
+std::uint64_t ChunkGate::dropped_total() const {
+  std::uint64_t n = 0;
+  for (const auto& [reason, count] : dropped_) n += count;
+  return n;
+}
+
+std::string ChunkGate::admit(const msg::ExperienceChunk& c, std::uint64_t policy_version,
+                             std::uint64_t encoder_version) {
+  const std::string from = "chunk " + std::to_string(c.sequence_number()) + " of actor " +
+                           std::to_string(c.actor_id());
+  if (c.run_id() != run_id_) {
+    return drop("wrong_run", from + " is for run '" + c.run_id() + "', expected '" + run_id_ + "'");
+  }
+  if (const std::string why = messages::check_chunk(c); !why.empty()) {
+    return drop("malformed", from + ": " + why);
+  }
+  if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) ||
+      c.obs_dim() != 13 + 64 || c.act_dim() != messages::kActionDim) {
+    return drop("shape", from + " has T=" + std::to_string(c.num_steps()) +
+                             " obs_dim=" + std::to_string(c.obs_dim()) + " act_dim=" +
+                             std::to_string(c.act_dim()) + ", expected T=" +
+                             std::to_string(ppo_.horizon) + " obs_dim=77 act_dim=3");
+  }
+  if (c.policy_version() > policy_version || c.encoder_version() > encoder_version) {
+    return drop("future_version", from + " claims policy v" + std::to_string(c.policy_version()) +
+                                      " / encoder v" + std::to_string(c.encoder_version()) +
+                                      ", newer than the learner's v" +
+                                      std::to_string(policy_version) + " / v" +
+                                      std::to_string(encoder_version));
+  }
+  const bool sync = ppo_.mode == "sync";
+  const std::uint64_t max_lag = sync ? 0 : static_cast<std::uint64_t>(ppo_.max_policy_lag);
+  if (policy_version - c.policy_version() > max_lag) {
+    return drop("stale_policy", from + " is from policy v" + std::to_string(c.policy_version()) +
+                                    ", current v" + std::to_string(policy_version) +
+                                    " (allowed lag " + std::to_string(max_lag) + ")");
+  }
+  // Latents of an older encoder are only close to the current ones (the anchor term keeps
+  // them so): async accepts one encoder version of lag, sync none.
+  const std::uint64_t max_encoder_lag = sync ? 0 : 1;
+  if (encoder_version - c.encoder_version() > max_encoder_lag) {
+    return drop("stale_encoder", from + " is from encoder v" +
+                                     std::to_string(c.encoder_version()) + ", current v" +
+                                     std::to_string(encoder_version));
+  }
+  return "";
+}
+
+void append_chunk(const msg::ExperienceChunk& c, const PpoConfig& ppo, PpoBatch& batch) {
+  const int T = static_cast<int>(c.num_steps()), B = static_cast<int>(c.num_envs());
+  const std::size_t n = static_cast<std::size_t>(T) * B;
+  const std::size_t at = batch.size();
+  batch.obs.insert(batch.obs.end(), c.obs().begin(), c.obs().end());
+  batch.action.insert(batch.action.end(), c.action().begin(), c.action().end());
+  batch.old_mu.insert(batch.old_mu.end(), c.action_mean().begin(), c.action_mean().end());
+  for (std::size_t i = 0; i < n; ++i) {
+    batch.old_log_std.insert(batch.old_log_std.end(), c.action_log_std().begin(),
+                             c.action_log_std().end());
+  }
+  batch.old_log_prob.insert(batch.old_log_prob.end(), c.log_prob().begin(), c.log_prob().end());
+  batch.old_value.insert(batch.old_value.end(), c.value().begin(), c.value().end());
+  batch.advantage.resize(at + n);
+  batch.returns.resize(at + n);
+  compute_gae(T, B, c.value().data(), c.reward().data(), c.terminated().data(),
+              c.truncated().data(), c.last_value().data(), ppo.gamma, ppo.lambda,
+              batch.advantage.data() + at, batch.returns.data() + at);
+}
+
+}  // namespace navrl::learner

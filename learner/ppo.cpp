@@ -1,0 +1,249 @@
+#include "learner/ppo.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include "learner/ppo_loss.h"
+#include "nets/net_blob.h"
+#include "nets/policy.h"
+#include "nets/running_stats.h"
+#include "util/sections.h"
+
+namespace navrl::learner {
+
+void compute_gae(int T, int B, const float* value, const float* reward,
+                 const std::uint8_t* terminated, const std::uint8_t* truncated,
+                 const float* last_value, double gamma, double lambda, float* advantages,
+                 float* returns) {
+  for (int b = 0; b < B; ++b) {
+    double next_adv = 0;
+    double next_value = last_value[b];
+    for (int t = T - 1; t >= 0; --t) {
+      const int i = t * B + b;
+      const bool done = terminated[i] || truncated[i];
+      const double not_done = done ? 0.0 : 1.0;
+      const double r = reward[i] + (truncated[i] ? gamma * value[i] : 0.0);
+      const double delta = r + gamma * next_value * not_done - value[i];
+      next_adv = delta + gamma * lambda * not_done * next_adv;
+      advantages[i] = static_cast<float>(next_adv);
+      returns[i] = static_cast<float>(next_adv + value[i]);
+      next_value = value[i];
+    }
+  }
+}
+
+double adaptive_lr(double lr, double kl, const PpoConfig& cfg) {
+  if (kl > 2.0 * cfg.kl_threshold) lr = std::max(lr / 1.5, cfg.lr_min);
+  if (kl < 0.5 * cfg.kl_threshold) lr = std::min(lr * 1.5, cfg.lr_max);
+  return lr;
+}
+
+void PpoBatch::clear() {
+  for (auto* v : {&obs, &action, &old_mu, &old_log_std, &old_log_prob, &old_value, &advantage,
+                  &returns}) {
+    v->clear();
+  }
+}
+
+PpoLossTerms ppo_loss(const torch::Tensor& log_prob, const torch::Tensor& old_log_prob,
+                      const torch::Tensor& advantage, const torch::Tensor& value,
+                      const torch::Tensor& old_value, const torch::Tensor& returns,
+                      const torch::Tensor& mu, const torch::Tensor& log_std,
+                      const PpoConfig& cfg) {
+  PpoLossTerms t;
+  const torch::Tensor ratio = torch::exp(log_prob - old_log_prob);
+  const torch::Tensor surr1 = advantage * ratio;
+  const torch::Tensor surr2 = advantage * ratio.clamp(1.0 - cfg.clip, 1.0 + cfg.clip);
+  t.actor = torch::max(-surr1, -surr2).mean();
+  t.clip_fraction = ((ratio - 1.0).abs() > cfg.clip).to(torch::kFloat32).mean();
+  const torch::Tensor loss_unclipped = (value - returns).pow(2);
+  if (cfg.clip_value) {
+    const torch::Tensor clipped = old_value + (value - old_value).clamp(-cfg.clip, cfg.clip);
+    t.critic = torch::max(loss_unclipped, (clipped - returns).pow(2)).mean();
+  } else {
+    t.critic = loss_unclipped.mean();
+  }
+  const double b = cfg.bounds_soft;
+  t.bounds = ((mu - b).clamp_min(0.0).pow(2) + (mu + b).clamp_max(0.0).pow(2)).sum(-1).mean();
+  t.entropy = nets::gaussian_entropy(log_std).mean();
+  t.total = t.actor + 0.5 * cfg.critic_coef * t.critic - cfg.entropy_coef * t.entropy +
+            cfg.bounds_coef * t.bounds;
+  return t;
+}
+
+namespace {
+constexpr double kNormEpsilon = 1e-5;  // rl_games RunningMeanStd: (x - mean) / sqrt(var + eps)
+}
+
+struct PpoTrainer::Impl {
+  Impl(const PpoConfig& c, std::uint64_t seed)
+      : cfg(c), net(c.initial_log_std), adam(net->parameters(), torch::optim::AdamOptions(c.lr)),
+        obs_stats(nets::kNormalizedStateDims), value_stats(1), lr(c.lr), rng(seed) {
+    sync_buffers();
+  }
+
+  // Copies the running statistics into the network's buffers (what travels to actors).
+  void sync_buffers() {
+    torch::NoGradGuard no_grad;
+    for (int i = 0; i < nets::kNormalizedStateDims; ++i) {
+      net->obs_mean[i] = obs_stats.mean(static_cast<std::size_t>(i));
+      net->obs_std[i] = std::sqrt(obs_stats.var(static_cast<std::size_t>(i)) + kNormEpsilon);
+    }
+    net->obs_clip[0] = cfg.obs_clip;
+    if (cfg.normalize_value) {
+      net->value_mean[0] = value_stats.mean(0);
+      net->value_std[0] = std::sqrt(value_stats.var(0) + kNormEpsilon);
+    }
+  }
+
+  void set_lr(double v) {
+    lr = v;
+    for (auto& group : adam.param_groups()) {
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(v);
+    }
+  }
+
+  PpoConfig cfg;
+  nets::PolicyNet net;
+  torch::optim::Adam adam;
+  nets::RunningStats obs_stats, value_stats;
+  double lr;
+  std::mt19937_64 rng;
+};
+
+PpoTrainer::PpoTrainer(const PpoConfig& cfg, std::uint64_t seed) {
+  torch::manual_seed(seed);  // seeded initialisation
+  impl_ = std::make_unique<Impl>(cfg, seed);
+}
+
+PpoTrainer::~PpoTrainer() = default;
+
+std::string PpoTrainer::architecture() { return nets::PolicyNetImpl::architecture(); }
+
+double PpoTrainer::lr() const { return impl_->lr; }
+
+PpoStats PpoTrainer::update(const PpoBatch& batch) {
+  Impl& m = *impl_;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto n = static_cast<std::int64_t>(batch.size());
+  PpoStats stats;
+  if (n == 0) return stats;
+  m.obs_stats.add(batch.obs.data(), static_cast<std::size_t>(n), nets::kObsDim);
+  if (m.cfg.normalize_value) m.value_stats.add(batch.returns.data(), static_cast<std::size_t>(n), 1);
+  m.sync_buffers();
+
+  const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+  auto view = [&](const std::vector<float>& v, std::int64_t cols) {
+    return torch::from_blob(const_cast<float*>(v.data()), {n, cols}, f32);
+  };
+  const torch::Tensor obs = view(batch.obs, nets::kObsDim);
+  const torch::Tensor action = view(batch.action, nets::kActDim);
+  const torch::Tensor old_mu = view(batch.old_mu, nets::kActDim);
+  const torch::Tensor old_log_std = view(batch.old_log_std, nets::kActDim);
+  const torch::Tensor old_log_prob = view(batch.old_log_prob, 1).squeeze(1);
+  torch::Tensor old_value, returns, advantage;
+  {
+    torch::NoGradGuard no_grad;
+    old_value = m.net->normalize_value(view(batch.old_value, 1).squeeze(1));
+    returns = m.net->normalize_value(view(batch.returns, 1).squeeze(1));
+    advantage = view(batch.advantage, 1).squeeze(1).clone();
+    if (m.cfg.normalize_advantage && n > 1) {
+      advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8);
+    }
+  }
+
+  const std::int64_t mb = std::min<std::int64_t>(m.cfg.minibatch, n);
+  const std::int64_t num_mb = std::max<std::int64_t>(1, n / mb);
+  std::vector<std::int64_t> order(static_cast<std::size_t>(n));
+  m.net->train();
+  double kl_sum = 0, a_sum = 0, c_sum = 0, b_sum = 0, e_sum = 0, clip_sum = 0;
+  for (int epoch = 0; epoch < m.cfg.mini_epochs; ++epoch) {
+    std::iota(order.begin(), order.end(), 0);
+    std::shuffle(order.begin(), order.end(), m.rng);
+    const torch::Tensor perm = torch::from_blob(order.data(), {n}, torch::kInt64);
+    kl_sum = a_sum = c_sum = b_sum = e_sum = clip_sum = 0;
+    for (std::int64_t k = 0; k < num_mb; ++k) {
+      // Near-equal minibatches covering every sample once per epoch.
+      const std::int64_t lo = k * n / num_mb, hi = (k + 1) * n / num_mb;
+      const torch::Tensor idx = perm.slice(0, lo, hi);
+      const nets::PolicyOutput out = m.net->forward(obs.index_select(0, idx));
+      const torch::Tensor a = action.index_select(0, idx);
+      const torch::Tensor log_prob = nets::gaussian_log_prob(out.mean, out.log_std, a);
+      const PpoLossTerms loss = ppo_loss(
+          log_prob, old_log_prob.index_select(0, idx), advantage.index_select(0, idx),
+          out.value.squeeze(1), old_value.index_select(0, idx), returns.index_select(0, idx),
+          out.mean, out.log_std, m.cfg);
+      m.adam.zero_grad();
+      loss.total.backward();
+      if (m.cfg.grad_norm > 0) torch::nn::utils::clip_grad_norm_(m.net->parameters(), m.cfg.grad_norm);
+      m.adam.step();
+      double kl;
+      {
+        torch::NoGradGuard no_grad;
+        kl = nets::gaussian_kl(out.mean.detach(), out.log_std.detach().expand_as(out.mean),
+                               old_mu.index_select(0, idx), old_log_std.index_select(0, idx))
+                 .item<double>();
+      }
+      if (m.cfg.lr_schedule == "adaptive") m.set_lr(adaptive_lr(m.lr, kl, m.cfg));
+      kl_sum += kl;
+      a_sum += loss.actor.item<double>();
+      c_sum += loss.critic.item<double>();
+      b_sum += loss.bounds.item<double>();
+      e_sum += loss.entropy.item<double>();
+      clip_sum += loss.clip_fraction.item<double>();
+      ++stats.minibatches;
+    }
+  }
+  m.net->eval();
+  const double k = static_cast<double>(num_mb);
+  stats.kl = kl_sum / k;
+  stats.actor_loss = a_sum / k;
+  stats.critic_loss = c_sum / k;
+  stats.bounds_loss = b_sum / k;
+  stats.entropy = e_sum / k;
+  stats.clip_fraction = clip_sum / k;
+  stats.lr = m.lr;
+  stats.update_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return stats;
+}
+
+std::vector<std::uint8_t> PpoTrainer::policy_blob() const {
+  return nets::save_module(*impl_->net, architecture());
+}
+
+std::vector<std::uint8_t> PpoTrainer::checkpoint() const {
+  // Saving walks the modules non-const; nothing is modified.
+  Impl& m = *impl_;
+  std::ostringstream rng;
+  rng << m.rng;
+  std::ostringstream lr;
+  lr << std::hexfloat << m.lr;
+  return pack_sections({{"policy", nets::save_module(*m.net, architecture())},
+                        {"adam", nets::save_optimizer(m.adam)},
+                        {"obs_stats", to_bytes(m.obs_stats.serialize())},
+                        {"value_stats", to_bytes(m.value_stats.serialize())},
+                        {"lr", to_bytes(lr.str())},
+                        {"rng", to_bytes(rng.str())}});
+}
+
+void PpoTrainer::restore(const std::vector<std::uint8_t>& bytes) {
+  Impl& m = *impl_;
+  const std::string what = "PPO checkpoint";
+  const Sections s = unpack_sections(bytes, what);
+  nets::load_module(*m.net, architecture(), section(s, "policy", what));
+  nets::load_optimizer(m.adam, section(s, "adam", what));
+  m.obs_stats = nets::RunningStats::deserialize(to_text(section(s, "obs_stats", what)));
+  m.value_stats = nets::RunningStats::deserialize(to_text(section(s, "value_stats", what)));
+  m.set_lr(std::strtod(to_text(section(s, "lr", what)).c_str(), nullptr));
+  std::istringstream rng(to_text(section(s, "rng", what)));
+  rng >> m.rng;
+  m.sync_buffers();
+}
+
+}  // namespace navrl::learner

@@ -1,0 +1,79 @@
+#pragma once
+// PPO with rl_games semantics (DESIGN.md §7, thesis §6.3): GAE with timeout bootstrapping,
+// the clipped surrogate, clipped value loss, bounds loss, KL-adaptive learning rate, running
+// normalisation of states and values whose statistics travel with the policy weights.
+// Torch-free header (pimpl); the loss terms on tensors are in learner/ppo_loss.h.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "config/config.h"
+
+namespace navrl::learner {
+
+// GAE(gamma, lambda) over one chunk, arrays [T][B] row-major, last_value [B] = V(o_T).
+// rl_games semantics for episode ends: a timeout (truncated) is not a true end, so the
+// reward is bootstrapped with gamma * V(o_t) (the value of the last observation before the
+// reset stands in for the lost final observation); a collision / out of bounds (terminated)
+// is not bootstrapped. In both cases the recursion does not cross into the next episode.
+// returns = advantages + values.
+void compute_gae(int T, int B, const float* value, const float* reward,
+                 const std::uint8_t* terminated, const std::uint8_t* truncated,
+                 const float* last_value, double gamma, double lambda, float* advantages,
+                 float* returns);
+
+// rl_games' AdaptiveScheduler: divide by 1.5 when kl > 2 threshold, multiply by 1.5 when
+// kl < threshold / 2, bounded by [lr_min, lr_max].
+double adaptive_lr(double lr, double kl, const PpoConfig& cfg);
+
+// One iteration's transitions, flattened (N rows).
+struct PpoBatch {
+  std::size_t size() const { return old_log_prob.size(); }
+  void clear();
+  std::vector<float> obs;           // [N][77] raw
+  std::vector<float> action;        // [N][3]
+  std::vector<float> old_mu;        // [N][3]
+  std::vector<float> old_log_std;   // [N][3]
+  std::vector<float> old_log_prob;  // [N]
+  std::vector<float> old_value;     // [N] un-normalised
+  std::vector<float> advantage;     // [N]
+  std::vector<float> returns;       // [N] un-normalised
+};
+
+struct PpoStats {
+  double actor_loss = 0, critic_loss = 0, bounds_loss = 0, entropy = 0;
+  double kl = 0;          // mean KL(old || new) over the last mini-epoch
+  double clip_fraction = 0;
+  double lr = 0;          // after the update
+  double update_s = 0;
+  int minibatches = 0;
+};
+
+class PpoTrainer {
+ public:
+  PpoTrainer(const PpoConfig& cfg, std::uint64_t seed);
+  ~PpoTrainer();
+  PpoTrainer(const PpoTrainer&) = delete;
+  PpoTrainer& operator=(const PpoTrainer&) = delete;
+
+  // Updates the normalisers with the batch (states; returns), then mini_epochs passes of
+  // shuffled minibatches. Reproducible for a given seed and batch sequence.
+  PpoStats update(const PpoBatch& batch);
+  // The policy with current normaliser statistics (WeightsKind POLICY).
+  std::vector<std::uint8_t> policy_blob() const;
+  static std::string architecture();
+  double lr() const;
+
+  // Networks, optimiser, normalisers, lr and RNG state; bit-exact round trip.
+  std::vector<std::uint8_t> checkpoint() const;
+  void restore(const std::vector<std::uint8_t>& bytes);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace navrl::learner
