@@ -3,6 +3,7 @@
 #include "cli/app.h"
 #include "learner/bench_nets.h"
 #include "learner/learner.h"
+#include "learner/train_command.h"
 #include "learner/vae_train_command.h"
 
 namespace navrl::learner {
@@ -11,6 +12,7 @@ void register_commands(cli::CommandRegistry& registry) {
   register_vae_train_command(registry);
   register_bench_nets(registry);
   register_learner_command(registry);
+  register_train_command(registry);
 }
 
 }  // namespace navrl::learner

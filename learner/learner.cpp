@@ -313,9 +313,12 @@ class Learner {
     }
   }
 
+  // Takes chunks until the iteration is full; the rest wait in the reader for the next one
+  // (and face the version check again then).
   void drain_experience() {
     msg::ExperienceChunk c;
-    while (io_.experience.take(c)) {
+    const auto target = static_cast<std::uint64_t>(cfg_.ppo.steps_per_iteration);
+    while (pending_steps_ < target && io_.experience.take(c)) {
       const std::string why = gate_.admit(c, policy_version_, encoder_version_);
       if (!why.empty()) {
         if (why != "stale_policy" && why != "stale_encoder") {

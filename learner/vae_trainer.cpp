@@ -90,7 +90,9 @@ VaeLossValues VaeTrainer::train_step(const float* depth, int n) {
 
 void VaeTrainer::set_anchor() {
   Impl& m = *impl_;
-  m.anchor = std::dynamic_pointer_cast<nets::VaeEncoderImpl>(m.vae->encoder->clone());
+  // A copy through the blob format (the modules are not Cloneable): parameters and buffers.
+  m.anchor = nets::VaeEncoder(height_, width_);
+  nets::load_module(*m.anchor, m.anchor->architecture(), encoder_blob());
   m.anchor->eval();
   for (auto& p : m.anchor->parameters()) p.set_requires_grad(false);
 }

@@ -1,0 +1,228 @@
+// `navrl train` (the main job): one learner and N actor processes on this machine, pinned to
+// separate cores and supervised — a crashed actor is restarted and rejoins with the current
+// weights (TRANSIENT_LOCAL). The learner applies the stop criteria (train.*); everything the
+// run makes goes into run.run_dir. Without a VAE (learner.vae empty and no reference in
+// deploy/models/) a dataset + VAE-pretraining stage runs first.
+#include "learner/train_command.h"
+
+#include <sched.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <optional>
+#include <sstream>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "cli/app.h"
+#include "learner/learner.h"
+#include "util/stop.h"
+#include "util/subprocess.h"
+
+namespace navrl::learner {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TrainOptions {
+  std::string run_dir;
+  double max_minutes = -1;
+  int until_level = -2;
+  int actors = -1;
+  bool resume = false;
+};
+
+std::vector<int> allowed_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> cores;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) {
+    for (int c = 0; c < CPU_SETSIZE; ++c) {
+      if (CPU_ISSET(c, &set)) cores.push_back(c);
+    }
+  }
+  if (cores.empty()) cores.push_back(0);
+  return cores;
+}
+
+std::vector<int> parse_cores(const std::string& list) {
+  std::vector<int> cores;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ',')) cores.push_back(std::stoi(item));
+  return cores;
+}
+
+// Copies what a child wrote to `path` since the last call to stderr (the learner's status
+// lines reach the terminal and stay in logs/learner.log).
+class LogTail {
+ public:
+  explicit LogTail(std::string path) : path_(std::move(path)) {}
+  void pump() {
+    std::ifstream in(path_, std::ios::binary);
+    if (!in) return;
+    in.seekg(static_cast<std::streamoff>(offset_));
+    std::string chunk((std::istreambuf_iterator<char>(in)), {});
+    offset_ += chunk.size();
+    std::cerr << chunk << std::flush;
+  }
+
+ private:
+  std::string path_;
+  std::size_t offset_ = 0;
+};
+
+int run_stage(const std::vector<std::string>& argv, const std::string& what) {
+  std::cerr << "train: " << what << "\n";
+  ChildProcess child(argv);
+  std::optional<int> code;
+  while (!(code = child.wait(std::chrono::milliseconds(200)))) {
+    if (stop_requested()) {
+      child.signal(SIGINT);
+      code = child.wait(std::chrono::seconds(30));
+      break;
+    }
+  }
+  return code.value_or(1);
+}
+
+int run_train(Config cfg, const TrainOptions& o) {
+  if (!o.run_dir.empty()) cfg.run.run_dir = o.run_dir;
+  if (o.max_minutes >= 0) cfg.train.max_minutes = o.max_minutes;
+  if (o.until_level >= -1) cfg.train.until_level = o.until_level;
+  if (o.actors >= 0) cfg.train.actors = o.actors;
+  const fs::path dir(cfg.run.run_dir);
+  fs::create_directories(dir / "logs");
+  const std::string exe = cli::self_executable();
+
+  // Stage 0: a VAE for the preset's image size.
+  if (cfg.learner.vae.empty() && reference_vae_path(cfg).empty()) {
+    const fs::path vae_dir = dir / "vae";
+    const fs::path model = vae_dir / "vae_model.blob";
+    if (!fs::exists(model)) {
+      const std::string stage_cfg = (dir / "pretrain_config.yaml").string();
+      save_config(cfg, stage_cfg);
+      const int workers = std::max(1, static_cast<int>(allowed_cores().size()));
+      int code = run_stage({exe, "dataset", "--config", stage_cfg, "--frames",
+                            std::to_string(cfg.train.pretrain_frames), "--workers",
+                            std::to_string(workers), "-o", (vae_dir / "depth.h5").string()},
+                           "no VAE for " + std::to_string(cfg.sim.camera_width) + "x" +
+                               std::to_string(cfg.sim.camera_height) +
+                               ": pretraining stage 1/2, depth dataset");
+      if (code == 0) {
+        code = run_stage({exe, "vae-train", "--config", stage_cfg, "--set",
+                          "vae.epochs=" + std::to_string(cfg.train.pretrain_epochs), "--data",
+                          (vae_dir / "depth.h5").string(), "-o", vae_dir.string()},
+                         "pretraining stage 2/2, VAE training");
+      }
+      if (code != 0 || !fs::exists(model)) {
+        std::cerr << "train: VAE pretraining failed (exit " << code << "); see above\n";
+        return code ? code : 1;
+      }
+    }
+    cfg.learner.vae = model.string();
+  }
+
+  const std::vector<int> cores = cfg.train.cpus.empty() ? allowed_cores() : parse_cores(cfg.train.cpus);
+  // The learner's update is a small share of a core at the fast preset (update_s in
+  // metrics.csv), so with up to 4 cores every core runs an actor and the learner shares the
+  // first one; with more, the learner gets the first core to itself.
+  const int learner_core = cores.front();
+  std::vector<int> actor_cores(cores.begin() + (cores.size() > 4 ? 1 : 0), cores.end());
+  const int n_actors = cfg.train.actors > 0 ? cfg.train.actors : static_cast<int>(actor_cores.size());
+  const std::string cfg_file = (dir / "train_config.yaml").string();
+  save_config(cfg, cfg_file);
+
+  std::cerr << "train: learner on core " << learner_core << ", " << n_actors
+            << " actor(s) on core(s)";
+  for (int i = 0; i < n_actors; ++i) std::cerr << ' ' << actor_cores[static_cast<std::size_t>(i) % actor_cores.size()];
+  std::cerr << "; logs in " << (dir / "logs").string() << "\n";
+
+  const std::string learner_log = (dir / "logs" / "learner.log").string();
+  std::vector<std::string> learner_argv = {exe, "learner", "--config", cfg_file, "--cpu",
+                                           std::to_string(learner_core)};
+  if (o.resume) learner_argv.push_back("--resume");
+  SpawnOptions learner_spawn;
+  learner_spawn.log_file = learner_log;
+  ChildProcess learner(learner_argv, learner_spawn);
+  LogTail tail(learner_log);
+
+  struct ActorSlot {
+    std::unique_ptr<ChildProcess> process;
+    int restarts = 0;
+    bool finished = false;  // exited cleanly (told to stop): not restarted
+    int core = 0;
+  };
+  std::vector<ActorSlot> actors(static_cast<std::size_t>(n_actors));
+  if (static_cast<std::size_t>(n_actors) > actor_cores.size()) actor_cores = cores;
+  auto spawn_actor = [&](std::size_t i) {
+    SpawnOptions s;
+    s.log_file = (dir / "logs" / ("actor_" + std::to_string(i) + ".log")).string();
+    actors[i].process = std::make_unique<ChildProcess>(
+        std::vector<std::string>{exe, "actor", "--config", cfg_file, "--id", std::to_string(i),
+                                 "--cpu", std::to_string(actors[i].core)},
+        s);
+  };
+  for (std::size_t i = 0; i < actors.size(); ++i) {
+    actors[i].core = actor_cores[i % actor_cores.size()];
+    spawn_actor(i);
+  }
+
+  std::optional<int> learner_code;
+  bool forwarded = false;
+  while (!(learner_code = learner.wait(std::chrono::milliseconds(200)))) {
+    tail.pump();
+    if (stop_requested() && !forwarded) {
+      learner.signal(SIGINT);  // the learner checkpoints and tells the actors to stop
+      forwarded = true;
+    }
+    for (std::size_t i = 0; i < actors.size() && !stop_requested(); ++i) {
+      if (actors[i].finished || actors[i].process->running()) continue;
+      const int code = actors[i].process->wait(std::chrono::milliseconds(0)).value_or(-1);
+      // Exit 0 is an actor told to stop (the learner's STOP); anything else is a crash.
+      if (code == 0 || !cfg.train.restart_actors) {
+        actors[i].finished = true;
+        continue;
+      }
+      ++actors[i].restarts;
+      std::cerr << "train: actor " << i << " exited with code " << code << "; restarting it ("
+                << actors[i].restarts << " restart(s), log " << "logs/actor_" << i << ".log)\n";
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      spawn_actor(i);
+    }
+  }
+  tail.pump();
+  // The learner broadcast STOP; give the actors a moment to flush, then end them.
+  for (auto& a : actors) {
+    if (!a.process->wait(std::chrono::seconds(10))) a.process->terminate();
+  }
+  std::cout << "train: finished (learner exit " << *learner_code << "); run directory "
+            << dir.string() << ": metrics.csv, plots/training.png, summary.json, "
+            << "checkpoints/latest.ckpt, config.yaml, logs/" << std::endl;
+  return *learner_code;
+}
+
+}  // namespace
+
+void register_train_command(cli::CommandRegistry& registry) {
+  auto o = std::make_shared<TrainOptions>();
+  CLI::App& cmd = registry.add(
+      nullptr, "train",
+      "the main job: a learner and N actor processes on this machine, supervised",
+      [o](const Config& cfg) { return run_train(cfg, *o); });
+  cmd.add_option("--run-dir", o->run_dir, "where the run's outputs go (run.run_dir)");
+  cmd.add_option("--max-minutes", o->max_minutes, "wall-clock budget (train.max_minutes, 0: none)")
+      ->check(CLI::Range(0.0, 1e7));
+  cmd.add_option("--until-level", o->until_level,
+                 "stop once this level passes its promotion threshold (train.until_level)")
+      ->check(CLI::Range(-1, 7));
+  cmd.add_option("--actors", o->actors, "actor processes (train.actors, 0: one per free core)")
+      ->check(CLI::Range(0, 1024));
+  cmd.add_flag("--resume", o->resume, "continue the run in --run-dir from its checkpoint");
+}
+
+}  // namespace navrl::learner
