@@ -113,6 +113,11 @@ class Actor {
         io_.weights.wait_for_data(std::chrono::milliseconds(20));
         continue;
       }
+      if (!announced_) {
+        std::cerr << "actor " << opt_.id << ": running with policy v" << policy_version_
+                  << " encoder v" << encoder_version_ << " at level " << level_ << "\n";
+        announced_ = true;
+      }
       collect_chunk();
       heartbeat(msg::RUNNING);
       progress_line();
@@ -144,6 +149,7 @@ class Actor {
     msg::Weights w;
     while (io_.weights.take(w)) {
       const bool policy = w.kind() == msg::POLICY;
+      if (policy) newest_policy_seen_ = std::max(newest_policy_seen_, w.version());
       messages::WeightsSlot& slot = policy ? policy_slot_ : encoder_slot_;
       const auto offer = slot.offer(std::move(w));
       if (offer == messages::WeightsSlot::Offer::kRejected) {
@@ -189,6 +195,7 @@ class Actor {
   void collect_chunk() {
     const int T = cfg_.ppo.horizon;
     const std::size_t B = static_cast<std::size_t>(B_);
+    const std::uint64_t frames_before = depth_seq_;
     if (obs_encoder_version_ != encoder_version_) observe();
     const auto& log_std = policy_->log_std();
     float sigma[3], log_norm = 0;
@@ -232,6 +239,7 @@ class Actor {
     chunk_.encoder_version(encoder_version_);
     chunk_.curriculum_level(static_cast<std::uint32_t>(level_));
     chunk_.stamp_ns(steady_ns());
+    chunk_.depth_frames(static_cast<std::uint32_t>(depth_seq_ - frames_before));
     messages::seal_chunk(chunk_);
     if (io_.experience.write(chunk_)) {
       ++chunks_sent_;
@@ -321,7 +329,7 @@ class Actor {
     s.weights_rejected(weights_rejected_);
     s.policy_version(policy_version_);
     s.encoder_version(encoder_version_);
-    s.policy_lag(0);
+    s.policy_lag(newest_policy_seen_ > policy_version_ ? newest_policy_seen_ - policy_version_ : 0);
     s.curriculum_level(static_cast<std::uint32_t>(level_));
     io_.status.write(s);
     last_steps_per_s_ = s.env_steps_per_s();
@@ -356,6 +364,7 @@ class Actor {
   msg::DepthFrame frame_;
   msg::ControlCommand command_ = msg::PAUSE;
   bool have_control_ = false;
+  bool announced_ = false;
   std::uint64_t control_seq_ = 0;
   std::uint32_t sync_chunks_ = 0;
   std::uint32_t sent_this_version_ = 0;
@@ -363,6 +372,7 @@ class Actor {
   std::uint64_t chunk_seq_ = 0, depth_seq_ = 0, beat_seq_ = 0, depth_env_ = 0;
   std::uint64_t env_steps_ = 0, beat_steps_ = 0, episodes_ = 0, chunks_sent_ = 0;
   std::uint64_t weights_rejected_ = 0;
+  std::uint64_t newest_policy_seen_ = 0;  // includes versions that failed to load
   int depth_budget_ = 0;
   float last_steps_per_s_ = 0;
   Clock::time_point last_beat_{}, last_progress_ = Clock::now();

@@ -7,11 +7,13 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <future>
 #include <iomanip>
 #include <iostream>
 #include <map>
 #include <random>
 #include <sstream>
+#include <tuple>
 
 #include "cli/app.h"
 #include "config/config_io.h"
@@ -266,24 +268,36 @@ class Learner {
     }
   }
 
+  bool sync() const { return cfg_.ppo.mode == "sync"; }
+
+  // Episode ends and depth frames are applied at once in async mode. In sync mode they are
+  // held and applied at the update in (version, actor, index) order once every record the
+  // iteration's chunks announce has arrived (settle_sync_records), so metrics, curriculum
+  // and reservoir do not depend on arrival timing.
   void drain_episodes() {
     msg::EpisodeEnd e;
     while (io_.episode_end.take(e)) {
       if (e.run_id() != cfg_.run.run_id) {
         ++dropped_episodes_;
-        continue;
+      } else if (sync()) {
+        held_episodes_.push_back(std::move(e));
+      } else {
+        apply_episode(e);
       }
-      EpisodeRecord r;
-      r.level = static_cast<int>(e.curriculum_level());
-      r.outcome = outcome_of(e.outcome());
-      r.goal_reached = e.goal_reached();
-      r.episode_return = e.episode_return();
-      r.length_steps = static_cast<int>(e.length_steps());
-      r.final_goal_distance_m = e.final_goal_distance_m();
-      window_.add(r);
-      curriculum_.add(r);
-      ++episodes_;
     }
+  }
+
+  void apply_episode(const msg::EpisodeEnd& e) {
+    EpisodeRecord r;
+    r.level = static_cast<int>(e.curriculum_level());
+    r.outcome = outcome_of(e.outcome());
+    r.goal_reached = e.goal_reached();
+    r.episode_return = e.episode_return();
+    r.length_steps = static_cast<int>(e.length_steps());
+    r.final_goal_distance_m = e.final_goal_distance_m();
+    window_.add(r);
+    curriculum_.add(r);
+    ++episodes_;
   }
 
   void drain_depth() {
@@ -293,24 +307,82 @@ class Learner {
           f.width() != static_cast<std::uint32_t>(cfg_.sim.camera_width) ||
           f.height() != static_cast<std::uint32_t>(cfg_.sim.camera_height)) {
         ++dropped_depth_;
-        continue;
+      } else if (sync()) {
+        held_frames_.push_back(std::move(f));
+      } else {
+        add_to_reservoir(f);
       }
-      // Reservoir sampling (Algorithm R): every frame seen has equal chance to be kept.
-      const std::size_t cap = static_cast<std::size_t>(cfg_.learner.reservoir_frames);
-      std::size_t slot = reservoir_count_;
-      if (reservoir_count_ >= cap) {
-        slot = std::uniform_int_distribution<std::uint64_t>(0, frames_seen_)(rng_);
-      }
-      ++frames_seen_;
-      if (slot >= cap) continue;
-      if (slot >= reservoir_count_) {
-        reservoir_.resize((reservoir_count_ + 1) * px_);
-        ++reservoir_count_;
-      }
-      std::copy(f.depth_mm().begin(), f.depth_mm().end(),
-                reservoir_.begin() + static_cast<long>(slot * px_));
-      reservoir_range_mm_ = f.max_range_mm();
     }
+  }
+
+  // Reservoir sampling (Algorithm R): every frame seen has equal chance to be kept.
+  void add_to_reservoir(const msg::DepthFrame& f) {
+    const std::size_t cap = static_cast<std::size_t>(cfg_.learner.reservoir_frames);
+    std::size_t slot = reservoir_count_;
+    if (reservoir_count_ >= cap) {
+      slot = std::uniform_int_distribution<std::uint64_t>(0, frames_seen_)(rng_);
+    }
+    ++frames_seen_;
+    if (slot >= cap) return;
+    if (slot >= reservoir_count_) {
+      reservoir_.resize((reservoir_count_ + 1) * px_);
+      ++reservoir_count_;
+    }
+    std::copy(f.depth_mm().begin(), f.depth_mm().end(),
+              reservoir_.begin() + static_cast<long>(slot * px_));
+    reservoir_range_mm_ = f.max_range_mm();
+  }
+
+  void settle_sync_records() {
+    std::map<std::uint32_t, std::uint64_t> want_episodes, want_frames;
+    std::uint64_t version = 0;
+    for (const msg::ExperienceChunk& c : pending_) {
+      version = std::max(version, c.policy_version());
+      std::uint64_t ends = 0;
+      for (std::size_t i = 0; i < c.terminated().size(); ++i) {
+        ends += c.terminated()[i] || c.truncated()[i];
+      }
+      want_episodes[c.actor_id()] += ends;
+      want_frames[c.actor_id()] += c.depth_frames();
+    }
+    auto complete = [&]() {
+      std::map<std::uint32_t, std::uint64_t> eps, frames;
+      for (const auto& e : held_episodes_) eps[e.actor_id()] += e.policy_version() == version;
+      for (const auto& f : held_frames_) frames[f.actor_id()] += f.policy_version() == version;
+      for (const auto& [a, n] : want_episodes) if (eps[a] < n) return false;
+      for (const auto& [a, n] : want_frames) if (frames[a] < n) return false;
+      return true;
+    };
+    const auto deadline = Clock::now() + std::chrono::duration<double>(cfg_.learner.sync_timeout_s);
+    while (!complete() && !stop_requested()) {
+      if (Clock::now() > deadline) {
+        std::cerr << "learner: sync iteration " << iteration_ + 1 << ": episode ends or depth "
+                  << "frames announced by its chunks did not all arrive; going on without\n";
+        break;
+      }
+      waitset_.wait(std::chrono::milliseconds(10));
+      drain_episodes();
+      drain_depth();
+    }
+    auto key_e = [](const msg::EpisodeEnd& e) {
+      return std::make_tuple(e.policy_version(), e.actor_id(), e.episode_index());
+    };
+    auto key_f = [](const msg::DepthFrame& f) {
+      return std::make_tuple(f.policy_version(), f.actor_id(), f.sequence_number());
+    };
+    std::sort(held_episodes_.begin(), held_episodes_.end(),
+              [&](const auto& a, const auto& b) { return key_e(a) < key_e(b); });
+    std::sort(held_frames_.begin(), held_frames_.end(),
+              [&](const auto& a, const auto& b) { return key_f(a) < key_f(b); });
+    std::size_t ne = 0, nf = 0;
+    for (; ne < held_episodes_.size() && held_episodes_[ne].policy_version() <= version; ++ne) {
+      apply_episode(held_episodes_[ne]);
+    }
+    for (; nf < held_frames_.size() && held_frames_[nf].policy_version() <= version; ++nf) {
+      add_to_reservoir(held_frames_[nf]);
+    }
+    held_episodes_.erase(held_episodes_.begin(), held_episodes_.begin() + static_cast<long>(ne));
+    held_frames_.erase(held_frames_.begin(), held_frames_.begin() + static_cast<long>(nf));
   }
 
   // Takes chunks until the iteration is full; the rest wait in the reader for the next one
@@ -349,7 +421,7 @@ class Learner {
       drain_episodes();
       drain_depth();
       drain_experience();
-      if (actors_.size() != alive_before && cfg_.ppo.mode == "sync" &&
+      if (actors_.size() != alive_before && sync() &&
           sync_chunks() != sent_sync_chunks_) {
         broadcast_control(msg::RUN);  // the chunks per actor follow the actors alive
       }
@@ -359,7 +431,7 @@ class Learner {
       }
       const bool full = pending_steps_ >= static_cast<std::uint64_t>(cfg_.ppo.steps_per_iteration);
       const bool sync_timed_out =
-          cfg_.ppo.mode == "sync" && !pending_.empty() &&
+          sync() && !pending_.empty() &&
           Clock::now() - first_chunk_ > std::chrono::duration<double>(cfg_.learner.sync_timeout_s);
       if (sync_timed_out) {
         std::cerr << "learner: sync iteration " << iteration_ + 1 << " has " << pending_steps_
@@ -422,12 +494,13 @@ class Learner {
   }
 
   void iterate(Clock::time_point iteration_start, std::uint64_t steps_at_start) {
-    if (cfg_.ppo.mode == "sync") {
+    if (sync()) {
       std::sort(pending_.begin(), pending_.end(), [](const auto& a, const auto& b) {
         return std::make_pair(a.actor_id(), a.sequence_number()) <
                std::make_pair(b.actor_id(), b.sequence_number());
       });
     }
+    if (sync()) settle_sync_records();
     batch_.clear();
     for (const msg::ExperienceChunk& c : pending_) append_chunk(c, cfg_.ppo, batch_);
     const std::size_t chunks = pending_.size();
@@ -440,14 +513,21 @@ class Learner {
     const PpoStats s = ppo_.update(batch_);
     ++iteration_;
     ++policy_version_;
+    // VAE fine-tuning: async mode trains in the background while PPO goes on (the round's
+    // CPU time would otherwise stall the learner and turn the actors' chunks stale); sync
+    // mode waits for it, so the encoder version changes at a reproducible iteration.
     VaeLossValues vae{};
-    bool vae_round = false;
-    if (cfg_.learner.vae_every > 0 && iteration_ % static_cast<std::uint64_t>(cfg_.learner.vae_every) == 0 &&
-        reservoir_count_ >= static_cast<std::size_t>(cfg_.learner.vae_batch)) {
-      vae = finetune_vae();
-      vae_round = true;
-      ++encoder_version_;
-      broadcast_encoder();
+    bool vae_round = finish_vae_round(/*wait=*/false, &vae);
+    // Checkpoint before a new round starts, so saving never waits for one.
+    if (cfg_.learner.checkpoint_every > 0 &&
+        iteration_ % static_cast<std::uint64_t>(cfg_.learner.checkpoint_every) == 0) {
+      save_checkpoint();
+    }
+    if (cfg_.learner.vae_every > 0 &&
+        iteration_ % static_cast<std::uint64_t>(cfg_.learner.vae_every) == 0 &&
+        reservoir_count_ >= static_cast<std::size_t>(cfg_.learner.vae_batch) && !vae_job_.valid()) {
+      start_vae_round();
+      if (sync()) vae_round = finish_vae_round(/*wait=*/true, &vae);
     }
     broadcast_policy();
 
@@ -495,10 +575,6 @@ class Learner {
     metrics_->add(row);
     print_status(row, o, s, vae_round ? &vae : nullptr);
     if (iteration_ % 10 == 0) metrics_->plot((dir_ / "plots" / "training.png").string());
-    if (cfg_.learner.checkpoint_every > 0 &&
-        iteration_ % static_cast<std::uint64_t>(cfg_.learner.checkpoint_every) == 0) {
-      save_checkpoint();
-    }
   }
 
   std::uint64_t count(const std::string& reason) const {
@@ -506,25 +582,42 @@ class Learner {
     return it == gate_.dropped().end() ? 0 : it->second;
   }
 
-  VaeLossValues finetune_vae() {
-    // The anchor is the encoder the actors use now; a few small steps move away from it
-    // only as far as the reconstruction gain outweighs the latent drift.
-    vae_.set_anchor();
+  // Samples the round's batches from the reservoir now (the learner's RNG, in order) and
+  // trains on them in a background thread; the VaeTrainer belongs to that thread until
+  // finish_vae_round() joins it.
+  void start_vae_round() {
+    vae_.set_anchor();  // the encoder the actors use now
     const std::size_t bs = static_cast<std::size_t>(cfg_.learner.vae_batch);
-    std::vector<float> batch(bs * px_);
+    const std::size_t steps = static_cast<std::size_t>(cfg_.learner.vae_steps);
     const float scale = 1.0f / static_cast<float>(reservoir_range_mm_);
-    VaeLossValues last{};
-    for (int step = 0; step < cfg_.learner.vae_steps; ++step) {
-      for (std::size_t i = 0; i < bs; ++i) {
-        const std::size_t k =
-            std::uniform_int_distribution<std::size_t>(0, reservoir_count_ - 1)(rng_);
-        const std::uint16_t* src = reservoir_.data() + k * px_;
-        for (std::size_t p = 0; p < px_; ++p) batch[i * px_ + p] = std::min(1.0f, src[p] * scale);
-      }
-      last = vae_.finetune_step(batch.data(), static_cast<int>(bs), cfg_.learner.vae_anchor);
+    vae_batches_.resize(steps * bs * px_);
+    for (std::size_t i = 0; i < steps * bs; ++i) {
+      const std::size_t k = std::uniform_int_distribution<std::size_t>(0, reservoir_count_ - 1)(rng_);
+      const std::uint16_t* src = reservoir_.data() + k * px_;
+      float* dst = vae_batches_.data() + i * px_;
+      for (std::size_t p = 0; p < px_; ++p) dst[p] = std::min(1.0f, src[p] * scale);
     }
+    vae_job_ = std::async(std::launch::async, [this, bs, steps] {
+      VaeLossValues last{};
+      for (std::size_t step = 0; step < steps; ++step) {
+        last = vae_.finetune_step(vae_batches_.data() + step * bs * px_, static_cast<int>(bs),
+                                  cfg_.learner.vae_anchor);
+      }
+      return last;
+    });
+  }
+
+  // If a round finished (or wait), publishes the new encoder; true when it did.
+  bool finish_vae_round(bool wait, VaeLossValues* out) {
+    if (!vae_job_.valid()) return false;
+    if (!wait && vae_job_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
+      return false;
+    }
+    *out = vae_job_.get();
     ++vae_rounds_;
-    return last;
+    ++encoder_version_;
+    broadcast_encoder();
+    return true;
   }
 
   void print_status(const std::map<std::string, double>& row, const OutcomeRates& o,
@@ -576,6 +669,8 @@ class Learner {
   }
 
   void save_checkpoint() {
+    VaeLossValues ignored;
+    finish_vae_round(/*wait=*/true, &ignored);  // the VAE must not change while it is saved
     std::ostringstream rng;
     rng << rng_;
     const torch::Tensor torch_rng = at::detail::getDefaultCPUGenerator().get_state();
@@ -680,10 +775,14 @@ class Learner {
   std::unique_ptr<MetricsLog> metrics_;
   std::map<std::uint32_t, ActorInfo> actors_;
   std::vector<msg::ExperienceChunk> pending_;
+  std::vector<msg::EpisodeEnd> held_episodes_;  // sync mode: applied at the update
+  std::vector<msg::DepthFrame> held_frames_;
   std::uint64_t pending_steps_ = 0;
   double lag_sum_ = 0;
   Clock::time_point first_chunk_{};
   PpoBatch batch_;
+  std::future<VaeLossValues> vae_job_;
+  std::vector<float> vae_batches_;
   std::vector<std::uint16_t> reservoir_;
   std::size_t reservoir_count_ = 0, px_ = 0;
   std::uint64_t frames_seen_ = 0;

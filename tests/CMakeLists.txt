@@ -17,6 +17,8 @@ add_executable(navrl_common_tests
     common/nets/depth_filter_test.cpp
     common/nets/vae_loss_test.cpp
     common/nets/encoder_inference_test.cpp
+    common/nets/running_stats_test.cpp
+    common/util/sections_test.cpp
     common/data/depth_dataset_test.cpp)
 target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main
                       ${HDF5_LIBRARIES})
@@ -28,7 +30,8 @@ target_link_libraries(navrl_actors_tests PRIVATE navrl_actors navrl_warnings GTe
 gtest_discover_tests(navrl_actors_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 gtest_discover_tests(navrl_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
-add_executable(navrl_learner_tests learner/vae_trainer_test.cpp learner/encoder_rendered_test.cpp)
+add_executable(navrl_learner_tests learner/vae_trainer_test.cpp learner/encoder_rendered_test.cpp
+    learner/ppo_test.cpp learner/experience_test.cpp)
 target_link_libraries(navrl_learner_tests PRIVATE navrl_learner navrl_actors navrl_warnings
                       GTest::gtest_main)
 gtest_discover_tests(navrl_learner_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -43,6 +46,13 @@ target_compile_definitions(navrl_integration_tests PRIVATE
     NAVRL_TEST_ACTOR_PEER="$<TARGET_FILE:navrl_test_actor_peer>")
 add_dependencies(navrl_integration_tests navrl_test_actor_peer)
 gtest_discover_tests(navrl_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Training with real learner/actor/train processes (the navrl binary).
+add_executable(navrl_training_tests integration/training_test.cpp)
+target_link_libraries(navrl_training_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
+target_compile_definitions(navrl_training_tests PRIVATE NAVRL_BINARY="$<TARGET_FILE:navrl>")
+add_dependencies(navrl_training_tests navrl)
+gtest_discover_tests(navrl_training_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 400)
 
 # The navrl binary as a user runs it: --help of every subcommand, exit codes, bench dds.
 add_test(NAME cli_smoke

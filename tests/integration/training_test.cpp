@@ -1,0 +1,246 @@
+// The training system as users run it: real `navrl learner` / `navrl actor` / `navrl train`
+// processes over Fast DDS at a tiny size. Sync mode reproduces its metrics; killing an actor
+// does not stall the learner and a restarted actor rejoins with the current weights; bad
+// chunks injected by this test process are counted and dropped; `navrl train` fills a run
+// directory and resumes from its checkpoint.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "actors/actor_endpoints.h"
+#include "messages/experience_layout.h"
+#include "util/subprocess.h"
+
+namespace navrl {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+std::string tmp_dir(const std::string& name) {
+  const fs::path d = fs::path(::testing::TempDir()) / ("navrl_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+// A tiny run: 4 envs per actor, 64 steps per iteration, VAE fine-tuning every 2 iterations.
+std::string write_config(const std::string& dir, const std::string& run_id, const std::string& mode,
+                         int max_iterations) {
+  const std::string path = dir + "/test_config.yaml";
+  std::ofstream f(path);
+  f << "run: {run_id: " << run_id << ", run_dir: " << dir << "/run, seed: 3}\n"
+    << "ppo: {mode: " << mode << ", steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
+    << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
+    << "learner: {vae_every: 2, vae_batch: 4, vae_steps: 1, reservoir_frames: 64,\n"
+    << "          checkpoint_every: 2, actor_timeout_s: 1.5, sync_timeout_s: 20}\n"
+    << "train: {max_minutes: 3, max_iterations: " << max_iterations << "}\n";
+  return path;
+}
+
+std::unique_ptr<ChildProcess> start(const std::vector<std::string>& args, const std::string& log) {
+  std::vector<std::string> argv{NAVRL_BINARY};
+  argv.insert(argv.end(), args.begin(), args.end());
+  SpawnOptions o;
+  o.log_file = log;
+  return std::make_unique<ChildProcess>(argv, o);
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::string get(std::size_t row, const std::string& col) const {
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      if (header[i] == col) return i < rows[row].size() ? rows[row][i] : "";
+    }
+    ADD_FAILURE() << "no column " << col;
+    return "";
+  }
+};
+
+Csv read_csv(const std::string& path) {
+  Csv c;
+  std::ifstream in(path);
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ',')) cells.push_back(cell);
+    if (first) c.header = cells;
+    else c.rows.push_back(cells);
+    first = false;
+  }
+  return c;
+}
+
+// Waits until `pred` holds, polling; false after `timeout`.
+template <class Pred>
+bool eventually(Pred pred, std::chrono::seconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < until) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(100ms);
+  }
+  return pred();
+}
+
+TEST(Training, SyncModeGivesIdenticalMetricsForTheSameSeed) {
+  // Two runs side by side (different run ids, so different topics): timing differs, the
+  // learning must not.
+  std::vector<std::string> dirs;
+  std::vector<std::unique_ptr<ChildProcess>> learners, actors;
+  for (int r = 0; r < 2; ++r) {
+    const std::string dir = tmp_dir("sync" + std::to_string(r));
+    const std::string cfg =
+        write_config(dir, "sync" + std::to_string(r) + "-" + std::to_string(getpid()), "sync", 4);
+    learners.push_back(start({"learner", "--config", cfg}, dir + "/learner.log"));
+    actors.push_back(start({"actor", "--config", cfg, "--id", "0"}, dir + "/actor.log"));
+    dirs.push_back(dir);
+  }
+  for (int r = 0; r < 2; ++r) {
+    ASSERT_EQ(learners[r]->wait(150s).value_or(-1), 0) << slurp(dirs[r] + "/learner.log");
+    EXPECT_EQ(actors[r]->wait(30s).value_or(-1), 0) << slurp(dirs[r] + "/actor.log");
+  }
+  const Csv a = read_csv(dirs[0] + "/run/metrics.csv"), b = read_csv(dirs[1] + "/run/metrics.csv");
+  ASSERT_EQ(a.rows.size(), 4u) << slurp(dirs[0] + "/learner.log");
+  ASSERT_EQ(b.rows.size(), 4u) << slurp(dirs[1] + "/learner.log");
+  const std::vector<std::string> timing = {"wall_s", "env_steps_per_s", "update_s", "iteration_s",
+                                           "actors_alive"};
+  int compared = 0;
+  for (std::size_t row = 0; row < 4; ++row) {
+    for (const std::string& col : a.header) {
+      if (std::find(timing.begin(), timing.end(), col) != timing.end()) continue;
+      EXPECT_EQ(a.get(row, col), b.get(row, col)) << "iteration " << row + 1 << " column " << col;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 100);
+  EXPECT_EQ(a.get(3, "encoder_version"), "3");  // two VAE rounds took part (iterations 2, 4)
+  EXPECT_NE(a.get(3, "vae_loss"), "");
+  EXPECT_EQ(a.get(3, "dropped_total"), "0");
+}
+
+// Bad chunks on the run's experience topic, written by this (test) process.
+void inject_bad_chunks(const std::string& run_id) {
+  RunConfig run;
+  run.run_id = run_id;
+  DdsConfig dds;
+  dds::Participant p(run, dds);
+  actors::ActorEndpoints io(p);
+  ASSERT_TRUE(io.experience.wait_for_readers(1, 10s));
+  auto make = [&](std::uint32_t T, std::uint64_t version) {
+    msg::ExperienceChunk c;
+    messages::resize_chunk(c, messages::ChunkShape{T, 4, 77, 3});
+    c.run_id(run_id);
+    c.actor_id(77);
+    c.policy_version(version);
+    c.encoder_version(1);
+    messages::seal_chunk(c);
+    return c;
+  };
+  msg::ExperienceChunk corrupt = make(8, 3);
+  corrupt.obs()[5] = 42.f;  // after sealing: checksum mismatch
+  ASSERT_TRUE(io.experience.write(corrupt));
+  ASSERT_TRUE(io.experience.write(make(4, 3)));          // wrong horizon
+  ASSERT_TRUE(io.experience.write(make(8, 1000000)));    // from the future
+  ASSERT_TRUE(io.experience.write(make(8, 1)));          // long stale (async lag 2)
+  ASSERT_TRUE(io.experience.wait_for_acknowledgments(10s));
+}
+
+TEST(Training, ActorKilledAndRestartedWhileBadChunksAreDropped) {
+  const std::string dir = tmp_dir("faults");
+  const std::string run_id = "faults-" + std::to_string(getpid());
+  const std::string cfg = write_config(dir, run_id, "async", 0);
+  const std::string metrics = dir + "/run/metrics.csv";
+  auto learner = start({"learner", "--config", cfg}, dir + "/learner.log");
+  auto a0 = start({"actor", "--config", cfg, "--id", "0"}, dir + "/actor0.log");
+  auto a1 = start({"actor", "--config", cfg, "--id", "1"}, dir + "/actor1.log");
+  auto rows = [&] { return read_csv(metrics).rows.size(); };
+  ASSERT_TRUE(eventually([&] { return rows() >= 5; }, 90s)) << slurp(dir + "/learner.log");
+
+  a1->signal(SIGKILL);
+  ASSERT_EQ(a1->wait(10s).value_or(-1), 128 + SIGKILL);
+  const std::size_t at_kill = rows();
+  // The learner carries on with actor 0 alone and notices actor 1 is gone.
+  ASSERT_TRUE(eventually([&] { return rows() >= at_kill + 5; }, 60s)) << slurp(dir + "/learner.log");
+  ASSERT_TRUE(eventually([&] {
+    const Csv c = read_csv(metrics);
+    return c.get(c.rows.size() - 1, "actors_alive") == "1";
+  }, 30s));
+
+  inject_bad_chunks(run_id);
+
+  // A restarted actor 1 gets the current (not the first) weights at once and contributes.
+  const Csv before = read_csv(metrics);
+  const int version_now = std::stoi(before.get(before.rows.size() - 1, "policy_version"));
+  a1 = start({"actor", "--config", cfg, "--id", "1"}, dir + "/actor1b.log");
+  ASSERT_TRUE(eventually([&] { return slurp(dir + "/actor1b.log").find("running with policy v") != std::string::npos; }, 60s))
+      << slurp(dir + "/actor1b.log");
+  const std::string log1 = slurp(dir + "/actor1b.log");
+  const std::size_t at = log1.find("running with policy v");
+  EXPECT_GE(std::stoi(log1.substr(at + 21)), version_now) << log1;
+  ASSERT_TRUE(eventually([&] {
+    const Csv c = read_csv(metrics);
+    return c.get(c.rows.size() - 1, "actors_alive") == "2";
+  }, 30s));
+  const std::size_t at_rejoin = rows();
+  ASSERT_TRUE(eventually([&] { return rows() >= at_rejoin + 3; }, 60s));
+
+  learner->signal(SIGINT);
+  ASSERT_EQ(learner->wait(60s).value_or(-1), 0) << slurp(dir + "/learner.log");
+  EXPECT_EQ(a0->wait(30s).value_or(-1), 0);  // the learner's STOP ends the actors
+  EXPECT_EQ(a1->wait(30s).value_or(-1), 0);
+  const Csv c = read_csv(metrics);
+  const std::size_t last = c.rows.size() - 1;
+  EXPECT_GE(std::stod(c.get(last, "dropped_malformed")), 3) << slurp(dir + "/learner.log");
+  EXPECT_GE(std::stod(c.get(last, "dropped_stale")), 1);
+  const std::string learner_log = slurp(dir + "/learner.log");
+  EXPECT_NE(learner_log.find("dropped a chunk (malformed)"), std::string::npos);
+  EXPECT_NE(learner_log.find("dropped a chunk (shape)"), std::string::npos);
+  EXPECT_NE(learner_log.find("dropped a chunk (future_version)"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir + "/run/checkpoints/latest.ckpt"));
+}
+
+TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
+  const std::string dir = tmp_dir("train");
+  const std::string cfg = write_config(dir, "train-" + std::to_string(getpid()), "async", 4);
+  const std::string run = dir + "/run";
+  auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "1"}, dir + "/train.log");
+  ASSERT_EQ(t->wait(150s).value_or(-1), 0) << slurp(dir + "/train.log");
+  for (const char* f : {"config.yaml", "metrics.csv", "summary.json", "plots/training.png",
+                        "checkpoints/latest.ckpt", "logs/learner.log", "logs/actor_0.log"}) {
+    EXPECT_TRUE(fs::exists(run + "/" + f)) << f;
+  }
+  Csv c = read_csv(run + "/metrics.csv");
+  for (const char* col : {"iteration", "wall_s", "env_steps", "level", "timeout_rate",
+                          "goal_reached_rate"}) {
+    EXPECT_NE(std::find(c.header.begin(), c.header.end(), col), c.header.end()) << col;
+  }
+  ASSERT_EQ(c.rows.size(), 4u);
+  EXPECT_NE(slurp(dir + "/train.log").find("run directory " + run), std::string::npos);
+
+  t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "1", "--resume", "--set",
+             "train.max_iterations=6"},
+            dir + "/train2.log");
+  ASSERT_EQ(t->wait(150s).value_or(-1), 0) << slurp(dir + "/train2.log");
+  c = read_csv(run + "/metrics.csv");
+  ASSERT_EQ(c.rows.size(), 6u) << slurp(dir + "/train2.log");
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(c.get(i, "iteration"), std::to_string(i + 1));
+  EXPECT_NE(slurp(run + "/logs/learner.log").find("resumed from"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace navrl

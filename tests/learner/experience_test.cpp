@@ -1,0 +1,140 @@
+// The learner's chunk gate (every drop reason, sync vs async lag), GAE assembly into a
+// batch, episode windows and the curriculum's promotion rule.
+#include "learner/experience.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "learner/episode_stats.h"
+#include "messages/experience_layout.h"
+
+namespace navrl::learner {
+namespace {
+
+msg::ExperienceChunk chunk(std::uint64_t policy, std::uint64_t encoder, std::uint32_t T = 8) {
+  msg::ExperienceChunk c;
+  messages::resize_chunk(c, messages::ChunkShape{T, 2, 77, 3});
+  c.run_id("r");
+  c.policy_version(policy);
+  c.encoder_version(encoder);
+  for (std::size_t i = 0; i < c.reward().size(); ++i) c.reward()[i] = 1.f;
+  messages::seal_chunk(c);
+  return c;
+}
+
+TEST(ChunkGate, AcceptsCurrentAndCountsEveryDropReason) {
+  PpoConfig ppo;
+  ppo.mode = "async";
+  ppo.max_policy_lag = 2;
+  ChunkGate gate("r", ppo);
+  EXPECT_EQ(gate.admit(chunk(5, 3), 5, 3), "");
+  EXPECT_EQ(gate.admit(chunk(3, 2), 5, 3), "");  // lag 2 policy, 1 encoder: allowed
+
+  msg::ExperienceChunk wrong_run = chunk(5, 3);
+  wrong_run.run_id("other");
+  EXPECT_EQ(gate.admit(wrong_run, 5, 3), "wrong_run");
+
+  msg::ExperienceChunk corrupt = chunk(5, 3);
+  corrupt.obs()[10] = 1.f;  // checksum no longer matches
+  EXPECT_EQ(gate.admit(corrupt, 5, 3), "malformed");
+  EXPECT_NE(gate.last_detail().find("checksum"), std::string::npos);
+
+  msg::ExperienceChunk nan = chunk(5, 3);
+  nan.reward()[0] = std::nanf("");
+  messages::seal_chunk(nan);
+  EXPECT_EQ(gate.admit(nan, 5, 3), "malformed");
+
+  msg::ExperienceChunk truncated = chunk(5, 3);
+  truncated.obs().resize(10);
+  EXPECT_EQ(gate.admit(truncated, 5, 3), "malformed");
+
+  EXPECT_EQ(gate.admit(chunk(5, 3, /*T=*/4), 5, 3), "shape");
+  EXPECT_EQ(gate.admit(chunk(6, 3), 5, 3), "future_version");
+  EXPECT_EQ(gate.admit(chunk(2, 3), 5, 3), "stale_policy");
+  EXPECT_EQ(gate.admit(chunk(5, 1), 5, 3), "stale_encoder");
+
+  EXPECT_EQ(gate.dropped_total(), 8u);
+  EXPECT_EQ(gate.dropped().at("malformed"), 3u);
+  EXPECT_EQ(gate.dropped().at("stale_policy"), 1u);
+}
+
+TEST(ChunkGate, SyncAcceptsOnlyTheCurrentVersions) {
+  PpoConfig ppo;
+  ppo.mode = "sync";
+  ChunkGate gate("r", ppo);
+  EXPECT_EQ(gate.admit(chunk(5, 3), 5, 3), "");
+  EXPECT_EQ(gate.admit(chunk(4, 3), 5, 3), "stale_policy");
+  EXPECT_EQ(gate.admit(chunk(5, 2), 5, 3), "stale_encoder");
+}
+
+TEST(AppendChunk, FlattensTransitionsWithGae) {
+  PpoConfig ppo;
+  ppo.gamma = 0.5;
+  ppo.lambda = 1.0;
+  msg::ExperienceChunk c = chunk(1, 1, 2);  // T=2, B=2, rewards 1, values 0, last_value 0
+  c.action_log_std({0.1f, 0.2f, 0.3f});
+  PpoBatch batch;
+  append_chunk(c, ppo, batch);
+  append_chunk(c, ppo, batch);
+  ASSERT_EQ(batch.size(), 8u);
+  EXPECT_EQ(batch.obs.size(), 8u * 77);
+  EXPECT_EQ(batch.old_log_std.size(), 8u * 3);
+  EXPECT_FLOAT_EQ(batch.old_log_std[3 * 5 + 2], 0.3f);
+  // A_1 = 1, A_0 = 1 + 0.5 * 1 = 1.5 (rows t*B + b).
+  EXPECT_FLOAT_EQ(batch.advantage[0], 1.5f);
+  EXPECT_FLOAT_EQ(batch.advantage[3], 1.0f);
+  EXPECT_FLOAT_EQ(batch.returns[4], 1.5f);
+}
+
+EpisodeRecord episode(int level, EpisodeOutcome o, bool goal) {
+  EpisodeRecord r;
+  r.level = level;
+  r.outcome = o;
+  r.goal_reached = goal;
+  r.episode_return = goal ? 100 : -10;
+  r.length_steps = 50;
+  return r;
+}
+
+TEST(EpisodeWindow, RatesOverTheLastEpisodes) {
+  EpisodeWindow w(4);
+  w.add(episode(0, EpisodeOutcome::kCollision, false));  // falls out of the window
+  w.add(episode(0, EpisodeOutcome::kTimeout, true));
+  w.add(episode(0, EpisodeOutcome::kTimeout, false));
+  w.add(episode(0, EpisodeOutcome::kOutOfBounds, false));
+  w.add(episode(0, EpisodeOutcome::kCollision, false));
+  const OutcomeRates r = w.rates();
+  EXPECT_EQ(r.episodes, 4u);
+  EXPECT_DOUBLE_EQ(r.timeout, 0.5);
+  EXPECT_DOUBLE_EQ(r.collision, 0.25);
+  EXPECT_DOUBLE_EQ(r.out_of_bounds, 0.25);
+  EXPECT_DOUBLE_EQ(r.goal_reached, 0.25);
+  EXPECT_DOUBLE_EQ(r.mean_return, (100 - 30) / 4.0);
+}
+
+TEST(Curriculum, PromotesWhenTheFullWindowPassesTheThreshold) {
+  Curriculum c(0, 2, "goal_reached", 0.9, 10);
+  for (int i = 0; i < 9; ++i) c.add(episode(0, EpisodeOutcome::kTimeout, true));
+  EXPECT_FALSE(c.passed());  // 9 of 10 episodes seen: the window is not full yet
+  c.add(episode(1, EpisodeOutcome::kTimeout, true));  // another level: ignored
+  EXPECT_FALSE(c.passed());
+  c.add(episode(0, EpisodeOutcome::kCollision, false));
+  EXPECT_TRUE(c.passed());  // 9/10 = 0.9
+  c.add(episode(0, EpisodeOutcome::kTimeout, false));  // timeout but not at the goal
+  EXPECT_FALSE(c.passed());                            // 8/10
+  EXPECT_TRUE(c.promote());
+  EXPECT_EQ(c.level(), 1);
+  EXPECT_EQ(c.episodes_at_level(), 0u);
+  EXPECT_TRUE(c.promote());
+  EXPECT_FALSE(c.promote());  // max level 2
+  EXPECT_EQ(c.level(), 2);
+
+  Curriculum thesis_metric(0, 7, "timeout", 0.5, 2);
+  thesis_metric.add(episode(0, EpisodeOutcome::kTimeout, false));
+  thesis_metric.add(episode(0, EpisodeOutcome::kCollision, false));
+  EXPECT_TRUE(thesis_metric.passed());
+}
+
+}  // namespace
+}  // namespace navrl::learner
