@@ -16,7 +16,7 @@ std::string FlatJson::text() const {
     js << (i ? ",\n  " : "\n  ") << '"' << entries_[i].first << "\": ";
     // JSON has no NaN or infinity: a value that could not be measured is null.
     if (std::isfinite(entries_[i].second)) {
-      js << std::setprecision(6) << entries_[i].second;
+      js << std::setprecision(10) << entries_[i].second;  // counts up to 1e10 exactly
     } else {
       js << "null";
     }

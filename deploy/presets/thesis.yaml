@@ -10,3 +10,10 @@ ppo:
   mini_epochs: 8
 actor:
   num_envs: 64
+learner:
+  reservoir_frames: 512   # 480x270 uint16 frames are 259 KB each
+# Without a committed 480x270 VAE, `navrl train` pretrains one first; kept small so the
+# stage takes minutes on a CPU (raise for a better encoder).
+train:
+  pretrain_frames: 1024
+  pretrain_epochs: 2

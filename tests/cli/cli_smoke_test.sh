@@ -47,6 +47,30 @@ for sub in $("$navrl" --help | awk '/^Subcommands:/{on=1;next} on&&NF{print $1}'
   done
 done
 
+for sub in actor learner train; do
+  check "help lists $sub" 0 "$navrl" --help
+  expect_output "help lists $sub" "$sub"
+done
+
+# Training commands: bad flags and values exit 2, runtime problems 1, with a clear message.
+check "train bad budget" 2 "$navrl" train --max-minutes -1
+check "train bad mode" 2 "$navrl" train --set ppo.mode=fast
+expect_output "ppo.mode choices named" "ppo.mode"
+check "train bad cpus" 2 "$navrl" train --set train.cpus=0,x
+expect_output "train.cpus message" "expected core numbers"
+check "actor missing core" 1 "$navrl" actor --cpu 4000
+expect_output "actor core message" "does not exist"
+check "learner missing VAE" 1 "$navrl" learner --set learner.vae="$tmp/none.blob" \
+  --set run.run_dir="$tmp/lrun" --set run.run_id="smokevae$$"
+expect_output "learner VAE message" "cannot load VAE"
+check "learner resume without checkpoint" 1 "$navrl" learner --resume \
+  --set run.run_dir="$tmp/empty_run" --set run.run_id="smokeres$$"
+expect_output "learner resume message" "no checkpoint"
+printf 'garbage' >"$tmp/bad.blob"
+check "learner corrupt VAE" 1 "$navrl" learner --set learner.vae="$tmp/bad.blob" \
+  --set run.run_dir="$tmp/lrun2" --set run.run_id="smokebad$$"
+expect_output "learner corrupt VAE message" "neither a model blob nor a checkpoint"
+
 check "no subcommand" 2 "$navrl"
 check "unknown subcommand" 2 "$navrl" frobnicate
 check "unknown flag" 2 "$navrl" config --no-such-flag
