@@ -101,7 +101,10 @@ class Actor {
       }
       poll_inputs();
       const bool ready = encoder_ && policy_;
-      const bool wait_sync = sync_chunks_ > 0 && sent_this_version_ >= sync_chunks_;
+      // Sync: after its share of chunks, wait for the next policy and the control that goes
+      // with it (the level it must run at).
+      const bool wait_sync = sync_chunks_ > 0 && (sent_this_version_ >= sync_chunks_ ||
+                                                  control_policy_version_ < policy_version_);
       if (!ready || command_ == msg::PAUSE || wait_sync || command_ != msg::RUN) {
         heartbeat(ready ? msg::PAUSED : msg::STARTING);
         if (!ready && Clock::now() - last_wait_log > std::chrono::duration<double>(cfg_.actor.wait_log_s)) {
@@ -140,6 +143,7 @@ class Actor {
       have_control_ = true;
       command_ = c.command();
       sync_chunks_ = c.sync_chunks();
+      control_policy_version_ = c.policy_version();
       if (static_cast<int>(c.curriculum_level()) != level_) {
         level_ = static_cast<int>(c.curriculum_level());
         pool_.set_level(level_);  // new episodes start at the new level
@@ -195,7 +199,7 @@ class Actor {
   void collect_chunk() {
     const int T = cfg_.ppo.horizon;
     const std::size_t B = static_cast<std::size_t>(B_);
-    const std::uint64_t frames_before = depth_seq_;
+    const std::uint64_t frames_before = depth_frames_written_;
     if (obs_encoder_version_ != encoder_version_) observe();
     const auto& log_std = policy_->log_std();
     float sigma[3], log_norm = 0;
@@ -239,16 +243,16 @@ class Actor {
     chunk_.encoder_version(encoder_version_);
     chunk_.curriculum_level(static_cast<std::uint32_t>(level_));
     chunk_.stamp_ns(steady_ns());
-    chunk_.depth_frames(static_cast<std::uint32_t>(depth_seq_ - frames_before));
+    chunk_.depth_frames(static_cast<std::uint32_t>(depth_frames_written_ - frames_before));
     messages::seal_chunk(chunk_);
     if (io_.experience.write(chunk_)) {
       ++chunks_sent_;
+      ++sent_this_version_;
     } else {
       std::cerr << "actor " << opt_.id << ": experience write failed ("
                 << io_.experience.last_error() << "); chunk " << chunk_.sequence_number()
                 << " lost\n";
     }
-    ++sent_this_version_;
   }
 
   void send_episode_ends() {
@@ -303,7 +307,7 @@ class Actor {
             std::lround(std::clamp(d[i], 0.f, 1.f) * max_mm));
       }
       messages::seal_depth_frame(frame_);
-      io_.depth.write(frame_);
+      if (io_.depth.write(frame_)) ++depth_frames_written_;
     }
   }
 
@@ -367,12 +371,14 @@ class Actor {
   bool announced_ = false;
   std::uint64_t control_seq_ = 0;
   std::uint32_t sync_chunks_ = 0;
+  std::uint64_t control_policy_version_ = 0;
   std::uint32_t sent_this_version_ = 0;
   std::uint64_t policy_version_ = 0, encoder_version_ = 0, obs_encoder_version_ = 0;
   std::uint64_t chunk_seq_ = 0, depth_seq_ = 0, beat_seq_ = 0, depth_env_ = 0;
   std::uint64_t env_steps_ = 0, beat_steps_ = 0, episodes_ = 0, chunks_sent_ = 0;
   std::uint64_t weights_rejected_ = 0;
-  std::uint64_t newest_policy_seen_ = 0;  // includes versions that failed to load
+  std::uint64_t newest_policy_seen_ = 0;
+  std::uint64_t depth_frames_written_ = 0;  // includes versions that failed to load
   int depth_budget_ = 0;
   float last_steps_per_s_ = 0;
   Clock::time_point last_beat_{}, last_progress_ = Clock::now();

@@ -1,5 +1,8 @@
 #include "learner/episode_stats.h"
 
+#include <sstream>
+#include <stdexcept>
+
 namespace navrl::learner {
 
 void EpisodeWindow::add(const EpisodeRecord& r) {
@@ -28,6 +31,36 @@ OutcomeRates EpisodeWindow::rates() const {
   return o;
 }
 
+std::string EpisodeWindow::serialize() const {
+  std::ostringstream os;
+  os << std::hexfloat << records_.size() << '\n';
+  for (const EpisodeRecord& r : records_) {
+    os << r.level << ' ' << static_cast<int>(r.outcome) << ' ' << r.goal_reached << ' '
+       << r.episode_return << ' ' << r.length_steps << ' ' << r.final_goal_distance_m << '\n';
+  }
+  return os.str();
+}
+
+void EpisodeWindow::restore(const std::string& text) {
+  std::istringstream is(text);
+  std::size_t n = 0;
+  if (!(is >> n)) throw std::runtime_error("episode window record: no count");
+  records_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    EpisodeRecord r;
+    int outcome = 0;
+    std::string ret, dist;
+    if (!(is >> r.level >> outcome >> r.goal_reached >> ret >> r.length_steps >> dist) ||
+        outcome < 0 || outcome > 2) {
+      throw std::runtime_error("episode window record " + std::to_string(i) + " is malformed");
+    }
+    r.outcome = static_cast<EpisodeOutcome>(outcome);
+    r.episode_return = std::strtod(ret.c_str(), nullptr);
+    r.final_goal_distance_m = std::strtod(dist.c_str(), nullptr);
+    add(r);
+  }
+}
+
 Curriculum::Curriculum(int level, int max_level, std::string metric, double threshold,
                        std::size_t window)
     : level_(level), max_level_(max_level), metric_(std::move(metric)), threshold_(threshold),
@@ -53,6 +86,21 @@ bool Curriculum::promote() {
 void Curriculum::set_level(int level) {
   level_ = level;
   window_.clear();
+}
+
+}  // namespace navrl::learner
+
+namespace navrl::learner {
+
+std::string Curriculum::serialize() const {
+  return std::to_string(level_) + "\n" + window_.serialize();
+}
+
+void Curriculum::restore(const std::string& text) {
+  const std::size_t nl = text.find('\n');
+  if (nl == std::string::npos) throw std::runtime_error("curriculum record: no level");
+  level_ = std::stoi(text.substr(0, nl));
+  window_.restore(text.substr(nl + 1));
 }
 
 }  // namespace navrl::learner

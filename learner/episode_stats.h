@@ -34,6 +34,9 @@ class EpisodeWindow {
   std::size_t size() const { return records_.size(); }
   bool full() const { return records_.size() >= capacity_; }
   OutcomeRates rates() const;
+  // Text round trip of the records (checkpoints); restore throws std::runtime_error.
+  std::string serialize() const;
+  void restore(const std::string& text);
 
  private:
   std::size_t capacity_;
@@ -56,6 +59,8 @@ class Curriculum {
   // Moves to the next level (if below max_level) and starts a new window; false at the top.
   bool promote();
   void set_level(int level);
+  std::string serialize() const;  // level and window
+  void restore(const std::string& text);
 
  private:
   int level_, max_level_;

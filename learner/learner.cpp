@@ -142,6 +142,7 @@ class Learner {
     broadcast_policy();
     broadcast_control(msg::RUN);
     start_ = Clock::now();
+    if (vae_round_pending_) start_vae_round();  // the round the checkpoint was taken before
     const int code = loop();
     broadcast_control(msg::STOP);
     save_checkpoint();
@@ -206,14 +207,29 @@ class Learner {
     encoder_version_ = std::max(encoder_version_, max_encoder) + 1;
   }
 
+  // Weights and control must arrive (actors wait for them): a failed write is retried and
+  // reported.
+  template <class W, class M>
+  void write_checked(W& writer, const M& m, const char* what) {
+    for (int attempt = 1; attempt <= 3; ++attempt) {
+      if (writer.write(m)) return;
+      std::cerr << "learner: writing " << what << " failed (" << writer.last_error()
+                << "), attempt " << attempt << "/3\n";
+    }
+  }
+
   void broadcast_policy() {
-    io_.weights.write(messages::make_weights(cfg_.run.run_id, msg::POLICY, policy_version_,
-                                             PpoTrainer::architecture(), ppo_.policy_blob()));
+    write_checked(io_.weights,
+                  messages::make_weights(cfg_.run.run_id, msg::POLICY, policy_version_,
+                                         PpoTrainer::architecture(), ppo_.policy_blob()),
+                  "policy weights");
   }
 
   void broadcast_encoder() {
-    io_.weights.write(messages::make_weights(cfg_.run.run_id, msg::ENCODER, encoder_version_,
-                                             vae_.encoder_architecture(), vae_.encoder_blob()));
+    write_checked(io_.weights,
+                  messages::make_weights(cfg_.run.run_id, msg::ENCODER, encoder_version_,
+                                         vae_.encoder_architecture(), vae_.encoder_blob()),
+                  "encoder weights");
   }
 
   std::uint32_t sync_chunks() const {
@@ -236,8 +252,9 @@ class Learner {
     c.curriculum_level(static_cast<std::uint32_t>(curriculum_.level()));
     c.target_actor(-1);
     c.sync_chunks(sync_chunks());
+    c.policy_version(policy_version_);
     sent_sync_chunks_ = c.sync_chunks();
-    io_.control.write(c);
+    write_checked(io_.control, c, "control");
   }
 
   void drain_status() {
@@ -353,14 +370,19 @@ class Learner {
       for (const auto& [a, n] : want_frames) if (frames[a] < n) return false;
       return true;
     };
-    const auto deadline = Clock::now() + std::chrono::duration<double>(cfg_.learner.sync_timeout_s);
+    // Episode ends are reliable and kept; depth frames are samples (KEEP_LAST) that a
+    // burst can overwrite, so the wait is short.
+    const auto deadline = Clock::now() + std::chrono::seconds(2);
     while (!complete() && !stop_requested()) {
       if (Clock::now() > deadline) {
+        ++incomplete_settles_;
         std::cerr << "learner: sync iteration " << iteration_ + 1 << ": episode ends or depth "
-                  << "frames announced by its chunks did not all arrive; going on without\n";
+                  << "frames announced by its chunks did not all arrive within 2 s; going on "
+                  << "without (this iteration's metrics may differ from a rerun)\n";
         break;
       }
-      waitset_.wait(std::chrono::milliseconds(10));
+      // Not the wait set: a chunk waiting for the next iteration would wake it at once.
+      io_.episode_end.wait_for_data(std::chrono::milliseconds(5));
       drain_episodes();
       drain_depth();
     }
@@ -387,10 +409,12 @@ class Learner {
 
   // Takes chunks until the iteration is full; the rest wait in the reader for the next one
   // (and face the version check again then).
+  // In sync mode every admitted chunk is of the current version and all of them belong to
+  // the iteration (see iteration_full), so none is left out depending on arrival order.
   void drain_experience() {
     msg::ExperienceChunk c;
     const auto target = static_cast<std::uint64_t>(cfg_.ppo.steps_per_iteration);
-    while (pending_steps_ < target && io_.experience.take(c)) {
+    while ((sync() || pending_steps_ < target) && io_.experience.take(c)) {
       const std::string why = gate_.admit(c, policy_version_, encoder_version_);
       if (!why.empty()) {
         if (why != "stale_policy" && why != "stale_encoder") {
@@ -399,6 +423,7 @@ class Learner {
         continue;
       }
       if (pending_.empty()) first_chunk_ = Clock::now();
+      last_progress_ = Clock::now();
       pending_steps_ += static_cast<std::uint64_t>(c.num_steps()) * c.num_envs();
       lag_sum_ += static_cast<double>(policy_version_ - c.policy_version());
       pending_.push_back(std::move(c));
@@ -429,7 +454,17 @@ class Learner {
         stop_reason_ = reason;
         return 0;
       }
-      const bool full = pending_steps_ >= static_cast<std::uint64_t>(cfg_.ppo.steps_per_iteration);
+      const bool full = iteration_full();
+      if (sync() && pending_.empty() &&
+          Clock::now() - last_progress_ > std::chrono::duration<double>(cfg_.learner.sync_timeout_s)) {
+        // Nothing for a whole timeout: a lost weights or control sample would leave the
+        // actors waiting for ever; publishing them again is harmless.
+        std::cerr << "learner: no experience for " << cfg_.learner.sync_timeout_s
+                  << " s; publishing policy v" << policy_version_ << " and control again\n";
+        broadcast_control(msg::RUN);
+        broadcast_policy();
+        last_progress_ = Clock::now();
+      }
       const bool sync_timed_out =
           sync() && !pending_.empty() &&
           Clock::now() - first_chunk_ > std::chrono::duration<double>(cfg_.learner.sync_timeout_s);
@@ -459,6 +494,20 @@ class Learner {
     }
   }
 
+  // Async: enough transitions. Sync: every actor alive (or seen in this iteration) has sent
+  // its sync_chunks chunks of the current version.
+  bool iteration_full() const {
+    if (!sync()) return pending_steps_ >= static_cast<std::uint64_t>(cfg_.ppo.steps_per_iteration);
+    if (pending_.empty()) return false;
+    std::map<std::uint32_t, std::uint32_t> per_actor;
+    for (const auto& [id, a] : actors_) per_actor[id] = 0;
+    for (const msg::ExperienceChunk& c : pending_) ++per_actor[c.actor_id()];
+    for (const auto& [id, n] : per_actor) {
+      if (n < sent_sync_chunks_) return false;
+    }
+    return true;
+  }
+
   std::string budget_exhausted() const {
     if (cfg_.train.max_minutes > 0 && wall_s() - wall_offset_s_ >= cfg_.train.max_minutes * 60) {
       return "time budget of " + format_duration(cfg_.train.max_minutes * 60) + " used";
@@ -467,6 +516,7 @@ class Learner {
   }
 
   std::string criteria_met() {
+    if (!curriculum_stop_.empty()) return curriculum_stop_;
     if (cfg_.train.max_iterations > 0 && iteration_ >= static_cast<std::uint64_t>(cfg_.train.max_iterations)) {
       return "reached train.max_iterations = " + std::to_string(cfg_.train.max_iterations);
     }
@@ -475,22 +525,27 @@ class Learner {
       return "success rate " + std::to_string(curriculum_.success_rate()) + " at level " +
              std::to_string(curriculum_.level()) + " reached train.until_success";
     }
-    if (curriculum_.passed()) {
-      const int level = curriculum_.level();
-      passed_[level] = {wall_s(), static_cast<double>(env_steps_)};
+    return "";
+  }
+
+  // Promotion (or the until-level stop) after an update, before its weights go out, so the
+  // new level and the new policy reach the actors together. True if the level changed.
+  bool update_curriculum() {
+    if (!curriculum_.passed()) return false;
+    const int level = curriculum_.level();
+    if (passed_.try_emplace(level, wall_s(), static_cast<double>(env_steps_)).second) {
       std::cerr << "learner: level " << level << " passed (" << cfg_.learner.promote_metric
                 << " rate " << std::fixed << std::setprecision(3) << curriculum_.success_rate()
                 << " over " << curriculum_.episodes_at_level() << " episodes) after "
                 << format_duration(wall_s()) << ", " << env_steps_ << " env steps\n";
-      if (cfg_.train.until_level >= 0 && level >= cfg_.train.until_level) {
-        return "level " + std::to_string(level) + " passed its promotion threshold";
-      }
-      if (curriculum_.promote()) {
-        std::cerr << "learner: promoted to level " << curriculum_.level() << "\n";
-        broadcast_control(msg::RUN);
-      }
     }
-    return "";
+    if (cfg_.train.until_level >= 0 && level >= cfg_.train.until_level) {
+      curriculum_stop_ = "level " + std::to_string(level) + " passed its promotion threshold";
+      return false;
+    }
+    if (!curriculum_.promote()) return false;  // at the top level: keep training there
+    std::cerr << "learner: promoted to level " << curriculum_.level() << "\n";
+    return true;
   }
 
   void iterate(Clock::time_point iteration_start, std::uint64_t steps_at_start) {
@@ -518,17 +573,25 @@ class Learner {
     // mode waits for it, so the encoder version changes at a reproducible iteration.
     VaeLossValues vae{};
     bool vae_round = finish_vae_round(/*wait=*/false, &vae);
-    // Checkpoint before a new round starts, so saving never waits for one.
+    const bool vae_due =
+        cfg_.learner.vae_every > 0 &&
+        iteration_ % static_cast<std::uint64_t>(cfg_.learner.vae_every) == 0 &&
+        reservoir_count_ >= static_cast<std::size_t>(cfg_.learner.vae_batch) && !vae_job_.valid();
+    if (vae_due && sync()) {
+      start_vae_round();
+      vae_round = finish_vae_round(/*wait=*/true, &vae);
+    }
+    const bool promoted = update_curriculum();
+    // The checkpoint precedes an async round (saving never waits for one) and records that
+    // the round is due, so a resumed run starts it first.
     if (cfg_.learner.checkpoint_every > 0 &&
         iteration_ % static_cast<std::uint64_t>(cfg_.learner.checkpoint_every) == 0) {
-      save_checkpoint();
+      save_checkpoint(/*vae_round_pending=*/vae_due && !sync());
     }
-    if (cfg_.learner.vae_every > 0 &&
-        iteration_ % static_cast<std::uint64_t>(cfg_.learner.vae_every) == 0 &&
-        reservoir_count_ >= static_cast<std::size_t>(cfg_.learner.vae_batch) && !vae_job_.valid()) {
-      start_vae_round();
-      if (sync()) vae_round = finish_vae_round(/*wait=*/true, &vae);
-    }
+    if (vae_due && !sync()) start_vae_round();
+    // Sync actors wait for a control naming the new policy version, so every chunk of it
+    // runs at the level decided here.
+    if (promoted || sync()) broadcast_control(msg::RUN);
     broadcast_policy();
 
     const double iter_s = std::chrono::duration<double>(Clock::now() - iteration_start).count();
@@ -660,7 +723,8 @@ class Learner {
         {"vae_rounds", static_cast<double>(vae_rounds_)},
         {"frames_seen", static_cast<double>(frames_seen_)},
         {"reservoir_count", static_cast<double>(reservoir_count_)},
-        {"reservoir_range_mm", static_cast<double>(reservoir_range_mm_)}};
+        {"reservoir_range_mm", static_cast<double>(reservoir_range_mm_)},
+        {"vae_round_pending", vae_round_pending_ ? 1.0 : 0.0}};
     for (const auto& [level, at] : passed_) {
       m["passed_" + std::to_string(level) + "_wall_s"] = at.first;
       m["passed_" + std::to_string(level) + "_env_steps"] = at.second;
@@ -668,9 +732,13 @@ class Learner {
     return m;
   }
 
-  void save_checkpoint() {
+  void save_checkpoint(bool vae_round_pending = false) {
     VaeLossValues ignored;
-    finish_vae_round(/*wait=*/true, &ignored);  // the VAE must not change while it is saved
+    if (finish_vae_round(/*wait=*/true, &ignored)) {  // the VAE must not change while saved
+      std::cerr << "learner: checkpoint waited for a VAE round (encoder v" << encoder_version_
+                << ")\n";
+    }
+    vae_round_pending_ = vae_round_pending;
     std::ostringstream rng;
     rng << rng_;
     const torch::Tensor torch_rng = at::detail::getDefaultCPUGenerator().get_state();
@@ -685,6 +753,8 @@ class Learner {
                                      {"rng", to_bytes(rng.str())},
                                      {"torch_rng", std::vector<std::uint8_t>(g, g + torch_rng.numel())},
                                      {"reservoir", std::move(reservoir)},
+                                     {"episode_window", to_bytes(window_.serialize())},
+                                     {"curriculum", to_bytes(curriculum_.serialize())},
                                      {"config", to_bytes(to_yaml(cfg_))}}));
   }
 
@@ -708,12 +778,14 @@ class Learner {
     encoder_version_ = static_cast<std::uint64_t>(get("encoder_version"));
     env_steps_ = static_cast<std::uint64_t>(get("env_steps"));
     episodes_ = static_cast<std::uint64_t>(get("episodes"));
-    curriculum_.set_level(static_cast<int>(get("level")));
+    curriculum_.restore(to_text(section(s, "curriculum", path)));
+    window_.restore(to_text(section(s, "episode_window", path)));
     wall_offset_s_ = get("wall_s");
     vae_rounds_ = static_cast<std::uint64_t>(get("vae_rounds"));
     frames_seen_ = static_cast<std::uint64_t>(get("frames_seen"));
     reservoir_count_ = static_cast<std::size_t>(get("reservoir_count"));
     reservoir_range_mm_ = static_cast<std::uint16_t>(get("reservoir_range_mm"));
+    vae_round_pending_ = get("vae_round_pending") != 0;
     for (int level = 0; level <= 7; ++level) {
       const auto it = c.find("passed_" + std::to_string(level) + "_wall_s");
       if (it != c.end()) {
@@ -780,16 +852,19 @@ class Learner {
   std::uint64_t pending_steps_ = 0;
   double lag_sum_ = 0;
   Clock::time_point first_chunk_{};
+  Clock::time_point last_progress_ = Clock::now();  // last accepted chunk or broadcast
   PpoBatch batch_;
+  std::vector<float> vae_batches_;        // read by the VAE job: declared (destroyed) around it
   std::future<VaeLossValues> vae_job_;
-  std::vector<float> vae_batches_;
+  bool vae_round_pending_ = false;
+  std::string curriculum_stop_;
   std::vector<std::uint16_t> reservoir_;
   std::size_t reservoir_count_ = 0, px_ = 0;
   std::uint64_t frames_seen_ = 0;
   std::uint16_t reservoir_range_mm_ = 10000;
   std::uint64_t iteration_ = 0, policy_version_ = 0, encoder_version_ = 0;
   std::uint64_t env_steps_ = 0, episodes_ = 0, vae_rounds_ = 0;
-  std::uint64_t dropped_episodes_ = 0, dropped_depth_ = 0;
+  std::uint64_t dropped_episodes_ = 0, dropped_depth_ = 0, incomplete_settles_ = 0;
   std::uint64_t control_seq_ = 0;
   std::uint32_t sent_sync_chunks_ = 0;
   std::map<int, std::pair<double, double>> passed_;  // level -> (wall_s, env_steps)

@@ -135,7 +135,12 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   PpoStats stats;
   if (n == 0) return stats;
   m.obs_stats.add(batch.obs.data(), static_cast<std::size_t>(n), nets::kObsDim);
-  if (m.cfg.normalize_value) m.value_stats.add(batch.returns.data(), static_cast<std::size_t>(n), 1);
+  if (m.cfg.normalize_value) {
+    // rl_games' prepare_dataset runs the value normaliser in train mode over the values,
+    // then over the returns: both update its statistics.
+    m.value_stats.add(batch.old_value.data(), static_cast<std::size_t>(n), 1);
+    m.value_stats.add(batch.returns.data(), static_cast<std::size_t>(n), 1);
+  }
   m.sync_buffers();
 
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
@@ -186,6 +191,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
       double kl;
       {
         torch::NoGradGuard no_grad;
+        // rl_games: policy_kl(mu, sigma, old_mu, old_sigma) = KL(new || old).
         kl = nets::gaussian_kl(out.mean.detach(), out.log_std.detach().expand_as(out.mean),
                                old_mu.index_select(0, idx), old_log_std.index_select(0, idx))
                  .item<double>();

@@ -30,13 +30,13 @@ torch::Tensor PolicyNetImpl::normalize_value(const torch::Tensor& v) const {
   return (v - value_mean) / value_std;
 }
 
-torch::Tensor gaussian_kl(const torch::Tensor& mu, const torch::Tensor& log_std,
-                          const torch::Tensor& old_mu, const torch::Tensor& old_log_std) {
-  // KL(N(m0,s0) || N(m1,s1)) = log(s1/s0) + (s0^2 + (m0-m1)^2) / (2 s1^2) - 1/2 per dim.
-  const torch::Tensor var = torch::exp(2.0 * log_std);
-  const torch::Tensor old_var = torch::exp(2.0 * old_log_std);
+torch::Tensor gaussian_kl(const torch::Tensor& p_mu, const torch::Tensor& p_log_std,
+                          const torch::Tensor& q_mu, const torch::Tensor& q_log_std) {
+  // KL(N(mp,sp) || N(mq,sq)) = log(sq/sp) + (sp^2 + (mp-mq)^2) / (2 sq^2) - 1/2 per dim.
+  const torch::Tensor p_var = torch::exp(2.0 * p_log_std);
+  const torch::Tensor q_var = torch::exp(2.0 * q_log_std);
   const torch::Tensor kl =
-      (log_std - old_log_std) + (old_var + (old_mu - mu).pow(2)) / (2.0 * var) - 0.5;
+      (q_log_std - p_log_std) + (p_var + (p_mu - q_mu).pow(2)) / (2.0 * q_var) - 0.5;
   return kl.sum(-1).mean();
 }
 

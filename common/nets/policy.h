@@ -32,10 +32,10 @@ struct PolicyNetImpl : torch::nn::Module {
 };
 TORCH_MODULE(PolicyNet);
 
-// Diagonal-Gaussian KL(old || new), summed over action dims, mean over the batch
-// (rl_games' policy_kl).
-torch::Tensor gaussian_kl(const torch::Tensor& mu, const torch::Tensor& log_std,
-                          const torch::Tensor& old_mu, const torch::Tensor& old_log_std);
+// Diagonal-Gaussian KL(p || q), summed over action dims, mean over the batch. rl_games'
+// policy_kl(mu, sigma, old_mu, old_sigma) is KL(new || old): p = the new policy.
+torch::Tensor gaussian_kl(const torch::Tensor& p_mu, const torch::Tensor& p_log_std,
+                          const torch::Tensor& q_mu, const torch::Tensor& q_log_std);
 // Entropy of N(mu, exp(log_std)^2), summed over the action dims.
 torch::Tensor gaussian_entropy(const torch::Tensor& log_std);
 

@@ -1,5 +1,10 @@
 #include "util/sections.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -102,15 +107,30 @@ void write_file_atomic(const std::string& path, const std::vector<std::uint8_t>&
   namespace fs = std::filesystem;
   const fs::path p(path);
   if (p.has_parent_path()) fs::create_directories(p.parent_path());
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
+  const std::string tmp = p.string() + ".tmp";
+  const int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = errno;
+      close(fd);
+      throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(err));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  // On disk before the rename, so a crash leaves the old file or the new one, never a torn one.
+  if (fsync(fd) != 0 || close(fd) != 0) {
+    throw std::runtime_error("cannot flush '" + tmp + "': " + std::strerror(errno));
   }
   fs::rename(tmp, p);
+  const std::string dir = p.has_parent_path() ? p.parent_path().string() : ".";
+  if (const int dfd = open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dfd >= 0) {
+    fsync(dfd);
+    close(dfd);
+  }
 }
 
 std::vector<std::uint8_t> read_file(const std::string& path) {

@@ -136,5 +136,25 @@ TEST(Curriculum, PromotesWhenTheFullWindowPassesTheThreshold) {
   EXPECT_TRUE(thesis_metric.passed());
 }
 
+TEST(Curriculum, CheckpointTextRoundTrip) {
+  Curriculum c(1, 7, "goal_reached", 0.5, 3);
+  c.add(episode(1, EpisodeOutcome::kTimeout, true));
+  c.add(episode(1, EpisodeOutcome::kCollision, false));
+  Curriculum r(0, 7, "goal_reached", 0.5, 3);
+  r.restore(c.serialize());
+  EXPECT_EQ(r.level(), 1);
+  EXPECT_EQ(r.episodes_at_level(), 2u);
+  EXPECT_DOUBLE_EQ(r.success_rate(), 0.5);
+  r.add(episode(1, EpisodeOutcome::kTimeout, true));
+  EXPECT_TRUE(r.passed());
+
+  EpisodeWindow w(10), back(10);
+  w.add(episode(3, EpisodeOutcome::kOutOfBounds, false));
+  back.restore(w.serialize());
+  EXPECT_DOUBLE_EQ(back.rates().out_of_bounds, 1.0);
+  EXPECT_DOUBLE_EQ(back.rates().mean_return, -10.0);
+  EXPECT_THROW(back.restore("2\n0 9 0 1 1 1\n"), std::runtime_error);
+}
+
 }  // namespace
 }  // namespace navrl::learner

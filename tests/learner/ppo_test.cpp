@@ -77,8 +77,8 @@ TEST(PpoLoss, GaussianKl) {
   EXPECT_NEAR(nets::gaussian_kl(mu, ls, mu, ls).item<double>(), 0.0, 1e-7);
   // Means 1 apart, unit sigmas: (0 + (1 + 1) / 2 - 0.5) = 0.5 per dim -> 1.5.
   EXPECT_NEAR(nets::gaussian_kl(mu + 1, ls, mu, ls).item<double>(), 1.5, 1e-6);
-  // Same mean, sigma_new = e, sigma_old = 1: 1 + 1 / (2 e^2) - 0.5 per dim.
-  const double per_dim = 1.0 + 1.0 / (2.0 * std::exp(2.0)) - 0.5;
+  // KL(p || q) with p: sigma e, q: sigma 1, same mean: log(1/e) + e^2 / 2 - 0.5 per dim.
+  const double per_dim = -1.0 + std::exp(2.0) / 2.0 - 0.5;
   EXPECT_NEAR(nets::gaussian_kl(mu, ls + 1, mu, ls).item<double>(), 3 * per_dim, 1e-6);
 }
 
@@ -160,13 +160,14 @@ TEST(PpoTrainer, NormaliserStatisticsTravelWithThePolicy) {
   t.update(batch);
   nets::PolicyNet net;
   nets::load_module(*net, nets::kPolicyArchitecture, t.policy_blob());
-  // State dims were drawn with mean 1, std 3; the value normaliser saw returns ~ N(5, 1).
+  // State dims were drawn with mean 1, std 3; the value normaliser saw the old values
+  // ~ N(0, 1) and the returns ~ N(5, 1): mean 2.5, std sqrt(1 + 2.5^2) = 2.69.
   for (int i = 0; i < 13; ++i) {
     EXPECT_NEAR(net->obs_mean[i].item<double>(), 1.0, 0.5);
     EXPECT_NEAR(net->obs_std[i].item<double>(), 3.0, 0.4);
   }
-  EXPECT_NEAR(net->value_mean[0].item<double>(), 5.0, 0.2);
-  EXPECT_NEAR(net->value_std[0].item<double>(), 1.0, 0.2);
+  EXPECT_NEAR(net->value_mean[0].item<double>(), 2.5, 0.2);
+  EXPECT_NEAR(net->value_std[0].item<double>(), 2.69, 0.2);
 }
 
 TEST(PpoTrainer, CorruptCheckpointIsRefused) {
