@@ -76,9 +76,9 @@ class Actor {
     mean_.resize(static_cast<std::size_t>(B_) * 3);
     value_.resize(static_cast<std::size_t>(B_));
     actions_.resize(static_cast<std::size_t>(B_) * 3);
-    messages::resize_chunk(chunk_, messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
-                                                        static_cast<std::uint32_t>(B_), kObsDim,
-                                                        3});
+    messages::resize_chunk(chunk_,
+                           messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
+                                                static_cast<std::uint32_t>(B_), kObsDim, 3});
     chunk_.run_id(cfg.run.run_id);
     chunk_.actor_id(o.id);
     char host[256] = {};
@@ -107,7 +107,8 @@ class Actor {
                                                   control_policy_version_ < policy_version_);
       if (!ready || command_ == msg::PAUSE || wait_sync || command_ != msg::RUN) {
         heartbeat(ready ? msg::PAUSED : msg::STARTING);
-        if (!ready && Clock::now() - last_wait_log > std::chrono::duration<double>(cfg_.actor.wait_log_s)) {
+        if (!ready &&
+            Clock::now() - last_wait_log > std::chrono::duration<double>(cfg_.actor.wait_log_s)) {
           std::cerr << "actor " << opt_.id << ": waiting for "
                     << (!policy_ ? "policy weights" : "encoder weights")
                     << (!have_control_ ? " and control" : "") << " from the learner\n";
@@ -138,7 +139,8 @@ class Actor {
     msg::Control c;
     while (io_.control.take(c)) {
       if (c.run_id() != cfg_.run.run_id || c.sequence_number() <= control_seq_) continue;
-      if (c.target_actor() >= 0 && static_cast<std::uint32_t>(c.target_actor()) != opt_.id) continue;
+      if (c.target_actor() >= 0 && static_cast<std::uint32_t>(c.target_actor()) != opt_.id)
+        continue;
       control_seq_ = c.sequence_number();
       have_control_ = true;
       command_ = c.command();
@@ -205,7 +207,8 @@ class Actor {
     float sigma[3], log_norm = 0;
     for (int k = 0; k < 3; ++k) {
       sigma[k] = std::exp(log_std[static_cast<std::size_t>(k)]);
-      log_norm += -log_std[static_cast<std::size_t>(k)] - 0.5f * std::log(2.0f * static_cast<float>(M_PI));
+      log_norm +=
+          -log_std[static_cast<std::size_t>(k)] - 0.5f * std::log(2.0f * static_cast<float>(M_PI));
     }
     std::normal_distribution<float> normal(0.f, 1.f);
     for (int t = 0; t < T; ++t) {
@@ -223,8 +226,10 @@ class Actor {
         chunk_.log_prob()[row + b] = lp;
         chunk_.value()[row + b] = value_[b];
       }
-      std::copy(actions_.begin(), actions_.end(), chunk_.action().begin() + static_cast<long>(row * 3));
-      std::copy(mean_.begin(), mean_.end(), chunk_.action_mean().begin() + static_cast<long>(row * 3));
+      std::copy(actions_.begin(), actions_.end(),
+                chunk_.action().begin() + static_cast<long>(row * 3));
+      std::copy(mean_.begin(), mean_.end(),
+                chunk_.action_mean().begin() + static_cast<long>(row * 3));
       pool_.step(actions_.data());
       std::copy_n(pool_.reward(), B, chunk_.reward().begin() + static_cast<long>(row));
       std::copy_n(pool_.terminated(), B, chunk_.terminated().begin() + static_cast<long>(row));
@@ -290,7 +295,8 @@ class Actor {
     const double max_mm = cfg_.sim.camera_max_range_m * 1000.0;
     while (depth_budget_ >= cfg_.actor.depth_every) {
       depth_budget_ -= cfg_.actor.depth_every;
-      const std::uint32_t env = static_cast<std::uint32_t>(depth_env_++ % static_cast<std::uint64_t>(B_));
+      const std::uint32_t env =
+          static_cast<std::uint32_t>(depth_env_++ % static_cast<std::uint64_t>(B_));
       messages::resize_depth_frame(frame_, w, h);
       frame_.run_id(cfg_.run.run_id);
       frame_.actor_id(opt_.id);
@@ -303,8 +309,8 @@ class Actor {
       frame_.max_range_mm(static_cast<std::uint16_t>(max_mm));
       const float* d = pool_.depth() + env * px;
       for (std::size_t i = 0; i < px; ++i) {
-        frame_.depth_mm()[i] = static_cast<std::uint16_t>(
-            std::lround(std::clamp(d[i], 0.f, 1.f) * max_mm));
+        frame_.depth_mm()[i] =
+            static_cast<std::uint16_t>(std::lround(std::clamp(d[i], 0.f, 1.f) * max_mm));
       }
       messages::seal_depth_frame(frame_);
       if (io_.depth.write(frame_)) ++depth_frames_written_;
@@ -395,9 +401,9 @@ int run_actor(const Config& cfg, const ActorOptions& options) {
 
 void register_actor_command(cli::CommandRegistry& registry) {
   auto o = std::make_shared<ActorOptions>();
-  CLI::App& cmd = registry.add(nullptr, "actor",
-                               "run one actor process: step envs, act, stream experience",
-                               [o](const Config& cfg) { return run_actor(cfg, *o); });
+  CLI::App& cmd =
+      registry.add(nullptr, "actor", "run one actor process: step envs, act, stream experience",
+                   [o](const Config& cfg) { return run_actor(cfg, *o); });
   cmd.add_option("--id", o->id, "actor id (unique per run)")->check(CLI::Range(0, 1 << 20));
   cmd.add_option("--cpu", o->cpu, "pin the process to this core")->check(CLI::Range(0, 4095));
   cmd.add_option("--max-seconds", o->max_seconds, "stop after this long (0: until stopped)")

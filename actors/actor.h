@@ -18,8 +18,8 @@ namespace navrl::actors {
 
 struct ActorOptions {
   std::uint32_t id = 0;
-  int cpu = -1;               // >= 0: pin this process to the core
-  double max_seconds = 0;     // > 0: stop after this long (tests)
+  int cpu = -1;            // >= 0: pin this process to the core
+  double max_seconds = 0;  // > 0: stop after this long (tests)
 };
 
 // Runs until SIGINT/SIGTERM, a STOP control or max_seconds; returns the exit code.

@@ -63,7 +63,10 @@ void EpisodeWindow::restore(const std::string& text) {
 
 Curriculum::Curriculum(int level, int max_level, std::string metric, double threshold,
                        std::size_t window)
-    : level_(level), max_level_(max_level), metric_(std::move(metric)), threshold_(threshold),
+    : level_(level),
+      max_level_(max_level),
+      metric_(std::move(metric)),
+      threshold_(threshold),
       window_(window) {}
 
 void Curriculum::add(const EpisodeRecord& r) {

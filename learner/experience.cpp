@@ -18,27 +18,26 @@ std::uint64_t ChunkGate::dropped_total() const {
 
 std::string ChunkGate::admit(const msg::ExperienceChunk& c, std::uint64_t policy_version,
                              std::uint64_t encoder_version) {
-  const std::string from = "chunk " + std::to_string(c.sequence_number()) + " of actor " +
-                           std::to_string(c.actor_id());
+  const std::string from =
+      "chunk " + std::to_string(c.sequence_number()) + " of actor " + std::to_string(c.actor_id());
   if (c.run_id() != run_id_) {
     return drop("wrong_run", from + " is for run '" + c.run_id() + "', expected '" + run_id_ + "'");
   }
   if (const std::string why = messages::check_chunk(c); !why.empty()) {
     return drop("malformed", from + ": " + why);
   }
-  if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) ||
-      c.obs_dim() != 13 + 64 || c.act_dim() != messages::kActionDim) {
+  if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) || c.obs_dim() != 13 + 64 ||
+      c.act_dim() != messages::kActionDim) {
     return drop("shape", from + " has T=" + std::to_string(c.num_steps()) +
-                             " obs_dim=" + std::to_string(c.obs_dim()) + " act_dim=" +
-                             std::to_string(c.act_dim()) + ", expected T=" +
+                             " obs_dim=" + std::to_string(c.obs_dim()) +
+                             " act_dim=" + std::to_string(c.act_dim()) + ", expected T=" +
                              std::to_string(ppo_.horizon) + " obs_dim=77 act_dim=3");
   }
   if (c.policy_version() > policy_version || c.encoder_version() > encoder_version) {
-    return drop("future_version", from + " claims policy v" + std::to_string(c.policy_version()) +
-                                      " / encoder v" + std::to_string(c.encoder_version()) +
-                                      ", newer than the learner's v" +
-                                      std::to_string(policy_version) + " / v" +
-                                      std::to_string(encoder_version));
+    return drop("future_version",
+                from + " claims policy v" + std::to_string(c.policy_version()) + " / encoder v" +
+                    std::to_string(c.encoder_version()) + ", newer than the learner's v" +
+                    std::to_string(policy_version) + " / v" + std::to_string(encoder_version));
   }
   const bool sync = ppo_.mode == "sync";
   const std::uint64_t max_lag = sync ? 0 : static_cast<std::uint64_t>(ppo_.max_policy_lag);
@@ -51,9 +50,8 @@ std::string ChunkGate::admit(const msg::ExperienceChunk& c, std::uint64_t policy
   // them so): async accepts one encoder version of lag, sync none.
   const std::uint64_t max_encoder_lag = sync ? 0 : 1;
   if (encoder_version - c.encoder_version() > max_encoder_lag) {
-    return drop("stale_encoder", from + " is from encoder v" +
-                                     std::to_string(c.encoder_version()) + ", current v" +
-                                     std::to_string(encoder_version));
+    return drop("stale_encoder", from + " is from encoder v" + std::to_string(c.encoder_version()) +
+                                     ", current v" + std::to_string(encoder_version));
   }
   return "";
 }

@@ -47,16 +47,24 @@ std::string reference_vae_path(const Config& cfg) {
 
 namespace {
 
-const std::vector<std::string> kColumns = {
-    "iteration",        "wall_s",          "env_steps",          "level",
-    "timeout_rate",     "goal_reached_rate", "collision_rate",   "out_of_bounds_rate",
-    "mean_return",      "mean_length",     "episodes",           "level_success_rate",
-    "level_episodes",   "policy_version",  "encoder_version",    "actor_loss",
-    "critic_loss",      "bounds_loss",     "entropy",            "kl",
-    "clip_fraction",    "lr",              "batch_steps",        "chunks",
-    "env_steps_per_s",  "update_s",        "iteration_s",        "actors_alive",
-    "dropped_total",    "dropped_stale",   "dropped_malformed",  "mean_policy_lag",
-    "depth_frames",     "vae_loss",        "vae_anchor"};
+const std::vector<std::string> kColumns = {"iteration",         "wall_s",
+                                           "env_steps",         "level",
+                                           "timeout_rate",      "goal_reached_rate",
+                                           "collision_rate",    "out_of_bounds_rate",
+                                           "mean_return",       "mean_length",
+                                           "episodes",          "level_success_rate",
+                                           "level_episodes",    "policy_version",
+                                           "encoder_version",   "actor_loss",
+                                           "critic_loss",       "bounds_loss",
+                                           "entropy",           "kl",
+                                           "clip_fraction",     "lr",
+                                           "batch_steps",       "chunks",
+                                           "env_steps_per_s",   "update_s",
+                                           "iteration_s",       "actors_alive",
+                                           "dropped_total",     "dropped_stale",
+                                           "dropped_malformed", "mean_policy_lag",
+                                           "depth_frames",      "vae_loss",
+                                           "vae_anchor"};
 
 std::uint64_t wall_us() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
@@ -134,8 +142,8 @@ class Learner {
     metrics_ = std::make_unique<MetricsLog>((dir_ / "metrics.csv").string(), kColumns, keep_rows);
     std::cerr << "learner: run '" << cfg_.run.run_id << "' in " << dir_.string() << ", "
               << participant_.description() << ", ppo " << cfg_.ppo.mode << ", "
-              << cfg_.ppo.steps_per_iteration << " steps/iteration, level "
-              << curriculum_.level() << (opt_.resume ? " (resumed)" : "") << "\n";
+              << cfg_.ppo.steps_per_iteration << " steps/iteration, level " << curriculum_.level()
+              << (opt_.resume ? " (resumed)" : "") << "\n";
 
     adopt_running_actors();
     broadcast_encoder();
@@ -188,8 +196,8 @@ class Learner {
   // A learner restarted while actors kept running must publish versions newer than what
   // the actors hold, or they would refuse its weights as stale.
   void adopt_running_actors() {
-    const auto until = Clock::now() + std::chrono::milliseconds(
-                                          static_cast<int>(1.5 * cfg_.actor.heartbeat_ms));
+    const auto until =
+        Clock::now() + std::chrono::milliseconds(static_cast<int>(1.5 * cfg_.actor.heartbeat_ms));
     while (Clock::now() < until && !stop_requested()) {
       io_.status.wait_for_data(std::chrono::milliseconds(50));
       drain_status();
@@ -275,7 +283,8 @@ class Learner {
     }
     const auto now = Clock::now();
     for (auto it = actors_.begin(); it != actors_.end();) {
-      if (now - it->second.last_seen > std::chrono::duration<double>(cfg_.learner.actor_timeout_s)) {
+      if (now - it->second.last_seen >
+          std::chrono::duration<double>(cfg_.learner.actor_timeout_s)) {
         std::cerr << "learner: actor " << it->first << " silent for "
                   << cfg_.learner.actor_timeout_s << " s, counted as gone\n";
         it = actors_.erase(it);
@@ -366,8 +375,10 @@ class Learner {
       std::map<std::uint32_t, std::uint64_t> eps, frames;
       for (const auto& e : held_episodes_) eps[e.actor_id()] += e.policy_version() == version;
       for (const auto& f : held_frames_) frames[f.actor_id()] += f.policy_version() == version;
-      for (const auto& [a, n] : want_episodes) if (eps[a] < n) return false;
-      for (const auto& [a, n] : want_frames) if (frames[a] < n) return false;
+      for (const auto& [a, n] : want_episodes)
+        if (eps[a] < n) return false;
+      for (const auto& [a, n] : want_frames)
+        if (frames[a] < n) return false;
       return true;
     };
     // Episode ends are reliable and kept; depth frames are samples (KEEP_LAST) that a
@@ -446,8 +457,7 @@ class Learner {
       drain_episodes();
       drain_depth();
       drain_experience();
-      if (actors_.size() != alive_before && sync() &&
-          sync_chunks() != sent_sync_chunks_) {
+      if (actors_.size() != alive_before && sync() && sync_chunks() != sent_sync_chunks_) {
         broadcast_control(msg::RUN);  // the chunks per actor follow the actors alive
       }
       if (const std::string reason = budget_exhausted(); !reason.empty()) {
@@ -456,7 +466,8 @@ class Learner {
       }
       const bool full = iteration_full();
       if (sync() && pending_.empty() &&
-          Clock::now() - last_progress_ > std::chrono::duration<double>(cfg_.learner.sync_timeout_s)) {
+          Clock::now() - last_progress_ >
+              std::chrono::duration<double>(cfg_.learner.sync_timeout_s)) {
         // Nothing for a whole timeout: a lost weights or control sample would leave the
         // actors waiting for ever; publishing them again is harmless.
         std::cerr << "learner: no experience for " << cfg_.learner.sync_timeout_s
@@ -474,11 +485,15 @@ class Learner {
                   << cfg_.learner.sync_timeout_s << " s; updating with what arrived\n";
       }
       if (!full && !sync_timed_out) {
-        if (Clock::now() - last_wait_log >
-            std::chrono::duration<double>(cfg_.learner.wait_log_s)) {
-          std::cerr << "learner: waiting for experience (" << pending_steps_ << "/"
-                    << cfg_.ppo.steps_per_iteration << " steps, " << actors_.size()
-                    << " actors alive, " << gate_.dropped_total() << " chunks dropped)\n";
+        // Only when experience stopped coming (a slow iteration is not a stall).
+        const auto wait = std::chrono::duration<double>(cfg_.learner.wait_log_s);
+        if (Clock::now() - last_wait_log > wait && Clock::now() - last_progress_ > wait) {
+          std::cerr << "learner: no experience for "
+                    << format_duration(
+                           std::chrono::duration<double>(Clock::now() - last_progress_).count())
+                    << " (" << pending_steps_ << "/" << cfg_.ppo.steps_per_iteration << " steps, "
+                    << actors_.size() << " actors alive, " << gate_.dropped_total()
+                    << " chunks dropped)\n";
           last_wait_log = Clock::now();
         }
         continue;
@@ -517,10 +532,12 @@ class Learner {
 
   std::string criteria_met() {
     if (!curriculum_stop_.empty()) return curriculum_stop_;
-    if (cfg_.train.max_iterations > 0 && iteration_ >= static_cast<std::uint64_t>(cfg_.train.max_iterations)) {
+    if (cfg_.train.max_iterations > 0 &&
+        iteration_ >= static_cast<std::uint64_t>(cfg_.train.max_iterations)) {
       return "reached train.max_iterations = " + std::to_string(cfg_.train.max_iterations);
     }
-    if (cfg_.train.until_success > 0 && curriculum_.episodes_at_level() >= static_cast<std::size_t>(cfg_.learner.promote_window) &&
+    if (cfg_.train.until_success > 0 &&
+        curriculum_.episodes_at_level() >= static_cast<std::size_t>(cfg_.learner.promote_window) &&
         curriculum_.success_rate() >= cfg_.train.until_success) {
       return "success rate " + std::to_string(curriculum_.success_rate()) + " at level " +
              std::to_string(curriculum_.level()) + " reached train.until_success";
@@ -573,10 +590,10 @@ class Learner {
     // mode waits for it, so the encoder version changes at a reproducible iteration.
     VaeLossValues vae{};
     bool vae_round = finish_vae_round(/*wait=*/false, &vae);
-    const bool vae_due =
-        cfg_.learner.vae_every > 0 &&
-        iteration_ % static_cast<std::uint64_t>(cfg_.learner.vae_every) == 0 &&
-        reservoir_count_ >= static_cast<std::size_t>(cfg_.learner.vae_batch) && !vae_job_.valid();
+    const bool vae_due = cfg_.learner.vae_every > 0 &&
+                         iteration_ % static_cast<std::uint64_t>(cfg_.learner.vae_every) == 0 &&
+                         reservoir_count_ >= static_cast<std::size_t>(cfg_.learner.vae_batch) &&
+                         !vae_job_.valid();
     if (vae_due && sync()) {
       start_vae_round();
       vae_round = finish_vae_round(/*wait=*/true, &vae);
@@ -621,7 +638,8 @@ class Learner {
         {"lr", s.lr},
         {"batch_steps", static_cast<double>(batch_.size())},
         {"chunks", static_cast<double>(chunks)},
-        {"env_steps_per_s", static_cast<double>(env_steps_ - steps_at_start) / std::max(iter_s, 1e-9)},
+        {"env_steps_per_s",
+         static_cast<double>(env_steps_ - steps_at_start) / std::max(iter_s, 1e-9)},
         {"update_s", s.update_s},
         {"iteration_s", iter_s},
         {"actors_alive", static_cast<double>(actors_.size())},
@@ -655,7 +673,8 @@ class Learner {
     const float scale = 1.0f / static_cast<float>(reservoir_range_mm_);
     vae_batches_.resize(steps * bs * px_);
     for (std::size_t i = 0; i < steps * bs; ++i) {
-      const std::size_t k = std::uniform_int_distribution<std::size_t>(0, reservoir_count_ - 1)(rng_);
+      const std::size_t k =
+          std::uniform_int_distribution<std::size_t>(0, reservoir_count_ - 1)(rng_);
       const std::uint16_t* src = reservoir_.data() + k * px_;
       float* dst = vae_batches_.data() + i * px_;
       for (std::size_t p = 0; p < px_; ++p) dst[p] = std::min(1.0f, src[p] * scale);
@@ -688,17 +707,18 @@ class Learner {
     const double w = wall_s();
     std::ostringstream line;
     line << std::fixed << "it " << iteration_ << " | " << std::setprecision(0)
-         << static_cast<double>(env_steps_) / 1000.0 << "k steps "
-         << row.at("env_steps_per_s") << "/s | level " << curriculum_.level() << " success "
-         << std::setprecision(1) << 100 * curriculum_.success_rate() << "% ("
-         << curriculum_.episodes_at_level() << " ep) | goal " << 100 * o.goal_reached
-         << "% timeout " << 100 * o.timeout << "% coll " << 100 * o.collision << "% oob "
-         << 100 * o.out_of_bounds << "% | return " << o.mean_return << " | kl "
-         << std::setprecision(4) << s.kl << " lr " << std::scientific << std::setprecision(1)
-         << s.lr << std::fixed << " | update " << std::setprecision(0) << 1000 * s.update_s
-         << " ms | actors " << actors_.size() << " | dropped " << gate_.dropped_total();
+         << static_cast<double>(env_steps_) / 1000.0 << "k steps " << row.at("env_steps_per_s")
+         << "/s | level " << curriculum_.level() << " success " << std::setprecision(1)
+         << 100 * curriculum_.success_rate() << "% (" << curriculum_.episodes_at_level()
+         << " ep) | goal " << 100 * o.goal_reached << "% timeout " << 100 * o.timeout << "% coll "
+         << 100 * o.collision << "% oob " << 100 * o.out_of_bounds << "% | return " << o.mean_return
+         << " | kl " << std::setprecision(4) << s.kl << " lr " << std::scientific
+         << std::setprecision(1) << s.lr << std::fixed << " | update " << std::setprecision(0)
+         << 1000 * s.update_s << " ms | actors " << actors_.size() << " | dropped "
+         << gate_.dropped_total();
     if (cfg_.train.max_minutes > 0) {
-      line << " | left " << format_duration(std::max(0.0, cfg_.train.max_minutes * 60 - (w - wall_offset_s_)));
+      line << " | left "
+           << format_duration(std::max(0.0, cfg_.train.max_minutes * 60 - (w - wall_offset_s_)));
     }
     if (vae) {
       line << " | VAE round " << vae_rounds_ << ": loss " << std::setprecision(0) << vae->total
@@ -746,16 +766,17 @@ class Learner {
     std::vector<std::uint8_t> reservoir(
         reinterpret_cast<const std::uint8_t*>(reservoir_.data()),
         reinterpret_cast<const std::uint8_t*>(reservoir_.data() + reservoir_.size()));
-    write_file_atomic(checkpoint_path().string(),
-                      pack_sections({{"ppo", ppo_.checkpoint()},
-                                     {"vae", vae_.checkpoint()},
-                                     {"counters", to_bytes(counters_text(counters()))},
-                                     {"rng", to_bytes(rng.str())},
-                                     {"torch_rng", std::vector<std::uint8_t>(g, g + torch_rng.numel())},
-                                     {"reservoir", std::move(reservoir)},
-                                     {"episode_window", to_bytes(window_.serialize())},
-                                     {"curriculum", to_bytes(curriculum_.serialize())},
-                                     {"config", to_bytes(to_yaml(cfg_))}}));
+    write_file_atomic(
+        checkpoint_path().string(),
+        pack_sections({{"ppo", ppo_.checkpoint()},
+                       {"vae", vae_.checkpoint()},
+                       {"counters", to_bytes(counters_text(counters()))},
+                       {"rng", to_bytes(rng.str())},
+                       {"torch_rng", std::vector<std::uint8_t>(g, g + torch_rng.numel())},
+                       {"reservoir", std::move(reservoir)},
+                       {"episode_window", to_bytes(window_.serialize())},
+                       {"curriculum", to_bytes(curriculum_.serialize())},
+                       {"config", to_bytes(to_yaml(cfg_))}}));
   }
 
   void restore_checkpoint() {
@@ -807,8 +828,8 @@ class Learner {
     }
     reservoir_.resize(reservoir_count_ * px_);
     std::memcpy(reservoir_.data(), r.data(), r.size());
-    std::cerr << "learner: resumed from " << path << " at iteration " << iteration_
-              << " (policy v" << policy_version_ << ", level " << curriculum_.level() << ")\n";
+    std::cerr << "learner: resumed from " << path << " at iteration " << iteration_ << " (policy v"
+              << policy_version_ << ", level " << curriculum_.level() << ")\n";
   }
 
   void write_summary() const {
@@ -854,7 +875,7 @@ class Learner {
   Clock::time_point first_chunk_{};
   Clock::time_point last_progress_ = Clock::now();  // last accepted chunk or broadcast
   PpoBatch batch_;
-  std::vector<float> vae_batches_;        // read by the VAE job: declared (destroyed) around it
+  std::vector<float> vae_batches_;  // read by the VAE job: declared (destroyed) around it
   std::future<VaeLossValues> vae_job_;
   bool vae_round_pending_ = false;
   std::string curriculum_stop_;

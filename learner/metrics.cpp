@@ -28,7 +28,8 @@ MetricsLog::MetricsLog(std::string csv_path, std::vector<std::string> columns, d
     std::string line;
     std::getline(in, line);
     if (line != header(columns_)) {
-      throw std::runtime_error("metrics: '" + path_ + "' has other columns than this version "
+      throw std::runtime_error("metrics: '" + path_ +
+                               "' has other columns than this version "
                                "writes; move it away to resume");
     }
     while (std::getline(in, line)) {
@@ -104,11 +105,10 @@ void MetricsLog::plot(const std::string& png_path) const {
   const cv::Mat level = plot::line_plot(
       "curriculum", "env steps",
       {series("level", "level"), series("level_success_rate", "success at level")}, 640, 400);
-  const cv::Mat losses = plot::line_plot(
-      "PPO", "env steps",
-      {series("actor_loss", "actor loss"), series("critic_loss", "critic loss"),
-       series("kl", "KL")},
-      640, 400);
+  const cv::Mat losses = plot::line_plot("PPO", "env steps",
+                                         {series("actor_loss", "actor loss"),
+                                          series("critic_loss", "critic loss"), series("kl", "KL")},
+                                         640, 400);
   plot::write_png(png_path, plot::grid({{ret, outcomes}, {level, losses}}));
 }
 

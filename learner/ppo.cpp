@@ -45,8 +45,8 @@ double adaptive_lr(double lr, double kl, const PpoConfig& cfg) {
 }
 
 void PpoBatch::clear() {
-  for (auto* v : {&obs, &action, &old_mu, &old_log_std, &old_log_prob, &old_value, &advantage,
-                  &returns}) {
+  for (auto* v :
+       {&obs, &action, &old_mu, &old_log_std, &old_log_prob, &old_value, &advantage, &returns}) {
     v->clear();
   }
 }
@@ -54,8 +54,7 @@ void PpoBatch::clear() {
 PpoLossTerms ppo_loss(const torch::Tensor& log_prob, const torch::Tensor& old_log_prob,
                       const torch::Tensor& advantage, const torch::Tensor& value,
                       const torch::Tensor& old_value, const torch::Tensor& returns,
-                      const torch::Tensor& mu, const torch::Tensor& log_std,
-                      const PpoConfig& cfg) {
+                      const torch::Tensor& mu, const torch::Tensor& log_std, const PpoConfig& cfg) {
   PpoLossTerms t;
   const torch::Tensor ratio = torch::exp(log_prob - old_log_prob);
   const torch::Tensor surr1 = advantage * ratio;
@@ -83,8 +82,13 @@ constexpr double kNormEpsilon = 1e-5;  // rl_games RunningMeanStd: (x - mean) / 
 
 struct PpoTrainer::Impl {
   Impl(const PpoConfig& c, std::uint64_t seed)
-      : cfg(c), net(c.initial_log_std), adam(net->parameters(), torch::optim::AdamOptions(c.lr)),
-        obs_stats(nets::kNormalizedStateDims), value_stats(1), lr(c.lr), rng(seed) {
+      : cfg(c),
+        net(c.initial_log_std),
+        adam(net->parameters(), torch::optim::AdamOptions(c.lr)),
+        obs_stats(nets::kNormalizedStateDims),
+        value_stats(1),
+        lr(c.lr),
+        rng(seed) {
     sync_buffers();
   }
 
@@ -180,13 +184,14 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
       const nets::PolicyOutput out = m.net->forward(obs.index_select(0, idx));
       const torch::Tensor a = action.index_select(0, idx);
       const torch::Tensor log_prob = nets::gaussian_log_prob(out.mean, out.log_std, a);
-      const PpoLossTerms loss = ppo_loss(
-          log_prob, old_log_prob.index_select(0, idx), advantage.index_select(0, idx),
-          out.value.squeeze(1), old_value.index_select(0, idx), returns.index_select(0, idx),
-          out.mean, out.log_std, m.cfg);
+      const PpoLossTerms loss =
+          ppo_loss(log_prob, old_log_prob.index_select(0, idx), advantage.index_select(0, idx),
+                   out.value.squeeze(1), old_value.index_select(0, idx),
+                   returns.index_select(0, idx), out.mean, out.log_std, m.cfg);
       m.adam.zero_grad();
       loss.total.backward();
-      if (m.cfg.grad_norm > 0) torch::nn::utils::clip_grad_norm_(m.net->parameters(), m.cfg.grad_norm);
+      if (m.cfg.grad_norm > 0)
+        torch::nn::utils::clip_grad_norm_(m.net->parameters(), m.cfg.grad_norm);
       m.adam.step();
       double kl;
       {

@@ -44,9 +44,9 @@ struct PpoBatch {
 
 struct PpoStats {
   double actor_loss = 0, critic_loss = 0, bounds_loss = 0, entropy = 0;
-  double kl = 0;          // mean KL(old || new) over the last mini-epoch
+  double kl = 0;  // mean KL(old || new) over the last mini-epoch
   double clip_fraction = 0;
-  double lr = 0;          // after the update
+  double lr = 0;  // after the update
   double update_s = 0;
   int minibatches = 0;
 };

@@ -22,7 +22,6 @@ struct PpoLossTerms {
 PpoLossTerms ppo_loss(const torch::Tensor& log_prob, const torch::Tensor& old_log_prob,
                       const torch::Tensor& advantage, const torch::Tensor& value,
                       const torch::Tensor& old_value, const torch::Tensor& returns,
-                      const torch::Tensor& mu, const torch::Tensor& log_std,
-                      const PpoConfig& cfg);
+                      const torch::Tensor& mu, const torch::Tensor& log_std, const PpoConfig& cfg);
 
 }  // namespace navrl::learner

@@ -10,12 +10,12 @@
 
 #include <chrono>
 #include <csignal>
-#include <optional>
-#include <sstream>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <sstream>
 #include <thread>
 
 #include "cli/app.h"
@@ -127,24 +127,27 @@ int run_train(Config cfg, const TrainOptions& o) {
     cfg.learner.vae = model.string();
   }
 
-  const std::vector<int> cores = cfg.train.cpus.empty() ? allowed_cores() : parse_cores(cfg.train.cpus);
+  const std::vector<int> cores =
+      cfg.train.cpus.empty() ? allowed_cores() : parse_cores(cfg.train.cpus);
   // The learner's update is a small share of a core at the fast preset (update_s in
   // metrics.csv), so with up to 4 cores every core runs an actor and the learner shares the
   // first one; with more, the learner gets the first core to itself.
   const int learner_core = cores.front();
   std::vector<int> actor_cores(cores.begin() + (cores.size() > 4 ? 1 : 0), cores.end());
-  const int n_actors = cfg.train.actors > 0 ? cfg.train.actors : static_cast<int>(actor_cores.size());
+  const int n_actors =
+      cfg.train.actors > 0 ? cfg.train.actors : static_cast<int>(actor_cores.size());
   const std::string cfg_file = (dir / "train_config.yaml").string();
   save_config(cfg, cfg_file);
 
   std::cerr << "train: learner on core " << learner_core << ", " << n_actors
             << " actor(s) on core(s)";
-  for (int i = 0; i < n_actors; ++i) std::cerr << ' ' << actor_cores[static_cast<std::size_t>(i) % actor_cores.size()];
+  for (int i = 0; i < n_actors; ++i)
+    std::cerr << ' ' << actor_cores[static_cast<std::size_t>(i) % actor_cores.size()];
   std::cerr << "; logs in " << (dir / "logs").string() << "\n";
 
   const std::string learner_log = (dir / "logs" / "learner.log").string();
-  std::vector<std::string> learner_argv = {exe, "learner", "--config", cfg_file, "--cpu",
-                                           std::to_string(learner_core)};
+  std::vector<std::string> learner_argv = {exe,      "learner", "--config",
+                                           cfg_file, "--cpu",   std::to_string(learner_core)};
   if (o.resume) learner_argv.push_back("--resume");
   SpawnOptions learner_spawn;
   learner_spawn.log_file = learner_log;
@@ -190,7 +193,8 @@ int run_train(Config cfg, const TrainOptions& o) {
       }
       ++actors[i].restarts;
       std::cerr << "train: actor " << i << " exited with code " << code << "; restarting it ("
-                << actors[i].restarts << " restart(s), log " << "logs/actor_" << i << ".log)\n";
+                << actors[i].restarts << " restart(s), log "
+                << "logs/actor_" << i << ".log)\n";
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
       spawn_actor(i);
     }
@@ -211,8 +215,7 @@ int run_train(Config cfg, const TrainOptions& o) {
 void register_train_command(cli::CommandRegistry& registry) {
   auto o = std::make_shared<TrainOptions>();
   CLI::App& cmd = registry.add(
-      nullptr, "train",
-      "the main job: a learner and N actor processes on this machine, supervised",
+      nullptr, "train", "the main job: a learner and N actor processes on this machine, supervised",
       [o](const Config& cfg) { return run_train(cfg, *o); });
   cmd.add_option("--run-dir", o->run_dir, "where the run's outputs go (run.run_dir)");
   cmd.add_option("--max-minutes", o->max_minutes, "wall-clock budget (train.max_minutes, 0: none)")

@@ -265,7 +265,8 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
   plot::write_png((dir / "reconstructions.png").string(),
                   plot::grid(grid_rows, {"input", "IP-Basic", "VAE"}));
   std::cout << "vae-train: " << rows.size() << " epochs; outputs in " << dir.string()
-            << " (losses.csv/png, reconstructions.png, vae_checkpoint.bin, vae_model.blob, vae_encoder.blob)\n";
+            << " (losses.csv/png, reconstructions.png, vae_checkpoint.bin, vae_model.blob, "
+               "vae_encoder.blob)\n";
   return 0;
 }
 

@@ -187,13 +187,14 @@ void VaeTrainer::load_model(const std::vector<std::uint8_t>& bytes) {
     return;
   }
   std::uint64_t size = 0;
-  if (bytes.size() < 16) throw nets::BlobError("VAE file of " + std::to_string(bytes.size()) +
-                                               " bytes is neither a model blob nor a checkpoint");
+  if (bytes.size() < 16)
+    throw nets::BlobError("VAE file of " + std::to_string(bytes.size()) +
+                          " bytes is neither a model blob nor a checkpoint");
   std::memcpy(&size, bytes.data() + 8, 8);
   if (size > bytes.size() - 16) throw nets::BlobError("VAE checkpoint is truncated (model part)");
-  nets::load_module(*impl_->vae, impl_->vae->architecture(),
-                    std::vector<std::uint8_t>(bytes.begin() + 16,
-                                              bytes.begin() + 16 + static_cast<long>(size)));
+  nets::load_module(
+      *impl_->vae, impl_->vae->architecture(),
+      std::vector<std::uint8_t>(bytes.begin() + 16, bytes.begin() + 16 + static_cast<long>(size)));
 }
 
 std::vector<std::uint8_t> VaeTrainer::encoder_blob() const {

@@ -89,10 +89,10 @@ struct VaeConfig {
 
 // PPO with rl_games semantics (DESIGN.md §7, thesis §6.3).
 struct PpoConfig {
-  std::string mode = "async";  // sync: every chunk from the current policy (reproducible);
-                               // async: actors never wait, chunks up to max_policy_lag old
-  int max_policy_lag = 2;      // async: older chunks are dropped [policy versions]
-  int horizon = 8;             // T, steps per experience chunk
+  std::string mode = "async";      // sync: every chunk from the current policy (reproducible);
+                                   // async: actors never wait, chunks up to max_policy_lag old
+  int max_policy_lag = 2;          // async: older chunks are dropped [policy versions]
+  int horizon = 8;                 // T, steps per experience chunk
   int steps_per_iteration = 2048;  // transitions per PPO update (whole chunks, rounded up)
   int minibatch = 512;
   int mini_epochs = 8;
@@ -103,7 +103,7 @@ struct PpoConfig {
   bool clip_value = true;
   double entropy_coef = 0.0;
   double bounds_coef = 1e-4;
-  double bounds_soft = 1.1;   // |mu| beyond this is penalised
+  double bounds_soft = 1.1;  // |mu| beyond this is penalised
   double grad_norm = 1.0;
   double lr = 1e-3;
   std::string lr_schedule = "adaptive";  // adaptive (KL) | fixed
@@ -133,36 +133,36 @@ struct ActorConfig {
 struct LearnerConfig {
   std::string vae;  // VAE weights file (vae-train's vae_model.blob or vae_checkpoint.bin);
                     // "" = the committed reference for the preset (deploy/models/)
-  int episode_window = 1000;            // episode-end rates over this many episodes
+  int episode_window = 1000;                    // episode-end rates over this many episodes
   std::string promote_metric = "goal_reached";  // goal_reached | timeout
-  double promote_threshold = 0.95;      // promote when the rate at the level passes this
-  int promote_window = 300;             // ... over this many episodes at the level
+  double promote_threshold = 0.95;              // promote when the rate at the level passes this
+  int promote_window = 300;                     // ... over this many episodes at the level
   int max_level = 7;
-  int vae_every = 50;                   // fine-tune the VAE every K iterations (0: never)
-  int vae_steps = 4;                    // Adam steps per fine-tuning round
+  int vae_every = 50;  // fine-tune the VAE every K iterations (0: never)
+  int vae_steps = 4;   // Adam steps per fine-tuning round
   int vae_batch = 32;
   double vae_lr = 1e-4;
-  double vae_anchor = 10.0;             // weight of |mu_new - mu_old|^2 (DESIGN.md §6)
-  int reservoir_frames = 2048;          // depth frames kept for fine-tuning
-  int checkpoint_every = 50;            // iterations between checkpoints (0: only at the end)
-  double actor_timeout_s = 5.0;         // an actor without heartbeat this long is dead
-  double wait_log_s = 10.0;             // "waiting for experience" reminder period [s]
-  double sync_timeout_s = 30.0;         // sync: give up on a missing actor's chunk after this
-  int threads = 1;                      // libtorch intra-op threads
+  double vae_anchor = 10.0;      // weight of |mu_new - mu_old|^2 (DESIGN.md §6)
+  int reservoir_frames = 2048;   // depth frames kept for fine-tuning
+  int checkpoint_every = 50;     // iterations between checkpoints (0: only at the end)
+  double actor_timeout_s = 5.0;  // an actor without heartbeat this long is dead
+  double wait_log_s = 10.0;      // "waiting for experience" reminder period [s]
+  double sync_timeout_s = 30.0;  // sync: give up on a missing actor's chunk after this
+  int threads = 1;               // libtorch intra-op threads
 
   void describe(config::Fields& f);
 };
 
 // A training run: stop criteria (the learner applies them) and `navrl train`'s processes.
 struct TrainConfig {
-  int actors = 0;               // actor processes; 0 = one per free core
-  std::string cpus;             // "0,1,..." cores for learner then actors; "" = auto
-  double max_minutes = 15.0;    // wall-clock budget (0: none)
-  int until_level = -1;         // stop once this level passes its promotion threshold
-  double until_success = 0.0;   // stop once the promote metric over the window reaches it
-  int max_iterations = 0;       // 0: no limit
-  bool restart_actors = true;   // restart a crashed actor
-  int pretrain_frames = 8000;   // dataset size when no VAE is given
+  int actors = 0;              // actor processes; 0 = one per free core
+  std::string cpus;            // "0,1,..." cores for learner then actors; "" = auto
+  double max_minutes = 15.0;   // wall-clock budget (0: none)
+  int until_level = -1;        // stop once this level passes its promotion threshold
+  double until_success = 0.0;  // stop once the promote metric over the window reaches it
+  int max_iterations = 0;      // 0: no limit
+  bool restart_actors = true;  // restart a crashed actor
+  int pretrain_frames = 8000;  // dataset size when no VAE is given
   int pretrain_epochs = 6;
 
   void describe(config::Fields& f);

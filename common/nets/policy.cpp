@@ -16,11 +16,14 @@ PolicyNetImpl::PolicyNetImpl(double initial_log_std) {
 torch::Tensor PolicyNetImpl::normalize(const torch::Tensor& obs) const {
   const double clip = obs_clip.item<double>();
   const torch::Tensor state = obs.narrow(1, 0, kNormalizedStateDims);
-  const torch::Tensor latent = obs.narrow(1, kNormalizedStateDims, obs.size(1) - kNormalizedStateDims);
+  const torch::Tensor latent =
+      obs.narrow(1, kNormalizedStateDims, obs.size(1) - kNormalizedStateDims);
   return torch::cat({((state - obs_mean) / obs_std).clamp(-clip, clip), latent}, 1);
 }
 
-PolicyOutput PolicyNetImpl::forward(const torch::Tensor& obs) { return net->forward(normalize(obs)); }
+PolicyOutput PolicyNetImpl::forward(const torch::Tensor& obs) {
+  return net->forward(normalize(obs));
+}
 
 torch::Tensor PolicyNetImpl::denormalize_value(const torch::Tensor& v) const {
   return v * value_std + value_mean;

@@ -25,8 +25,7 @@ PolicyInference::~PolicyInference() = default;
 
 void PolicyInference::act(const float* obs, int n, float* mean, float* value) {
   torch::NoGradGuard no_grad;
-  const torch::Tensor x =
-      torch::from_blob(const_cast<float*>(obs), {n, kObsDim}, torch::kFloat32);
+  const torch::Tensor x = torch::from_blob(const_cast<float*>(obs), {n, kObsDim}, torch::kFloat32);
   const PolicyOutput out = impl_->net->forward(x);
   const torch::Tensor m = out.mean.contiguous();
   const torch::Tensor v = impl_->net->denormalize_value(out.value).contiguous();

@@ -24,7 +24,8 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
 std::string tmp_dir(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / ("navrl_" + name + "_" + std::to_string(getpid()));
+  const fs::path d =
+      fs::path(::testing::TempDir()) / ("navrl_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d.string();
@@ -79,8 +80,10 @@ Csv read_csv(const std::string& path) {
     std::stringstream ls(line);
     std::string cell;
     while (std::getline(ls, cell, ',')) cells.push_back(cell);
-    if (first) c.header = cells;
-    else c.rows.push_back(cells);
+    if (first)
+      c.header = cells;
+    else
+      c.rows.push_back(cells);
     first = false;
   }
   return c;
@@ -154,9 +157,9 @@ void inject_bad_chunks(const std::string& run_id) {
   msg::ExperienceChunk corrupt = make(8, 3);
   corrupt.obs()[5] = 42.f;  // after sealing: checksum mismatch
   ASSERT_TRUE(io.experience.write(corrupt));
-  ASSERT_TRUE(io.experience.write(make(4, 3)));          // wrong horizon
-  ASSERT_TRUE(io.experience.write(make(8, 1000000)));    // from the future
-  ASSERT_TRUE(io.experience.write(make(8, 1)));          // long stale (async lag 2)
+  ASSERT_TRUE(io.experience.write(make(4, 3)));        // wrong horizon
+  ASSERT_TRUE(io.experience.write(make(8, 1000000)));  // from the future
+  ASSERT_TRUE(io.experience.write(make(8, 1)));        // long stale (async lag 2)
   ASSERT_TRUE(io.experience.wait_for_acknowledgments(10s));
 }
 
@@ -175,11 +178,14 @@ TEST(Training, ActorKilledAndRestartedWhileBadChunksAreDropped) {
   ASSERT_EQ(a1->wait(10s).value_or(-1), 128 + SIGKILL);
   const std::size_t at_kill = rows();
   // The learner carries on with actor 0 alone and notices actor 1 is gone.
-  ASSERT_TRUE(eventually([&] { return rows() >= at_kill + 5; }, 60s)) << slurp(dir + "/learner.log");
-  ASSERT_TRUE(eventually([&] {
-    const Csv c = read_csv(metrics);
-    return c.get(c.rows.size() - 1, "actors_alive") == "1";
-  }, 30s));
+  ASSERT_TRUE(eventually([&] { return rows() >= at_kill + 5; }, 60s))
+      << slurp(dir + "/learner.log");
+  ASSERT_TRUE(eventually(
+      [&] {
+        const Csv c = read_csv(metrics);
+        return c.get(c.rows.size() - 1, "actors_alive") == "1";
+      },
+      30s));
 
   inject_bad_chunks(run_id);
 
@@ -187,15 +193,21 @@ TEST(Training, ActorKilledAndRestartedWhileBadChunksAreDropped) {
   const Csv before = read_csv(metrics);
   const int version_now = std::stoi(before.get(before.rows.size() - 1, "policy_version"));
   a1 = start({"actor", "--config", cfg, "--id", "1"}, dir + "/actor1b.log");
-  ASSERT_TRUE(eventually([&] { return slurp(dir + "/actor1b.log").find("running with policy v") != std::string::npos; }, 60s))
+  ASSERT_TRUE(eventually(
+      [&] {
+        return slurp(dir + "/actor1b.log").find("running with policy v") != std::string::npos;
+      },
+      60s))
       << slurp(dir + "/actor1b.log");
   const std::string log1 = slurp(dir + "/actor1b.log");
   const std::size_t at = log1.find("running with policy v");
   EXPECT_GE(std::stoi(log1.substr(at + 21)), version_now) << log1;
-  ASSERT_TRUE(eventually([&] {
-    const Csv c = read_csv(metrics);
-    return c.get(c.rows.size() - 1, "actors_alive") == "2";
-  }, 30s));
+  ASSERT_TRUE(eventually(
+      [&] {
+        const Csv c = read_csv(metrics);
+        return c.get(c.rows.size() - 1, "actors_alive") == "2";
+      },
+      30s));
   const std::size_t at_rejoin = rows();
   ASSERT_TRUE(eventually([&] { return rows() >= at_rejoin + 3; }, 60s));
 
@@ -225,8 +237,8 @@ TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
     EXPECT_TRUE(fs::exists(run + "/" + f)) << f;
   }
   Csv c = read_csv(run + "/metrics.csv");
-  for (const char* col : {"iteration", "wall_s", "env_steps", "level", "timeout_rate",
-                          "goal_reached_rate"}) {
+  for (const char* col :
+       {"iteration", "wall_s", "env_steps", "level", "timeout_rate", "goal_reached_rate"}) {
     EXPECT_NE(std::find(c.header.begin(), c.header.end(), col), c.header.end()) << col;
   }
   ASSERT_EQ(c.rows.size(), 4u);

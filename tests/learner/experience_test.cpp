@@ -120,7 +120,7 @@ TEST(Curriculum, PromotesWhenTheFullWindowPassesTheThreshold) {
   c.add(episode(1, EpisodeOutcome::kTimeout, true));  // another level: ignored
   EXPECT_FALSE(c.passed());
   c.add(episode(0, EpisodeOutcome::kCollision, false));
-  EXPECT_TRUE(c.passed());  // 9/10 = 0.9
+  EXPECT_TRUE(c.passed());                             // 9/10 = 0.9
   c.add(episode(0, EpisodeOutcome::kTimeout, false));  // timeout but not at the goal
   EXPECT_FALSE(c.passed());                            // 8/10
   EXPECT_TRUE(c.promote());
