@@ -2,6 +2,7 @@
 
 #include "actors/actor.h"
 #include "actors/dataset_command.h"
+#include "actors/eval_command.h"
 #include "actors/sim_commands.h"
 #include "cli/app.h"
 
@@ -11,7 +12,7 @@ void register_commands(cli::CommandRegistry& registry) {
   register_sim_commands(registry);
   register_dataset_command(registry);
   register_actor_command(registry);
-  // `navrl eval` joins here with its issue.
+  register_eval_command(registry);
 }
 
 }  // namespace navrl::actors

@@ -29,6 +29,7 @@ EnvParams make_env_params(const SimConfig& s) {
   p.state_action_noise_std = s.state_action_noise_std;
   p.depth_noise_std = s.depth_noise_std;
   p.level = s.level;
+  p.layout_jitter_m = s.layout_jitter_m;
   if (!s.layout.empty()) {
     p.fixed_layout = true;
     try {
@@ -59,6 +60,18 @@ void Env::reset(std::uint64_t seed) {
   rng_.seed(seed);
   layout_ = params_.fixed_layout ? params_.layout
                                  : sim::generate_level(params_.level, rng_, params_.curriculum);
+  if (params_.fixed_layout && params_.layout_jitter_m > 0) {
+    // Evaluation: the same world with a distribution of starts and goals (thesis figures
+    // 7.8-7.19 show one), each drawn from the episode's seed.
+    const double j = params_.layout_jitter_m;
+    const double y_lim = layout_.size_y_m / 2 - params_.curriculum.wall_margin_m;
+    std::uniform_real_distribution<double> dy(-j, j), dz(-std::min(j, 0.5), std::min(j, 0.5));
+    for (Eigen::Vector3d* p : {&layout_.p_WB_spawn, &layout_.p_WG}) {
+      p->y() = std::clamp(p->y() + dy(rng_), -y_lim, y_lim);
+      p->z() = std::clamp(p->z() + dz(rng_), params_.curriculum.spawn_z_min_m,
+                          params_.curriculum.spawn_z_max_m);
+    }
+  }
   const sim::TriangleMesh mesh = sim::build_scene_mesh(layout_);
   world_.set_scene(mesh);
   scene_.set_mesh(mesh);

@@ -36,6 +36,7 @@ add_library(navrl_common STATIC
     nets/actor_critic.cpp
     nets/policy.cpp
     nets/policy_inference.cpp
+    nets/vae_inference.cpp
     nets/running_stats.cpp
     nets/net_blob.cpp
     nets/depth_filter.cpp

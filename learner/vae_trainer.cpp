@@ -8,6 +8,7 @@
 #include "nets/depth_filter.h"
 #include "nets/net_blob.h"
 #include "nets/vae.h"
+#include "nets/vae_inference.h"
 #include "nets/vae_loss.h"
 
 namespace navrl::learner {
@@ -180,21 +181,7 @@ std::vector<std::uint8_t> VaeTrainer::model_blob() const {
 }
 
 void VaeTrainer::load_model(const std::vector<std::uint8_t>& bytes) {
-  // A checkpoint starts with [u64 steps][u64 model size]; a model blob is a zip archive.
-  const bool zip = bytes.size() >= 4 && bytes[0] == 'P' && bytes[1] == 'K';
-  if (zip) {
-    nets::load_module(*impl_->vae, impl_->vae->architecture(), bytes);
-    return;
-  }
-  std::uint64_t size = 0;
-  if (bytes.size() < 16)
-    throw nets::BlobError("VAE file of " + std::to_string(bytes.size()) +
-                          " bytes is neither a model blob nor a checkpoint");
-  std::memcpy(&size, bytes.data() + 8, 8);
-  if (size > bytes.size() - 16) throw nets::BlobError("VAE checkpoint is truncated (model part)");
-  nets::load_module(
-      *impl_->vae, impl_->vae->architecture(),
-      std::vector<std::uint8_t>(bytes.begin() + 16, bytes.begin() + 16 + static_cast<long>(size)));
+  nets::load_module(*impl_->vae, impl_->vae->architecture(), nets::vae_model_blob(bytes));
 }
 
 std::vector<std::uint8_t> VaeTrainer::encoder_blob() const {

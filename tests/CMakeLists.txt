@@ -25,7 +25,7 @@ target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTe
 target_include_directories(navrl_common_tests SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(navrl_common_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-add_executable(navrl_actors_tests actors/env_test.cpp)
+add_executable(navrl_actors_tests actors/env_test.cpp actors/eval_test.cpp)
 target_link_libraries(navrl_actors_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
 gtest_discover_tests(navrl_actors_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 gtest_discover_tests(navrl_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -67,6 +67,9 @@ void SimConfig::describe(config::Fields& f) {
   f.add("layout", layout, config::any(),
         "fixed layout name (easy, medium, hard, hard-swapped, large) or YAML file");
   f.add("envs_dir", envs_dir, config::any(), "directory of the named layouts");
+  f.add("layout_jitter_m", layout_jitter_m, range(0, 10),
+        "fixed layouts: spawn and goal y (and z within the spawn heights) drawn per episode "
+        "within +-this of the file's [m]");
   f.add("spawn_z_min_m", spawn_z_min_m, range(0.2, 2.8), "lowest spawn/goal height [m]");
   f.add("spawn_z_max_m", spawn_z_max_m, range(0.2, 2.8), "highest spawn/goal height [m]");
 }

@@ -63,6 +63,7 @@ struct SimConfig {
   int level = 0;                         // curriculum level 0-7
   std::string layout;                    // a layout name or YAML file; "" = curriculum level
   std::string envs_dir = "deploy/envs";  // where named layouts live
+  double layout_jitter_m = 0.0;          // fixed layouts: spawn/goal y, z drawn per episode
   double spawn_z_min_m = 1.0;            // spawn/goal heights (thesis §9.2.1)
   double spawn_z_max_m = 2.0;
 

@@ -15,6 +15,8 @@
 
 #include "actors/actor_endpoints.h"
 #include "messages/experience_layout.h"
+#include "nets/vae_inference.h"
+#include "util/sections.h"
 #include "util/subprocess.h"
 
 namespace navrl {
@@ -252,6 +254,83 @@ TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
   ASSERT_EQ(c.rows.size(), 6u) << slurp(dir + "/train2.log");
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(c.get(i, "iteration"), std::to_string(i + 1));
   EXPECT_NE(slurp(run + "/logs/learner.log").find("resumed from"), std::string::npos);
+}
+
+// Markdown table rows as cells (header and separator skipped).
+std::vector<std::vector<std::string>> markdown_rows(const std::string& md) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(md);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] != '|' || n++ < 2) continue;
+    std::vector<std::string> cells;
+    std::stringstream ls(line.substr(1));
+    std::string cell;
+    while (std::getline(ls, cell, '|')) {
+      const auto a = cell.find_first_not_of(' '), b = cell.find_last_not_of(' ');
+      cells.push_back(a == std::string::npos ? "" : cell.substr(a, b - a + 1));
+    }
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+TEST(Training, EvalOfATrainedPolicyWritesEveryOutput) {
+  const std::string dir = tmp_dir("eval");
+  const std::string cfg = write_config(dir, "eval-" + std::to_string(getpid()), "async", 2);
+  const std::string run = dir + "/run";
+  auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "1"}, dir + "/train.log");
+  ASSERT_EQ(t->wait(150s).value_or(-1), 0) << slurp(dir + "/train.log");
+  const std::string ck = run + "/checkpoints/latest.ckpt";
+  const std::string out = dir + "/eval";
+  auto e = start({"eval", "--checkpoint", ck, "--episodes", "4", "--layouts", "easy,level2",
+                  "--studies", "nominal,depth_noise", "--workers", "2", "-o", out, "--json",
+                  out + "/r.json"},
+                 dir + "/eval.log");
+  ASSERT_EQ(e->wait(200s).value_or(-1), 0) << slurp(dir + "/eval.log");
+  for (const char* f : {"report.md", "r.json", "nominal/table.md", "nominal/table.csv",
+                        "nominal/results.json", "nominal/easy_topdown.png",
+                        "nominal/level2_topdown.png", "depth_noise/table.md",
+                        "depth_noise/easy_topdown.png"}) {
+    EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+  }
+  // The Markdown table says what the CSV says.
+  for (const char* study : {"nominal", "depth_noise"}) {
+    const auto md = markdown_rows(slurp(out + "/" + study + "/table.md"));
+    const Csv csv = read_csv(out + "/" + study + "/table.csv");
+    ASSERT_EQ(md.size(), 2u);
+    ASSERT_EQ(csv.rows.size(), 2u);
+    for (std::size_t r = 0; r < 2; ++r) EXPECT_EQ(md[r], csv.rows[r]) << study << " row " << r;
+    int counted = 0;
+    for (const char* col : {"timeouts", "collisions", "out of bounds"}) counted += std::stoi(csv.get(0, col));
+    EXPECT_EQ(counted, 4);  // every episode ends one way
+  }
+  const std::string js = slurp(out + "/r.json");
+  for (const char* key : {"\"easy\"", "\"level2\"", "\"episodes\": 4", "\"timeouts\"",
+                          "\"collisions\"", "\"out_of_bounds\"", "\"timeout_rate\"",
+                          "\"goal_reached_rate\""}) {
+    EXPECT_NE(js.find(key), std::string::npos) << key;
+  }
+  EXPECT_NE(slurp(out + "/report.md").find("![nominal easy](nominal/easy_topdown.png)"),
+            std::string::npos);
+
+  auto replay = start({"eval", "--checkpoint", ck, "--replay", "easy:1", "-o", out},
+                      dir + "/replay.log");
+  ASSERT_EQ(replay->wait(60s).value_or(-1), 0) << slurp(dir + "/replay.log");
+  EXPECT_TRUE(fs::exists(out + "/replay_easy_1.png"));
+
+  // A checkpoint whose policy blob is another network is refused with the architecture named.
+  Sections s = unpack_sections(read_file(ck), ck);
+  Sections ppo = unpack_sections(s.at("ppo"), "ppo");
+  ppo["policy"] = nets::vae_model_blob(s.at("vae"));
+  s["ppo"] = pack_sections(ppo);
+  write_file_atomic(dir + "/foreign.ckpt", pack_sections(s));
+  auto bad = start({"eval", "--checkpoint", dir + "/foreign.ckpt", "--episodes", "1"},
+                   dir + "/bad.log");
+  EXPECT_EQ(bad->wait(60s).value_or(-1), 1);
+  EXPECT_NE(slurp(dir + "/bad.log").find("expected 'policy/"), std::string::npos)
+      << slurp(dir + "/bad.log");
 }
 
 }  // namespace

@@ -1,0 +1,529 @@
+// `navrl eval` (thesis §7.2): a checkpoint's policy on evaluation layouts, deterministically,
+// for N episodes each, spread over worker processes; the noise studies of §7.2.2-7.2.3;
+// tables (Markdown + CSV), JSON, top-down trajectory PNGs and one report.md; `--compare A B`
+// with confidence intervals; `--replay LAYOUT:K` draws one episode as a strip of depth,
+// VAE reconstruction and top-down position (thesis figure 7.16 style).
+#include "actors/eval_command.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include <opencv2/imgproc.hpp>
+
+#include "actors/env.h"
+#include "actors/env_pool.h"
+#include "actors/evaluator.h"
+#include "actors/topdown.h"
+#include "cli/app.h"
+#include "nets/vae_inference.h"
+#include "plot/plot.h"
+#include "util/duration.h"
+#include "util/hash.h"
+#include "util/sections.h"
+#include "util/stop.h"
+#include "util/subprocess.h"
+
+namespace navrl::actors {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvalOptions {
+  std::string checkpoint;
+  std::vector<std::string> layouts{"easy", "medium", "hard", "hard-swapped", "large"};
+  std::vector<std::string> studies{"nominal"};
+  int episodes = 1000;
+  int workers = 0;  // 0: one per core
+  int batch = 16;
+  double jitter = 1.0;
+  std::int64_t seed = 1;
+  std::string out_dir = "runs/eval";
+  std::string json;
+  std::vector<std::string> compare;
+  std::string replay;
+  bool straight = false;  // the scripted straight-to-goal policy instead of a checkpoint
+};
+
+struct WorkerOptions {
+  EvalOptions eval;
+  std::string layout, study, out;
+  int first = 0, count = 0;
+};
+
+// Thesis §7.2.2: multiplicative N(1, 0.2) on states and actions; §7.2.3: additive N(0, 0.05)
+// on depth plus the state/action noise.
+SimConfig study_sim(SimConfig sim, const std::string& study, const std::string& layout,
+                    double jitter) {
+  if (study == "nominal") {
+    sim.state_action_noise_std = 0;
+    sim.depth_noise_std = 0;
+  } else if (study == "state_noise") {
+    sim.state_action_noise_std = 0.2;
+    sim.depth_noise_std = 0;
+  } else if (study == "depth_noise") {
+    sim.state_action_noise_std = 0.2;
+    sim.depth_noise_std = 0.05;
+  } else {
+    throw std::runtime_error("eval: unknown study '" + study +
+                             "'; expected nominal, state_noise or depth_noise");
+  }
+  if (layout.rfind("level", 0) == 0 && layout.size() == 6 && std::isdigit(layout[5])) {
+    sim.layout.clear();
+    sim.level = layout[5] - '0';
+  } else {
+    sim.layout = layout;
+  }
+  sim.layout_jitter_m = jitter;
+  return sim;
+}
+
+std::uint64_t layout_seed(std::int64_t seed, const std::string& layout) {
+  // Same seeds for a layout whatever else is evaluated (studies and --compare share them).
+  return mix_seed(static_cast<std::uint64_t>(seed), crc32_update(0, layout.data(), layout.size()),
+                  0);
+}
+
+struct Loaded {
+  EvalPolicy policy;
+  SimConfig sim;
+};
+
+Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoint) {
+  Loaded l;
+  if (o.straight) {
+    l.sim = cfg.sim;
+    return l;
+  }
+  if (checkpoint.empty()) {
+    throw std::runtime_error("eval: give --checkpoint RUN/checkpoints/latest.ckpt (or --straight)");
+  }
+  l.policy = load_eval_policy(checkpoint);
+  l.sim = l.policy.config.sim;
+  return l;
+}
+
+std::unique_ptr<EvalController> controller(const EvalOptions& o, const Loaded& l) {
+  if (o.straight) return make_straight_controller();
+  return make_policy_controller(l.policy, l.sim.camera_height, l.sim.camera_width);
+}
+
+int run_worker(const Config& cfg, const WorkerOptions& w) {
+  const Loaded l = load(w.eval, cfg, w.eval.checkpoint);
+  auto ctl = controller(w.eval, l);
+  const SimConfig sim = study_sim(l.sim, w.study, w.layout, w.eval.jitter);
+  const auto results = run_episodes(sim, *ctl, w.first, w.count, layout_seed(w.eval.seed, w.layout),
+                                    w.eval.batch);
+  std::ofstream out(w.out);
+  for (const EpisodeResult& r : results) out << episode_to_line(r) << '\n';
+  out.close();
+  return out ? 0 : 1;
+}
+
+std::vector<std::string> worker_args(const EvalOptions& o, const std::string& checkpoint) {
+  std::vector<std::string> a;
+  if (o.straight) a.push_back("--straight");
+  if (!checkpoint.empty()) a.insert(a.end(), {"--checkpoint", checkpoint});
+  a.insert(a.end(), {"--seed", std::to_string(o.seed), "--jitter", std::to_string(o.jitter),
+                     "--batch", std::to_string(o.batch)});
+  return a;
+}
+
+// Episodes of one (checkpoint, study, layout), split over worker processes.
+std::vector<EpisodeResult> evaluate(const EvalOptions& o, const std::string& checkpoint,
+                                    const std::string& study, const std::string& layout,
+                                    const fs::path& tmp, int workers) {
+  const int k = std::max(1, std::min(workers, o.episodes));
+  std::vector<std::unique_ptr<ChildProcess>> procs;
+  std::vector<std::string> parts;
+  for (int i = 0; i < k; ++i) {
+    const int first = i * o.episodes / k, last = (i + 1) * o.episodes / k;
+    parts.push_back((tmp / (study + "_" + layout + "_" + std::to_string(i) + ".txt")).string());
+    std::vector<std::string> argv{cli::self_executable(), "eval-worker", "--layout", layout,
+                                  "--study", study, "--first", std::to_string(first), "--count",
+                                  std::to_string(last - first), "--out", parts.back()};
+    const auto extra = worker_args(o, checkpoint);
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    SpawnOptions s;
+    s.log_file = parts.back() + ".log";
+    s.pin_cpu = -1;
+    procs.push_back(std::make_unique<ChildProcess>(argv, s));
+  }
+  std::vector<EpisodeResult> all;
+  for (int i = 0; i < k; ++i) {
+    std::optional<int> code;
+    while (!(code = procs[static_cast<std::size_t>(i)]->wait(std::chrono::milliseconds(200)))) {
+      if (stop_requested()) throw std::runtime_error("eval: interrupted");
+    }
+    if (*code != 0) {
+      std::ifstream log(parts[static_cast<std::size_t>(i)] + ".log");
+      std::string text((std::istreambuf_iterator<char>(log)), {});
+      throw std::runtime_error("eval: worker for " + layout + " failed (exit " +
+                               std::to_string(*code) + "): " + text.substr(text.size() > 600 ? text.size() - 600 : 0));
+    }
+    std::ifstream in(parts[static_cast<std::size_t>(i)]);
+    std::string line;
+    while (std::getline(in, line)) all.push_back(episode_from_line(line));
+  }
+  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.index < b.index; });
+  return all;
+}
+
+struct Row {
+  std::string layout;
+  int obstacles = 0;
+  double space_per_obstacle = 0;  // m^2 per obstacle over (X - 12) * Y (thesis table 7.2)
+  int episodes = 0, timeouts = 0, collisions = 0, out_of_bounds = 0, goal_reached = 0;
+  double mean_time_to_goal_s = 0, mean_path_length_m = 0;
+  double rate(int n) const { return episodes ? static_cast<double>(n) / episodes : 0.0; }
+};
+
+Row summarize(const std::string& layout, const SimConfig& sim,
+              const std::vector<EpisodeResult>& results) {
+  Row r;
+  r.layout = layout;
+  const EnvParams params = make_env_params(sim);
+  sim::WorldLayout w = params.layout;
+  if (!params.fixed_layout) {
+    std::mt19937_64 rng(1);
+    w = sim::generate_level(params.level, rng, params.curriculum);
+  }
+  r.obstacles = static_cast<int>(w.obstacles.size());
+  r.space_per_obstacle = r.obstacles ? (w.size_x_m - 12.0) * w.size_y_m / r.obstacles : 0.0;
+  int reached = 0;
+  for (const EpisodeResult& e : results) {
+    ++r.episodes;
+    r.timeouts += e.outcome == sim::Outcome::kTimeout;
+    r.collisions += e.outcome == sim::Outcome::kCollision;
+    r.out_of_bounds += e.outcome == sim::Outcome::kOutOfBounds;
+    r.goal_reached += e.goal_reached;
+    r.mean_path_length_m += e.path_length_m;
+    if (e.time_to_goal_s >= 0) {
+      r.mean_time_to_goal_s += e.time_to_goal_s;
+      ++reached;
+    }
+  }
+  if (r.episodes) r.mean_path_length_m /= r.episodes;
+  r.mean_time_to_goal_s = reached ? r.mean_time_to_goal_s / reached : std::nan("");
+  return r;
+}
+
+const char* kHeader[] = {"layout", "obstacles", "space per obstacle [m^2]", "episodes",
+                         "timeouts", "collisions", "out of bounds", "timeout rate [%]",
+                         "goal reached [%]", "mean time to goal [s]", "mean path length [m]"};
+
+std::vector<std::string> cells(const Row& r) {
+  auto f = [](double v, int digits) {
+    if (std::isnan(v)) return std::string("-");
+    std::ostringstream os;
+    os << std::fixed << std::setprecision(digits) << v;
+    return os.str();
+  };
+  return {r.layout,
+          std::to_string(r.obstacles),
+          r.obstacles ? f(r.space_per_obstacle, 2) : "-",
+          std::to_string(r.episodes),
+          std::to_string(r.timeouts),
+          std::to_string(r.collisions),
+          std::to_string(r.out_of_bounds),
+          f(100 * r.rate(r.timeouts), 1),
+          f(100 * r.rate(r.goal_reached), 1),
+          f(r.mean_time_to_goal_s, 2),
+          f(r.mean_path_length_m, 2)};
+}
+
+std::string markdown_table(const std::vector<Row>& rows) {
+  std::ostringstream md;
+  md << "|";
+  for (const char* h : kHeader) md << ' ' << h << " |";
+  md << "\n|";
+  for (std::size_t i = 0; i < std::size(kHeader); ++i) md << (i == 0 ? "---|" : "---:|");
+  md << "\n";
+  for (const Row& r : rows) {
+    md << "|";
+    for (const std::string& c : cells(r)) md << ' ' << c << " |";
+    md << "\n";
+  }
+  return md.str();
+}
+
+void write_csv(const fs::path& path, const std::vector<Row>& rows) {
+  std::ofstream csv(path);
+  for (std::size_t i = 0; i < std::size(kHeader); ++i) csv << (i ? "," : "") << kHeader[i];
+  csv << "\n";
+  for (const Row& r : rows) {
+    const auto c = cells(r);
+    for (std::size_t i = 0; i < c.size(); ++i) csv << (i ? "," : "") << c[i];
+    csv << "\n";
+  }
+}
+
+std::string json_of(const std::vector<Row>& rows) {
+  std::ostringstream js;
+  js << "{";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const Row& r = rows[i];
+    js << (i ? ",\n" : "\n") << "  \"" << r.layout << "\": {\"episodes\": " << r.episodes
+       << ", \"timeouts\": " << r.timeouts << ", \"collisions\": " << r.collisions
+       << ", \"out_of_bounds\": " << r.out_of_bounds << ", \"timeout_rate\": "
+       << r.rate(r.timeouts) << ", \"goal_reached_rate\": " << r.rate(r.goal_reached)
+       << ", \"collision_rate\": " << r.rate(r.collisions) << ", \"obstacles\": " << r.obstacles
+       << ", \"mean_path_length_m\": " << r.mean_path_length_m << ", \"mean_time_to_goal_s\": "
+       << (std::isnan(r.mean_time_to_goal_s) ? std::string("null")
+                                             : std::to_string(r.mean_time_to_goal_s))
+       << "}";
+  }
+  js << "\n}\n";
+  return js.str();
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  out.close();
+  if (!out) throw std::runtime_error("eval: cannot write '" + path.string() + "'");
+}
+
+void draw(const fs::path& path, const SimConfig& sim, const std::vector<EpisodeResult>& results) {
+  const EnvParams params = make_env_params(sim);
+  sim::WorldLayout w = params.layout;
+  if (!params.fixed_layout) {
+    std::mt19937_64 rng(1);
+    w = sim::generate_level(params.level, rng, params.curriculum);
+  }
+  std::vector<TopdownTrajectory> t;
+  for (const EpisodeResult& r : results) t.push_back({r.trajectory_W, r.outcome});
+  plot::write_png(path.string(), draw_topdown(w, 40.0, t));
+}
+
+// Wilson score interval (95 %) of k successes in n.
+std::pair<double, double> wilson(int k, int n) {
+  if (n == 0) return {0, 0};
+  const double z = 1.96, p = static_cast<double>(k) / n;
+  const double d = 1 + z * z / n, c = (p + z * z / (2 * n)) / d;
+  const double h = z * std::sqrt(p * (1 - p) / n + z * z / (4.0 * n * n)) / d;
+  return {c - h, c + h};
+}
+
+int run_compare(const Config& cfg, const EvalOptions& o, int workers) {
+  const fs::path dir(o.out_dir);
+  fs::create_directories(dir / "tmp");
+  const std::string study = o.studies.front();
+  std::ostringstream md;
+  md << "# navrl eval --compare\n\nA = `" << o.compare[0] << "`, B = `" << o.compare[1]
+     << "`; study " << study << ", " << o.episodes << " episodes per layout, seed " << o.seed
+     << " (the same episodes for both). Intervals: 95 % Wilson for each rate, normal "
+        "approximation for the difference.\n\n"
+     << "| layout | rate | A | B | B - A |\n|---|---|---:|---:|---:|\n";
+  std::ofstream csv(dir / "compare.csv");
+  csv << "layout,rate,a,a_lo,a_hi,b,b_lo,b_hi,diff,diff_lo,diff_hi\n";
+  for (const std::string& layout : o.layouts) {
+    std::vector<Row> rows;
+    for (const std::string& ck : o.compare) {
+      const Loaded l = load(o, cfg, ck);
+      const SimConfig sim = study_sim(l.sim, study, layout, o.jitter);
+      rows.push_back(summarize(layout, sim, evaluate(o, ck, study, layout, dir / "tmp", workers)));
+    }
+    for (const auto& [name, pick] :
+         std::vector<std::pair<std::string, int Row::*>>{{"timeout", &Row::timeouts},
+                                                         {"goal reached", &Row::goal_reached},
+                                                         {"collision", &Row::collisions}}) {
+      const Row &a = rows[0], &b = rows[1];
+      const double pa = a.rate(a.*pick), pb = b.rate(b.*pick);
+      const auto ca = wilson(a.*pick, a.episodes), cb = wilson(b.*pick, b.episodes);
+      const double se = std::sqrt(pa * (1 - pa) / std::max(1, a.episodes) +
+                                  pb * (1 - pb) / std::max(1, b.episodes));
+      auto pct = [](double v) {
+        std::ostringstream os;
+        os << std::fixed << std::setprecision(1) << 100 * v;
+        return os.str();
+      };
+      md << "| " << layout << " | " << name << " | " << pct(pa) << " [" << pct(ca.first) << ", "
+         << pct(ca.second) << "] | " << pct(pb) << " [" << pct(cb.first) << ", " << pct(cb.second)
+         << "] | " << pct(pb - pa) << " ± " << pct(1.96 * se) << " |\n";
+      csv << layout << ',' << name << ',' << pa << ',' << ca.first << ',' << ca.second << ',' << pb
+          << ',' << cb.first << ',' << cb.second << ',' << pb - pa << ',' << pb - pa - 1.96 * se
+          << ',' << pb - pa + 1.96 * se << '\n';
+    }
+  }
+  write_text(dir / "compare.md", md.str());
+  fs::remove_all(dir / "tmp");
+  std::cout << "eval: comparison in " << (dir / "compare.md").string() << " and compare.csv\n";
+  return 0;
+}
+
+// One episode as rows of (depth, VAE reconstruction, top-down with the path so far).
+int run_replay(const Config& cfg, const EvalOptions& o) {
+  const auto colon = o.replay.rfind(':');
+  if (colon == std::string::npos) throw std::runtime_error("eval --replay: expected LAYOUT:EPISODE");
+  const std::string layout = o.replay.substr(0, colon);
+  const int index = std::stoi(o.replay.substr(colon + 1));
+  const Loaded l = load(o, cfg, o.checkpoint);
+  if (o.straight) throw std::runtime_error("eval --replay needs a --checkpoint (for the VAE)");
+  auto ctl = controller(o, l);
+  const SimConfig sim = study_sim(l.sim, o.studies.front(), layout, o.jitter);
+  const EnvParams params = make_env_params(sim);
+  static const sim::EmbreeDevice device;
+  Env env(params, device);
+  env.reset(mix_seed(layout_seed(o.seed, layout), 0xE7A1, static_cast<std::uint64_t>(index)));
+  nets::VaeReconstruction vae(l.policy.vae_model, sim.camera_height, sim.camera_width);
+  const int w = sim.camera_width, h = sim.camera_height;
+  std::vector<float> recon(static_cast<std::size_t>(w) * h);
+  std::vector<std::vector<cv::Mat>> rows;
+  std::vector<std::string> labels;
+  const int every = std::max(1, params.layout.max_steps / 12);
+  auto snapshot = [&](int step) {
+    vae.reconstruct(env.depth().data(), 1, recon.data());
+    cv::Mat top = draw_topdown(env.layout(), 12.0, {{env.trajectory(), sim::Outcome::kNone}});
+    const cv::Mat d = plot::colorize_depth(env.depth().data(), w, h);
+    cv::Mat scaled;
+    cv::resize(top, scaled, cv::Size(), static_cast<double>(d.rows) / top.rows,
+               static_cast<double>(d.rows) / top.rows);
+    rows.push_back({d, plot::colorize_depth(recon.data(), w, h), scaled});
+    std::ostringstream lab;
+    lab << "t=" << std::fixed << std::setprecision(1) << step * 0.2 << "s";
+    labels.push_back(lab.str());
+  };
+  snapshot(0);
+  float action[3];
+  std::string outcome = "running";
+  for (int step = 1;; ++step) {
+    ctl->act(env.state_obs().data(), env.depth().data(), 1, action);
+    const StepInfo& info = env.step(action);
+    const bool end = info.end.outcome != sim::Outcome::kNone;
+    if (step % every == 0 || end) snapshot(step);
+    if (end) {
+      outcome = info.end.outcome == sim::Outcome::kTimeout     ? "timeout"
+                : info.end.outcome == sim::Outcome::kCollision ? "collision"
+                                                               : "out of bounds";
+      break;
+    }
+  }
+  const fs::path path = fs::path(o.out_dir) / ("replay_" + layout + "_" + std::to_string(index) + ".png");
+  plot::write_png(path.string(), plot::grid(rows, labels));
+  std::cout << "eval: episode " << index << " on " << layout << " ended by " << outcome
+            << "; strip (depth | VAE reconstruction | top-down) in " << path.string() << "\n";
+  return 0;
+}
+
+int run_eval(const Config& cfg, const EvalOptions& o) {
+  const int workers = o.workers > 0 ? o.workers
+                                    : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  if (!o.replay.empty()) return run_replay(cfg, o);
+  if (!o.compare.empty()) return run_compare(cfg, o, workers);
+  const Loaded l = load(o, cfg, o.checkpoint);
+  const fs::path dir(o.out_dir);
+  fs::create_directories(dir / "tmp");
+  std::ostringstream report;
+  report << "# navrl evaluation report\n\n"
+         << "- policy: " << (o.straight ? "scripted straight-to-goal" : "`" + o.checkpoint + "`");
+  if (!o.straight) {
+    const auto bytes = read_file(o.checkpoint);
+    report << " (sha256 " << to_hex(sha256(bytes.data(), bytes.size())).substr(0, 16) << "…, run '"
+           << l.policy.config.run.run_id << "', preset " << l.policy.config.run.preset << ")";
+  }
+  report << "\n- " << o.episodes << " episodes per layout, deterministic policy (mean action, "
+         << "mu latent), seed " << o.seed << ", spawn/goal jitter ±" << o.jitter << " m\n"
+         << "- studies: nominal; state_noise = multiplicative N(1, 0.2) on states and actions "
+            "(thesis §7.2.2); depth_noise = additive N(0, 0.05) on depth plus the state noise "
+            "(§7.2.3)\n"
+         << "- command: `navrl eval" << (o.straight ? " --straight" : " --checkpoint " + o.checkpoint)
+         << " --episodes " << o.episodes << " --seed " << o.seed << "`\n\n";
+  std::string first_json;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t total = o.studies.size() * o.layouts.size();
+  std::size_t done = 0;
+  for (const std::string& study : o.studies) {
+    std::vector<Row> rows;
+    fs::create_directories(dir / study);
+    report << "## " << study << "\n\n";
+    for (const std::string& layout : o.layouts) {
+      const SimConfig sim = study_sim(l.sim, study, layout, o.jitter);
+      const auto results = evaluate(o, o.checkpoint, study, layout, dir / "tmp", workers);
+      rows.push_back(summarize(layout, sim, results));
+      draw(dir / study / (layout + "_topdown.png"), sim, results);
+      ++done;
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const Row& r = rows.back();
+      std::cerr << "eval: " << study << "/" << layout << ": " << r.episodes << " episodes, timeout "
+                << std::fixed << std::setprecision(1) << 100 * r.rate(r.timeouts) << "%, goal "
+                << 100 * r.rate(r.goal_reached) << "%, collision " << 100 * r.rate(r.collisions)
+                << "% (" << done << "/" << total << ", "
+                << std::setprecision(0) << done * o.episodes / std::max(s, 1e-9) << " episodes/s, ETA "
+                << format_duration(s / done * (total - done)) << ")\n";
+    }
+    const std::string md = markdown_table(rows);
+    write_text(dir / study / "table.md", md);
+    write_csv(dir / study / "table.csv", rows);
+    const std::string js = json_of(rows);
+    write_text(dir / study / "results.json", js);
+    if (first_json.empty()) first_json = js;
+    report << md << "\n";
+    for (const std::string& layout : o.layouts) {
+      report << "![" << study << " " << layout << "](" << study << "/" << layout
+             << "_topdown.png)\n";
+    }
+    report << "\nTrajectories: green timeout, red collision, blue out of bounds.\n\n";
+  }
+  if (!o.straight) {
+    report << "## Configuration of the checkpoint's run\n\n```yaml\n"
+           << to_yaml(l.policy.config) << "```\n";
+  }
+  write_text(dir / "report.md", report.str());
+  if (!o.json.empty()) write_text(o.json, first_json);
+  fs::remove_all(dir / "tmp");
+  std::cout << "eval: report in " << (dir / "report.md").string() << " (tables, CSV, JSON and "
+            << "top-down PNGs per study in " << dir.string() << ")\n";
+  return 0;
+}
+
+void add_eval_options(CLI::App& cmd, EvalOptions& o) {
+  cmd.add_option("--checkpoint", o.checkpoint, "a learner checkpoint (RUN/checkpoints/latest.ckpt)");
+  cmd.add_flag("--straight", o.straight, "fly the scripted straight-to-goal policy instead");
+  cmd.add_option("--seed", o.seed, "root seed of the episodes")->check(CLI::Range(0.0, 9e15));
+  cmd.add_option("--jitter", o.jitter, "spawn/goal jitter per episode [m]")->check(CLI::Range(0.0, 10.0));
+  cmd.add_option("--batch", o.batch, "envs per worker stepped together")->check(CLI::Range(1, 1024));
+}
+
+}  // namespace
+
+void register_eval_command(cli::CommandRegistry& registry) {
+  auto o = std::make_shared<EvalOptions>();
+  CLI::App& cmd = registry.add(nullptr, "eval",
+                               "evaluate a checkpoint on the evaluation layouts (thesis §7.2)",
+                               [o](const Config& cfg) { return run_eval(cfg, *o); });
+  add_eval_options(cmd, *o);
+  cmd.add_option("--layouts", o->layouts,
+                 "layouts: easy, medium, hard, hard-swapped, large, levelN or a YAML file")
+      ->delimiter(',');
+  cmd.add_option("--studies", o->studies, "nominal, state_noise, depth_noise")->delimiter(',');
+  cmd.add_option("--episodes", o->episodes, "episodes per layout")->check(CLI::Range(1, 10000000));
+  cmd.add_option("--workers", o->workers, "worker processes (0: one per core)")->check(CLI::Range(0, 1024));
+  cmd.add_option("--output-dir,-o", o->out_dir, "where the report goes");
+  cmd.add_option("--json", o->json, "also write the first study's results as JSON here");
+  cmd.add_option("--compare", o->compare, "two checkpoints on the same layouts and seeds")
+      ->expected(2);
+  cmd.add_option("--replay", o->replay, "LAYOUT:EPISODE: one episode as a picture strip");
+
+  auto w = std::make_shared<WorkerOptions>();
+  CLI::App& worker = registry.add(nullptr, "eval-worker", "one worker of 'navrl eval' (internal)",
+                                  [w](const Config& cfg) { return run_worker(cfg, *w); },
+                                  /*print_config=*/false);
+  worker.group("");  // hidden: started by `navrl eval`
+  add_eval_options(worker, w->eval);
+  worker.add_option("--layout", w->layout)->required();
+  worker.add_option("--study", w->study)->required();
+  worker.add_option("--first", w->first)->required();
+  worker.add_option("--count", w->count)->required();
+  worker.add_option("--out", w->out)->required();
+}
+
+}  // namespace navrl::actors

@@ -1,0 +1,207 @@
+#include "actors/evaluator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "actors/env.h"
+#include "actors/env_pool.h"
+#include "config/config_io.h"
+#include "nets/encoder_inference.h"
+#include "nets/net_blob.h"
+#include "nets/policy_inference.h"
+#include "nets/vae_inference.h"
+#include "util/sections.h"
+
+namespace navrl::actors {
+
+EvalPolicy load_eval_policy(const std::string& path) {
+  EvalPolicy p;
+  p.path = path;
+  try {
+    const Sections s = unpack_sections(read_file(path), path);
+    const Sections ppo = unpack_sections(section(s, "ppo", path), path + " (ppo)");
+    p.policy = section(ppo, "policy", path + " (ppo)");
+    const std::string arch = nets::blob_architecture(p.policy);
+    if (arch != nets::kPolicyArchitecture) {
+      throw std::runtime_error("its policy is for architecture '" + arch + "', expected '" +
+                               nets::kPolicyArchitecture + "'");
+    }
+    config::Fields fields;
+    p.config.describe(fields);
+    config::apply_yaml_text(to_text(section(s, "config", path)), path + " (config)", fields);
+    p.vae_model = nets::vae_model_blob(section(s, "vae", path));
+    p.encoder =
+        nets::encoder_blob_of(p.vae_model, p.config.sim.camera_height, p.config.sim.camera_width);
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    throw std::runtime_error(what.rfind(path, 0) == 0 ? what
+                                                      : "checkpoint '" + path + "': " + what);
+  }
+  return p;
+}
+
+namespace {
+
+class PolicyController : public EvalController {
+ public:
+  PolicyController(const EvalPolicy& p, int h, int w)
+      : encoder_(nets::make_fast_encoder(p.encoder, h, w)), policy_(p.policy) {}
+  void act(const float* state, const float* depth, int n, float* actions) override {
+    latent_.resize(static_cast<std::size_t>(n) * 64);
+    obs_.resize(static_cast<std::size_t>(n) * 77);
+    value_.resize(static_cast<std::size_t>(n));
+    encoder_->mu(depth, n, latent_.data());
+    for (int i = 0; i < n; ++i) {
+      std::copy_n(state + i * 13, 13, obs_.data() + i * 77);
+      std::copy_n(latent_.data() + i * 64, 64, obs_.data() + i * 77 + 13);
+    }
+    policy_.act(obs_.data(), n, actions, value_.data());  // deterministic: the mean
+  }
+
+ private:
+  std::unique_ptr<nets::EncoderInference> encoder_;
+  nets::PolicyInference policy_;
+  std::vector<float> latent_, obs_, value_;
+};
+
+class StraightController : public EvalController {
+ public:
+  void act(const float* state, const float*, int n, float* actions) override {
+    for (int i = 0; i < n; ++i) {
+      // s[0:3) = p_GB_B: the goal lies at -p_GB_B in the body frame.
+      const float x = -state[i * 13], y = -state[i * 13 + 1], z = -state[i * 13 + 2];
+      const float heading = std::atan2(y, x);
+      actions[i * 3 + 0] = std::abs(heading) < 0.3f ? 1.f : 0.2f;
+      actions[i * 3 + 1] = std::clamp(2.f * z, -1.f, 1.f);
+      actions[i * 3 + 2] = std::clamp(2.f * heading, -1.f, 1.f);
+    }
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<EvalController> make_policy_controller(const EvalPolicy& p, int height, int width) {
+  return std::make_unique<PolicyController>(p, height, width);
+}
+
+std::unique_ptr<EvalController> make_straight_controller() {
+  return std::make_unique<StraightController>();
+}
+
+namespace {
+EpisodeResult finish(int index, const Env& env) {
+  EpisodeResult r;
+  r.index = index;
+  const StepInfo& info = env.info();
+  r.outcome = info.end.outcome;
+  r.length_steps = info.step;
+  r.episode_return = env.episode_return();
+  r.final_goal_distance_m = info.goal_distance_m;
+  r.goal_reached = r.outcome == sim::Outcome::kTimeout && r.final_goal_distance_m <= 1.0;
+  r.p_WG = env.layout().p_WG;
+  r.trajectory_W = env.trajectory();
+  const double dt = env.params().physics.dt_s * env.params().physics.substeps;
+  for (std::size_t k = 0; k < r.trajectory_W.size(); ++k) {
+    if (k > 0) r.path_length_m += (r.trajectory_W[k] - r.trajectory_W[k - 1]).norm();
+    if (r.time_to_goal_s < 0 && (r.trajectory_W[k].cast<double>() - r.p_WG).norm() <= 1.0) {
+      r.time_to_goal_s = static_cast<double>(k) * dt;
+    }
+  }
+  return r;
+}
+}  // namespace
+
+std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& controller,
+                                        int first, int count, std::uint64_t seed, int batch) {
+  const EnvParams params = make_env_params(sim);
+  static const sim::EmbreeDevice device;
+  const int n_envs = std::max(1, std::min(batch, count));
+  std::vector<std::unique_ptr<Env>> envs;
+  std::vector<int> episode(static_cast<std::size_t>(n_envs), -1);
+  for (int i = 0; i < n_envs; ++i) envs.push_back(std::make_unique<Env>(params, device));
+  const std::size_t px = static_cast<std::size_t>(params.camera.width) * params.camera.height;
+  std::vector<EpisodeResult> results;
+  int next = first;
+  const int end = first + count;
+  auto start = [&](int slot) {
+    if (next >= end) {
+      episode[static_cast<std::size_t>(slot)] = -1;
+      return;
+    }
+    episode[static_cast<std::size_t>(slot)] = next;
+    envs[static_cast<std::size_t>(slot)]->reset(mix_seed(seed, 0xE7A1, static_cast<std::uint64_t>(next)));
+    ++next;
+  };
+  for (int i = 0; i < n_envs; ++i) start(i);
+  std::vector<float> state, depth, actions;
+  std::vector<int> active;
+  while (true) {
+    active.clear();
+    for (int i = 0; i < n_envs; ++i) {
+      if (episode[static_cast<std::size_t>(i)] >= 0) active.push_back(i);
+    }
+    if (active.empty()) break;
+    const std::size_t n = active.size();
+    state.resize(n * 13);
+    depth.resize(n * px);
+    actions.resize(n * 3);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Env& e = *envs[static_cast<std::size_t>(active[k])];
+      std::copy(e.state_obs().begin(), e.state_obs().end(), state.begin() + static_cast<long>(k * 13));
+      std::copy(e.depth().begin(), e.depth().end(), depth.begin() + static_cast<long>(k * px));
+    }
+    controller.act(state.data(), depth.data(), static_cast<int>(n), actions.data());
+    for (std::size_t k = 0; k < n; ++k) {
+      const int slot = active[k];
+      Env& e = *envs[static_cast<std::size_t>(slot)];
+      const StepInfo& info = e.step(actions.data() + 3 * k);
+      if (info.end.outcome != sim::Outcome::kNone) {
+        results.push_back(finish(episode[static_cast<std::size_t>(slot)], e));
+        start(slot);
+      }
+    }
+  }
+  std::sort(results.begin(), results.end(),
+            [](const EpisodeResult& a, const EpisodeResult& b) { return a.index < b.index; });
+  return results;
+}
+
+std::string episode_to_line(const EpisodeResult& r) {
+  std::ostringstream os;
+  os << std::hexfloat << r.index << ' ' << static_cast<int>(r.outcome) << ' ' << r.length_steps
+     << ' ' << r.episode_return << ' ' << r.final_goal_distance_m << ' ' << r.goal_reached << ' '
+     << r.time_to_goal_s << ' ' << r.path_length_m << ' ' << r.p_WG.x() << ' ' << r.p_WG.y()
+     << ' ' << r.p_WG.z() << ' ' << r.trajectory_W.size();
+  for (const Eigen::Vector3f& p : r.trajectory_W) os << ' ' << p.x() << ' ' << p.y() << ' ' << p.z();
+  return os.str();
+}
+
+EpisodeResult episode_from_line(const std::string& line) {
+  std::istringstream is(line);
+  EpisodeResult r;
+  int outcome = 0;
+  std::size_t n = 0;
+  std::string t[8];
+  auto num = [](const std::string& s) { return std::strtod(s.c_str(), nullptr); };
+  if (!(is >> r.index >> outcome >> r.length_steps >> t[0] >> t[1] >> r.goal_reached >> t[2] >>
+        t[3] >> t[4] >> t[5] >> t[6] >> n) || outcome < 0 || outcome > 3 || n > 100000) {
+    throw std::runtime_error("malformed episode result line: '" + line.substr(0, 80) + "'");
+  }
+  r.outcome = static_cast<sim::Outcome>(outcome);
+  r.episode_return = num(t[0]);
+  r.final_goal_distance_m = num(t[1]);
+  r.time_to_goal_s = num(t[2]);
+  r.path_length_m = num(t[3]);
+  r.p_WG = Eigen::Vector3d(num(t[4]), num(t[5]), num(t[6]));
+  for (std::size_t k = 0; k < n; ++k) {
+    std::string a, b, c;
+    if (!(is >> a >> b >> c)) throw std::runtime_error("truncated trajectory in a result line");
+    r.trajectory_W.emplace_back(static_cast<float>(num(a)), static_cast<float>(num(b)),
+                                static_cast<float>(num(c)));
+  }
+  return r;
+}
+
+}  // namespace navrl::actors

@@ -1,0 +1,66 @@
+#pragma once
+// Policy evaluation (thesis §7.2): a policy from a learner checkpoint flown deterministically
+// (policy mean, mu latent) for N episodes on a layout, with the noise models of §7.2.2-7.2.3.
+// Episode i draws everything random (spawn/goal jitter, noise) from its own seed, so results
+// do not depend on how episodes are split over processes.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "config/config.h"
+#include "sim/task.h"
+
+namespace navrl::actors {
+
+// What a learner checkpoint (checkpoints/latest.ckpt) holds for acting.
+struct EvalPolicy {
+  std::string path;
+  Config config;                        // the run's configuration
+  std::vector<std::uint8_t> policy;     // POLICY blob (actor-critic + normalisers)
+  std::vector<std::uint8_t> vae_model;  // VAE parameters (encoder + decoder)
+  std::vector<std::uint8_t> encoder;    // ENCODER blob
+};
+
+// Throws std::runtime_error naming the file and what is wrong (missing, not a checkpoint,
+// corrupt, wrong architecture).
+EvalPolicy load_eval_policy(const std::string& checkpoint_path);
+
+struct EpisodeResult {
+  int index = 0;
+  sim::Outcome outcome = sim::Outcome::kNone;
+  int length_steps = 0;
+  double episode_return = 0;
+  double final_goal_distance_m = 0;
+  bool goal_reached = false;
+  double time_to_goal_s = -1;  // first time within 1 m of the goal (-1: never)
+  double path_length_m = 0;
+  Eigen::Vector3d p_WG = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3f> trajectory_W;
+};
+
+// Acts for a batch of envs: state [n][13], depth [n][H][W] -> actions [n][3].
+class EvalController {
+ public:
+  virtual ~EvalController() = default;
+  virtual void act(const float* state, const float* depth, int n, float* actions) = 0;
+};
+
+// The checkpoint's policy: fast encoder mu, then the policy mean.
+std::unique_ptr<EvalController> make_policy_controller(const EvalPolicy& p, int height, int width);
+// Flies straight at the goal (turns towards it, climbs/sinks to its height): a reference
+// policy for tests and sanity checks.
+std::unique_ptr<EvalController> make_straight_controller();
+
+// Runs episodes [first, first + count) of the env configured by `sim` (a layout or level),
+// `batch` envs at a time. Episode i is seeded with mix(seed, i).
+std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& controller,
+                                        int first, int count, std::uint64_t seed, int batch = 16);
+
+// One line per episode (text) and back: how worker processes hand results over.
+std::string episode_to_line(const EpisodeResult& r);
+EpisodeResult episode_from_line(const std::string& line);
+
+}  // namespace navrl::actors

@@ -1,0 +1,157 @@
+// Evaluation: outcome counts of a scripted policy on layouts with known answers, determinism,
+// the noise models' statistics, and the worker result format.
+#include "actors/evaluator.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "actors/env.h"
+#include "sim/scene.h"
+#include "sim/task.h"
+
+namespace navrl::actors {
+namespace {
+
+// A 16 x 8 m enclosure, spawn at x=-5, goal at x=+5; optionally a stone block filling the
+// width at x=0 (no way around it).
+std::string layout_file(bool wall) {
+  const std::string path = ::testing::TempDir() + (wall ? "/eval_wall.yaml" : "/eval_open.yaml");
+  std::ofstream f(path);
+  f << "name: " << (wall ? "wall" : "open") << "\nsize: [16, 8]\nheight: 3.0\nmax_steps: 100\n"
+    << "spawn: {position: [-5, 0, 1.5], yaw: 0}\ngoal: [5, 0, 1.5]\n";
+  if (wall) f << "obstacles:\n  - {type: stone, position: [0, 0], yaw: 0, scale: [2, 12, 6]}\n";
+  else f << "obstacles: []\n";
+  return path;
+}
+
+SimConfig sim_for(const std::string& layout) {
+  SimConfig s;
+  s.layout = layout;
+  s.layout_jitter_m = 0.5;
+  return s;
+}
+
+TEST(Eval, StraightPolicyReachesAnOpenGoalAndHitsABlockingWall) {
+  auto straight = make_straight_controller();
+  const auto open = run_episodes(sim_for(layout_file(false)), *straight, 0, 6, 7, 3);
+  ASSERT_EQ(open.size(), 6u);
+  for (const EpisodeResult& r : open) {
+    EXPECT_EQ(r.outcome, sim::Outcome::kTimeout) << "episode " << r.index;
+    EXPECT_TRUE(r.goal_reached) << "episode " << r.index << " ended "
+                                << r.final_goal_distance_m << " m away";
+    EXPECT_GT(r.time_to_goal_s, 2.0);  // 10 m at <= 2 m/s
+    EXPECT_GT(r.path_length_m, 9.0);
+  }
+  const auto wall = run_episodes(sim_for(layout_file(true)), *straight, 0, 6, 7, 3);
+  ASSERT_EQ(wall.size(), 6u);
+  for (const EpisodeResult& r : wall) {
+    EXPECT_EQ(r.outcome, sim::Outcome::kCollision) << "episode " << r.index;
+    EXPECT_FALSE(r.goal_reached);
+    EXPECT_LT(r.trajectory_W.back().x(), 0.f);  // stopped in front of the wall at x = -1
+  }
+}
+
+TEST(Eval, SameSeedsSameResultsWhateverTheBatching) {
+  auto straight = make_straight_controller();
+  SimConfig s = sim_for(layout_file(false));
+  s.state_action_noise_std = 0.2;  // noise is drawn from each episode's own seed
+  const auto a = run_episodes(s, *straight, 0, 5, 11, 5);
+  const auto b = run_episodes(s, *straight, 0, 5, 11, 1);
+  const auto c = run_episodes(s, *straight, 3, 2, 11, 2);  // episodes 3-4 alone
+  ASSERT_EQ(a.size(), 5u);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(episode_to_line(a[i]), episode_to_line(b[i]));
+  EXPECT_EQ(episode_to_line(a[3]), episode_to_line(c[0]));
+  EXPECT_EQ(episode_to_line(a[4]), episode_to_line(c[1]));
+  const auto d = run_episodes(s, *straight, 0, 5, 12, 5);
+  EXPECT_NE(episode_to_line(a[0]), episode_to_line(d[0]));
+}
+
+TEST(Eval, ResultLinesRoundTripAndBadLinesAreRefused) {
+  auto straight = make_straight_controller();
+  const auto r = run_episodes(sim_for(layout_file(false)), *straight, 4, 1, 3, 1);
+  ASSERT_EQ(r.size(), 1u);
+  const EpisodeResult back = episode_from_line(episode_to_line(r[0]));
+  EXPECT_EQ(episode_to_line(back), episode_to_line(r[0]));
+  EXPECT_EQ(back.index, 4);
+  EXPECT_THROW(episode_from_line("1 2 3"), std::runtime_error);
+  EXPECT_THROW(episode_from_line(episode_to_line(r[0]).substr(0, 200)), std::runtime_error);
+}
+
+const sim::EmbreeDevice& device() {
+  static const sim::EmbreeDevice d;
+  return d;
+}
+
+TEST(EvalNoise, StateNoiseIsMultiplicativeUnitMeanStd02) {
+  // Thesis §7.2.2: s_noisy = s * n, n ~ N(1, 0.2). Over ~2000 factors the sample mean has a
+  // standard error of 0.0045 and the std one of ~0.003: tolerances are > 4 of them.
+  SimConfig s;
+  s.level = 1;
+  s.state_action_noise_std = 0.2;
+  Env env(make_env_params(s), device());
+  std::vector<double> f;
+  for (std::uint64_t seed = 0; seed < 600; ++seed) {  // ~4 non-zero states per reset
+    env.reset(seed);
+    const auto clean = sim::build_state_observation(env.body(), env.layout().p_WG,
+                                                    env.layout().size_x_m / 16.0);
+    for (int i = 0; i < 13; ++i) {
+      if (std::abs(clean[i]) > 0.05) f.push_back(env.state_obs()[i] / clean[i]);
+    }
+  }
+  ASSERT_GT(f.size(), 1500u);
+  double mean = 0, var = 0;
+  for (double x : f) mean += x;
+  mean /= static_cast<double>(f.size());
+  for (double x : f) var += (x - mean) * (x - mean);
+  const double sd = std::sqrt(var / static_cast<double>(f.size() - 1));
+  EXPECT_NEAR(mean, 1.0, 0.02);
+  EXPECT_NEAR(sd, 0.2, 0.015);
+}
+
+TEST(EvalNoise, DepthNoiseIsAdditiveZeroMeanStd005) {
+  // Thesis §7.2.3: d_noisy = d + N(0, 0.05), kept in [0, 1]; measured on pixels far from
+  // both bounds, where the clamp never acts (5 sigma).
+  SimConfig s;
+  s.level = 5;
+  s.depth_noise_std = 0.05;
+  Env env(make_env_params(s), device());
+  std::vector<float> clean(env.depth().size());
+  std::vector<double> d;
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    env.reset(seed);
+    env.camera().render(env.scene(), env.body().p_WB, env.body().q_WB, clean.data());
+    for (std::size_t i = 0; i < clean.size(); ++i) {
+      if (clean[i] > 0.3f && clean[i] < 0.7f) d.push_back(env.depth()[i] - clean[i]);
+    }
+  }
+  ASSERT_GT(d.size(), 5000u);
+  double mean = 0, var = 0;
+  for (double x : d) mean += x;
+  mean /= static_cast<double>(d.size());
+  for (double x : d) var += (x - mean) * (x - mean);
+  EXPECT_NEAR(mean, 0.0, 0.003);
+  EXPECT_NEAR(std::sqrt(var / static_cast<double>(d.size() - 1)), 0.05, 0.003);
+}
+
+TEST(Eval, MissingOrForeignCheckpointIsRefusedClearly) {
+  try {
+    load_eval_policy(::testing::TempDir() + "/no_such.ckpt");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such.ckpt"), std::string::npos) << e.what();
+  }
+  const std::string junk = ::testing::TempDir() + "/junk.ckpt";
+  std::ofstream(junk) << "not a checkpoint";
+  try {
+    load_eval_policy(junk);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("not a navrl sections file"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace navrl::actors
