@@ -310,7 +310,7 @@ std::pair<double, double> wilson(int k, int n) {
   const double z = 1.96, p = static_cast<double>(k) / n;
   const double d = 1 + z * z / n, c = (p + z * z / (2 * n)) / d;
   const double h = z * std::sqrt(p * (1 - p) / n + z * z / (4.0 * n * n)) / d;
-  return {c - h, c + h};
+  return {std::max(0.0, c - h), std::min(1.0, c + h)};
 }
 
 int run_compare(const Config& cfg, const EvalOptions& o, int workers) {
