@@ -36,7 +36,7 @@ struct EnvParams {
   double state_action_noise_std = 0.0;
   double depth_noise_std = 0.0;
   int level = 0;
-  bool fixed_layout = false;  // true: every episode uses `layout` (spawn/goal as in the file)
+  bool fixed_layout = false;   // true: every episode uses `layout` (spawn/goal as in the file)
   double layout_jitter_m = 0;  // fixed layouts: spawn/goal y, z moved per episode (seeded)
   sim::WorldLayout layout;
 };

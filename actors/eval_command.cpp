@@ -120,8 +120,8 @@ int run_worker(const Config& cfg, const WorkerOptions& w) {
   const Loaded l = load(w.eval, cfg, w.eval.checkpoint);
   auto ctl = controller(w.eval, l);
   const SimConfig sim = study_sim(l.sim, w.study, w.layout, w.eval.jitter);
-  const auto results = run_episodes(sim, *ctl, w.first, w.count, layout_seed(w.eval.seed, w.layout),
-                                    w.eval.batch);
+  const auto results =
+      run_episodes(sim, *ctl, w.first, w.count, layout_seed(w.eval.seed, w.layout), w.eval.batch);
   std::ofstream out(w.out);
   for (const EpisodeResult& r : results) out << episode_to_line(r) << '\n';
   out.close();
@@ -147,9 +147,18 @@ std::vector<EpisodeResult> evaluate(const EvalOptions& o, const std::string& che
   for (int i = 0; i < k; ++i) {
     const int first = i * o.episodes / k, last = (i + 1) * o.episodes / k;
     parts.push_back((tmp / (study + "_" + layout + "_" + std::to_string(i) + ".txt")).string());
-    std::vector<std::string> argv{cli::self_executable(), "eval-worker", "--layout", layout,
-                                  "--study", study, "--first", std::to_string(first), "--count",
-                                  std::to_string(last - first), "--out", parts.back()};
+    std::vector<std::string> argv{cli::self_executable(),
+                                  "eval-worker",
+                                  "--layout",
+                                  layout,
+                                  "--study",
+                                  study,
+                                  "--first",
+                                  std::to_string(first),
+                                  "--count",
+                                  std::to_string(last - first),
+                                  "--out",
+                                  parts.back()};
     const auto extra = worker_args(o, checkpoint);
     argv.insert(argv.end(), extra.begin(), extra.end());
     SpawnOptions s;
@@ -167,7 +176,8 @@ std::vector<EpisodeResult> evaluate(const EvalOptions& o, const std::string& che
       std::ifstream log(parts[static_cast<std::size_t>(i)] + ".log");
       std::string text((std::istreambuf_iterator<char>(log)), {});
       throw std::runtime_error("eval: worker for " + layout + " failed (exit " +
-                               std::to_string(*code) + "): " + text.substr(text.size() > 600 ? text.size() - 600 : 0));
+                               std::to_string(*code) +
+                               "): " + text.substr(text.size() > 600 ? text.size() - 600 : 0));
     }
     std::ifstream in(parts[static_cast<std::size_t>(i)]);
     std::string line;
@@ -216,9 +226,17 @@ Row summarize(const std::string& layout, const SimConfig& sim,
   return r;
 }
 
-const char* kHeader[] = {"layout", "obstacles", "space per obstacle [m^2]", "episodes",
-                         "timeouts", "collisions", "out of bounds", "timeout rate [%]",
-                         "goal reached [%]", "mean time to goal [s]", "mean path length [m]"};
+const char* kHeader[] = {"layout",
+                         "obstacles",
+                         "space per obstacle [m^2]",
+                         "episodes",
+                         "timeouts",
+                         "collisions",
+                         "out of bounds",
+                         "timeout rate [%]",
+                         "goal reached [%]",
+                         "mean time to goal [s]",
+                         "mean path length [m]"};
 
 std::vector<std::string> cells(const Row& r) {
   auto f = [](double v, int digits) {
@@ -273,8 +291,8 @@ std::string json_of(const std::vector<Row>& rows) {
     const Row& r = rows[i];
     js << (i ? ",\n" : "\n") << "  \"" << r.layout << "\": {\"episodes\": " << r.episodes
        << ", \"timeouts\": " << r.timeouts << ", \"collisions\": " << r.collisions
-       << ", \"out_of_bounds\": " << r.out_of_bounds << ", \"timeout_rate\": "
-       << r.rate(r.timeouts) << ", \"goal_reached_rate\": " << r.rate(r.goal_reached)
+       << ", \"out_of_bounds\": " << r.out_of_bounds << ", \"timeout_rate\": " << r.rate(r.timeouts)
+       << ", \"goal_reached_rate\": " << r.rate(r.goal_reached)
        << ", \"collision_rate\": " << r.rate(r.collisions) << ", \"obstacles\": " << r.obstacles
        << ", \"mean_path_length_m\": " << r.mean_path_length_m << ", \"mean_time_to_goal_s\": "
        << (std::isnan(r.mean_time_to_goal_s) ? std::string("null")
@@ -363,7 +381,8 @@ int run_compare(const Config& cfg, const EvalOptions& o, int workers) {
 // One episode as rows of (depth, VAE reconstruction, top-down with the path so far).
 int run_replay(const Config& cfg, const EvalOptions& o) {
   const auto colon = o.replay.rfind(':');
-  if (colon == std::string::npos) throw std::runtime_error("eval --replay: expected LAYOUT:EPISODE");
+  if (colon == std::string::npos)
+    throw std::runtime_error("eval --replay: expected LAYOUT:EPISODE");
   const std::string layout = o.replay.substr(0, colon);
   const int index = std::stoi(o.replay.substr(colon + 1));
   const Loaded l = load(o, cfg, o.checkpoint);
@@ -407,7 +426,8 @@ int run_replay(const Config& cfg, const EvalOptions& o) {
       break;
     }
   }
-  const fs::path path = fs::path(o.out_dir) / ("replay_" + layout + "_" + std::to_string(index) + ".png");
+  const fs::path path =
+      fs::path(o.out_dir) / ("replay_" + layout + "_" + std::to_string(index) + ".png");
   plot::write_png(path.string(), plot::grid(rows, labels));
   std::cout << "eval: episode " << index << " on " << layout << " ended by " << outcome
             << "; strip (depth | VAE reconstruction | top-down) in " << path.string() << "\n";
@@ -415,8 +435,9 @@ int run_replay(const Config& cfg, const EvalOptions& o) {
 }
 
 int run_eval(const Config& cfg, const EvalOptions& o) {
-  const int workers = o.workers > 0 ? o.workers
-                                    : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int workers = o.workers > 0
+                          ? o.workers
+                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   if (!o.replay.empty()) return run_replay(cfg, o);
   if (!o.compare.empty()) return run_compare(cfg, o, workers);
   const Loaded l = load(o, cfg, o.checkpoint);
@@ -435,8 +456,9 @@ int run_eval(const Config& cfg, const EvalOptions& o) {
          << "- studies: nominal; state_noise = multiplicative N(1, 0.2) on states and actions "
             "(thesis §7.2.2); depth_noise = additive N(0, 0.05) on depth plus the state noise "
             "(§7.2.3)\n"
-         << "- command: `navrl eval" << (o.straight ? " --straight" : " --checkpoint " + o.checkpoint)
-         << " --episodes " << o.episodes << " --seed " << o.seed << "`\n\n";
+         << "- command: `navrl eval"
+         << (o.straight ? " --straight" : " --checkpoint " + o.checkpoint) << " --episodes "
+         << o.episodes << " --seed " << o.seed << "`\n\n";
   std::string first_json;
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t total = o.studies.size() * o.layouts.size();
@@ -456,8 +478,8 @@ int run_eval(const Config& cfg, const EvalOptions& o) {
       std::cerr << "eval: " << study << "/" << layout << ": " << r.episodes << " episodes, timeout "
                 << std::fixed << std::setprecision(1) << 100 * r.rate(r.timeouts) << "%, goal "
                 << 100 * r.rate(r.goal_reached) << "%, collision " << 100 * r.rate(r.collisions)
-                << "% (" << done << "/" << total << ", "
-                << std::setprecision(0) << done * o.episodes / std::max(s, 1e-9) << " episodes/s, ETA "
+                << "% (" << done << "/" << total << ", " << std::setprecision(0)
+                << done * o.episodes / std::max(s, 1e-9) << " episodes/s, ETA "
                 << format_duration(s / done * (total - done)) << ")\n";
     }
     const std::string md = markdown_table(rows);
@@ -486,27 +508,31 @@ int run_eval(const Config& cfg, const EvalOptions& o) {
 }
 
 void add_eval_options(CLI::App& cmd, EvalOptions& o) {
-  cmd.add_option("--checkpoint", o.checkpoint, "a learner checkpoint (RUN/checkpoints/latest.ckpt)");
+  cmd.add_option("--checkpoint", o.checkpoint,
+                 "a learner checkpoint (RUN/checkpoints/latest.ckpt)");
   cmd.add_flag("--straight", o.straight, "fly the scripted straight-to-goal policy instead");
   cmd.add_option("--seed", o.seed, "root seed of the episodes")->check(CLI::Range(0.0, 9e15));
-  cmd.add_option("--jitter", o.jitter, "spawn/goal jitter per episode [m]")->check(CLI::Range(0.0, 10.0));
-  cmd.add_option("--batch", o.batch, "envs per worker stepped together")->check(CLI::Range(1, 1024));
+  cmd.add_option("--jitter", o.jitter, "spawn/goal jitter per episode [m]")
+      ->check(CLI::Range(0.0, 10.0));
+  cmd.add_option("--batch", o.batch, "envs per worker stepped together")
+      ->check(CLI::Range(1, 1024));
 }
 
 }  // namespace
 
 void register_eval_command(cli::CommandRegistry& registry) {
   auto o = std::make_shared<EvalOptions>();
-  CLI::App& cmd = registry.add(nullptr, "eval",
-                               "evaluate a checkpoint on the evaluation layouts (thesis §7.2)",
-                               [o](const Config& cfg) { return run_eval(cfg, *o); });
+  CLI::App& cmd =
+      registry.add(nullptr, "eval", "evaluate a checkpoint on the evaluation layouts (thesis §7.2)",
+                   [o](const Config& cfg) { return run_eval(cfg, *o); });
   add_eval_options(cmd, *o);
   cmd.add_option("--layouts", o->layouts,
                  "layouts: easy, medium, hard, hard-swapped, large, levelN or a YAML file")
       ->delimiter(',');
   cmd.add_option("--studies", o->studies, "nominal, state_noise, depth_noise")->delimiter(',');
   cmd.add_option("--episodes", o->episodes, "episodes per layout")->check(CLI::Range(1, 10000000));
-  cmd.add_option("--workers", o->workers, "worker processes (0: one per core)")->check(CLI::Range(0, 1024));
+  cmd.add_option("--workers", o->workers, "worker processes (0: one per core)")
+      ->check(CLI::Range(0, 1024));
   cmd.add_option("--output-dir,-o", o->out_dir, "where the report goes");
   cmd.add_option("--json", o->json, "also write the first study's results as JSON here");
   cmd.add_option("--compare", o->compare, "two checkpoints on the same layouts and seeds")
@@ -514,9 +540,10 @@ void register_eval_command(cli::CommandRegistry& registry) {
   cmd.add_option("--replay", o->replay, "LAYOUT:EPISODE: one episode as a picture strip");
 
   auto w = std::make_shared<WorkerOptions>();
-  CLI::App& worker = registry.add(nullptr, "eval-worker", "one worker of 'navrl eval' (internal)",
-                                  [w](const Config& cfg) { return run_worker(cfg, *w); },
-                                  /*print_config=*/false);
+  CLI::App& worker = registry.add(
+      nullptr, "eval-worker", "one worker of 'navrl eval' (internal)",
+      [w](const Config& cfg) { return run_worker(cfg, *w); },
+      /*print_config=*/false);
   worker.group("");  // hidden: started by `navrl eval`
   add_eval_options(worker, w->eval);
   worker.add_option("--layout", w->layout)->required();

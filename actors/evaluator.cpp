@@ -113,8 +113,8 @@ EpisodeResult finish(int index, const Env& env) {
 }
 }  // namespace
 
-std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& controller,
-                                        int first, int count, std::uint64_t seed, int batch) {
+std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& controller, int first,
+                                        int count, std::uint64_t seed, int batch) {
   const EnvParams params = make_env_params(sim);
   static const sim::EmbreeDevice device;
   const int n_envs = std::max(1, std::min(batch, count));
@@ -131,7 +131,8 @@ std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& co
       return;
     }
     episode[static_cast<std::size_t>(slot)] = next;
-    envs[static_cast<std::size_t>(slot)]->reset(mix_seed(seed, 0xE7A1, static_cast<std::uint64_t>(next)));
+    envs[static_cast<std::size_t>(slot)]->reset(
+        mix_seed(seed, 0xE7A1, static_cast<std::uint64_t>(next)));
     ++next;
   };
   for (int i = 0; i < n_envs; ++i) start(i);
@@ -149,7 +150,8 @@ std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& co
     actions.resize(n * 3);
     for (std::size_t k = 0; k < n; ++k) {
       const Env& e = *envs[static_cast<std::size_t>(active[k])];
-      std::copy(e.state_obs().begin(), e.state_obs().end(), state.begin() + static_cast<long>(k * 13));
+      std::copy(e.state_obs().begin(), e.state_obs().end(),
+                state.begin() + static_cast<long>(k * 13));
       std::copy(e.depth().begin(), e.depth().end(), depth.begin() + static_cast<long>(k * px));
     }
     controller.act(state.data(), depth.data(), static_cast<int>(n), actions.data());
@@ -172,9 +174,10 @@ std::string episode_to_line(const EpisodeResult& r) {
   std::ostringstream os;
   os << std::hexfloat << r.index << ' ' << static_cast<int>(r.outcome) << ' ' << r.length_steps
      << ' ' << r.episode_return << ' ' << r.final_goal_distance_m << ' ' << r.goal_reached << ' '
-     << r.time_to_goal_s << ' ' << r.path_length_m << ' ' << r.p_WG.x() << ' ' << r.p_WG.y()
-     << ' ' << r.p_WG.z() << ' ' << r.trajectory_W.size();
-  for (const Eigen::Vector3f& p : r.trajectory_W) os << ' ' << p.x() << ' ' << p.y() << ' ' << p.z();
+     << r.time_to_goal_s << ' ' << r.path_length_m << ' ' << r.p_WG.x() << ' ' << r.p_WG.y() << ' '
+     << r.p_WG.z() << ' ' << r.trajectory_W.size();
+  for (const Eigen::Vector3f& p : r.trajectory_W)
+    os << ' ' << p.x() << ' ' << p.y() << ' ' << p.z();
   return os.str();
 }
 
@@ -186,7 +189,8 @@ EpisodeResult episode_from_line(const std::string& line) {
   std::string t[8];
   auto num = [](const std::string& s) { return std::strtod(s.c_str(), nullptr); };
   if (!(is >> r.index >> outcome >> r.length_steps >> t[0] >> t[1] >> r.goal_reached >> t[2] >>
-        t[3] >> t[4] >> t[5] >> t[6] >> n) || outcome < 0 || outcome > 3 || n > 100000) {
+        t[3] >> t[4] >> t[5] >> t[6] >> n) ||
+      outcome < 0 || outcome > 3 || n > 100000) {
     throw std::runtime_error("malformed episode result line: '" + line.substr(0, 80) + "'");
   }
   r.outcome = static_cast<sim::Outcome>(outcome);

@@ -56,8 +56,8 @@ std::unique_ptr<EvalController> make_straight_controller();
 
 // Runs episodes [first, first + count) of the env configured by `sim` (a layout or level),
 // `batch` envs at a time. Episode i is seeded with mix(seed, i).
-std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& controller,
-                                        int first, int count, std::uint64_t seed, int batch = 16);
+std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& controller, int first,
+                                        int count, std::uint64_t seed, int batch = 16);
 
 // One line per episode (text) and back: how worker processes hand results over.
 std::string episode_to_line(const EpisodeResult& r);

@@ -18,7 +18,8 @@ std::vector<std::uint8_t> vae_model_blob(const std::vector<std::uint8_t>& bytes)
   std::uint64_t size = 0;
   std::memcpy(&size, bytes.data() + 8, 8);
   if (size > bytes.size() - 16) throw BlobError("VAE checkpoint is truncated (model part)");
-  return std::vector<std::uint8_t>(bytes.begin() + 16, bytes.begin() + 16 + static_cast<long>(size));
+  return std::vector<std::uint8_t>(bytes.begin() + 16,
+                                   bytes.begin() + 16 + static_cast<long>(size));
 }
 
 std::vector<std::uint8_t> encoder_blob_of(const std::vector<std::uint8_t>& vae_model, int height,

@@ -21,8 +21,10 @@ std::string layout_file(bool wall) {
   std::ofstream f(path);
   f << "name: " << (wall ? "wall" : "open") << "\nsize: [16, 8]\nheight: 3.0\nmax_steps: 100\n"
     << "spawn: {position: [-5, 0, 1.5], yaw: 0}\ngoal: [5, 0, 1.5]\n";
-  if (wall) f << "obstacles:\n  - {type: stone, position: [0, 0], yaw: 0, scale: [2, 12, 6]}\n";
-  else f << "obstacles: []\n";
+  if (wall)
+    f << "obstacles:\n  - {type: stone, position: [0, 0], yaw: 0, scale: [2, 12, 6]}\n";
+  else
+    f << "obstacles: []\n";
   return path;
 }
 
@@ -39,8 +41,8 @@ TEST(Eval, StraightPolicyReachesAnOpenGoalAndHitsABlockingWall) {
   ASSERT_EQ(open.size(), 6u);
   for (const EpisodeResult& r : open) {
     EXPECT_EQ(r.outcome, sim::Outcome::kTimeout) << "episode " << r.index;
-    EXPECT_TRUE(r.goal_reached) << "episode " << r.index << " ended "
-                                << r.final_goal_distance_m << " m away";
+    EXPECT_TRUE(r.goal_reached) << "episode " << r.index << " ended " << r.final_goal_distance_m
+                                << " m away";
     EXPECT_GT(r.time_to_goal_s, 2.0);  // 10 m at <= 2 m/s
     EXPECT_GT(r.path_length_m, 9.0);
   }
@@ -94,8 +96,8 @@ TEST(EvalNoise, StateNoiseIsMultiplicativeUnitMeanStd02) {
   std::vector<double> f;
   for (std::uint64_t seed = 0; seed < 600; ++seed) {  // ~4 non-zero states per reset
     env.reset(seed);
-    const auto clean = sim::build_state_observation(env.body(), env.layout().p_WG,
-                                                    env.layout().size_x_m / 16.0);
+    const auto clean =
+        sim::build_state_observation(env.body(), env.layout().p_WG, env.layout().size_x_m / 16.0);
     for (int i = 0; i < 13; ++i) {
       if (std::abs(clean[i]) > 0.05) f.push_back(env.state_obs()[i] / clean[i]);
     }

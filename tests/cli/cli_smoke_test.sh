@@ -71,6 +71,21 @@ check "learner corrupt VAE" 1 "$navrl" learner --set learner.vae="$tmp/bad.blob"
   --set run.run_dir="$tmp/lrun2" --set run.run_id="smokebad$$"
 expect_output "learner corrupt VAE message" "neither a model blob nor a checkpoint"
 
+# Evaluation: the scripted policy needs no checkpoint; bad input is named.
+check "eval without checkpoint" 1 "$navrl" eval
+expect_output "eval checkpoint message" "give --checkpoint"
+check "eval missing checkpoint" 1 "$navrl" eval --checkpoint "$tmp/none.ckpt"
+expect_output "eval missing checkpoint message" "none.ckpt"
+check "eval unknown study" 1 "$navrl" eval --straight --studies bogus --episodes 1 -o "$tmp/ev0"
+expect_output "eval study message" "unknown study 'bogus'"
+check "eval straight" 0 "$navrl" eval --straight --episodes 2 --layouts easy,level1 --workers 2 \
+  -o "$tmp/ev" --json "$tmp/ev.json"
+for f in report.md nominal/table.md nominal/table.csv nominal/easy_topdown.png; do
+  if [ -s "$tmp/ev/$f" ]; then passes=$((passes + 1)); else
+    echo "FAIL eval output $f missing"; failures=$((failures + 1)); fi
+done
+check "eval json has layouts" 0 grep -q '"level1": {"episodes": 2' "$tmp/ev.json"
+
 check "no subcommand" 2 "$navrl"
 check "unknown subcommand" 2 "$navrl" frobnicate
 check "unknown flag" 2 "$navrl" config --no-such-flag

@@ -284,15 +284,15 @@ TEST(Training, EvalOfATrainedPolicyWritesEveryOutput) {
   ASSERT_EQ(t->wait(150s).value_or(-1), 0) << slurp(dir + "/train.log");
   const std::string ck = run + "/checkpoints/latest.ckpt";
   const std::string out = dir + "/eval";
-  auto e = start({"eval", "--checkpoint", ck, "--episodes", "4", "--layouts", "easy,level2",
-                  "--studies", "nominal,depth_noise", "--workers", "2", "-o", out, "--json",
-                  out + "/r.json"},
-                 dir + "/eval.log");
+  auto e =
+      start({"eval", "--checkpoint", ck, "--episodes", "4", "--layouts", "easy,level2", "--studies",
+             "nominal,depth_noise", "--workers", "2", "-o", out, "--json", out + "/r.json"},
+            dir + "/eval.log");
   ASSERT_EQ(e->wait(200s).value_or(-1), 0) << slurp(dir + "/eval.log");
-  for (const char* f : {"report.md", "r.json", "nominal/table.md", "nominal/table.csv",
-                        "nominal/results.json", "nominal/easy_topdown.png",
-                        "nominal/level2_topdown.png", "depth_noise/table.md",
-                        "depth_noise/easy_topdown.png"}) {
+  for (const char* f :
+       {"report.md", "r.json", "nominal/table.md", "nominal/table.csv", "nominal/results.json",
+        "nominal/easy_topdown.png", "nominal/level2_topdown.png", "depth_noise/table.md",
+        "depth_noise/easy_topdown.png"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
   // The Markdown table says what the CSV says.
@@ -303,20 +303,21 @@ TEST(Training, EvalOfATrainedPolicyWritesEveryOutput) {
     ASSERT_EQ(csv.rows.size(), 2u);
     for (std::size_t r = 0; r < 2; ++r) EXPECT_EQ(md[r], csv.rows[r]) << study << " row " << r;
     int counted = 0;
-    for (const char* col : {"timeouts", "collisions", "out of bounds"}) counted += std::stoi(csv.get(0, col));
+    for (const char* col : {"timeouts", "collisions", "out of bounds"})
+      counted += std::stoi(csv.get(0, col));
     EXPECT_EQ(counted, 4);  // every episode ends one way
   }
   const std::string js = slurp(out + "/r.json");
-  for (const char* key : {"\"easy\"", "\"level2\"", "\"episodes\": 4", "\"timeouts\"",
-                          "\"collisions\"", "\"out_of_bounds\"", "\"timeout_rate\"",
-                          "\"goal_reached_rate\""}) {
+  for (const char* key :
+       {"\"easy\"", "\"level2\"", "\"episodes\": 4", "\"timeouts\"", "\"collisions\"",
+        "\"out_of_bounds\"", "\"timeout_rate\"", "\"goal_reached_rate\""}) {
     EXPECT_NE(js.find(key), std::string::npos) << key;
   }
   EXPECT_NE(slurp(out + "/report.md").find("![nominal easy](nominal/easy_topdown.png)"),
             std::string::npos);
 
-  auto replay = start({"eval", "--checkpoint", ck, "--replay", "easy:1", "-o", out},
-                      dir + "/replay.log");
+  auto replay =
+      start({"eval", "--checkpoint", ck, "--replay", "easy:1", "-o", out}, dir + "/replay.log");
   ASSERT_EQ(replay->wait(60s).value_or(-1), 0) << slurp(dir + "/replay.log");
   EXPECT_TRUE(fs::exists(out + "/replay_easy_1.png"));
 
@@ -326,8 +327,8 @@ TEST(Training, EvalOfATrainedPolicyWritesEveryOutput) {
   ppo["policy"] = nets::vae_model_blob(s.at("vae"));
   s["ppo"] = pack_sections(ppo);
   write_file_atomic(dir + "/foreign.ckpt", pack_sections(s));
-  auto bad = start({"eval", "--checkpoint", dir + "/foreign.ckpt", "--episodes", "1"},
-                   dir + "/bad.log");
+  auto bad =
+      start({"eval", "--checkpoint", dir + "/foreign.ckpt", "--episodes", "1"}, dir + "/bad.log");
   EXPECT_EQ(bad->wait(60s).value_or(-1), 1);
   EXPECT_NE(slurp(dir + "/bad.log").find("expected 'policy/"), std::string::npos)
       << slurp(dir + "/bad.log");
