@@ -324,6 +324,9 @@ class Learner {
     window_.add(r);
     curriculum_.add(r);
     ++episodes_;
+    auto& [sum, n] = return_by_encoder_[e.encoder_version()];
+    sum += r.episode_return;
+    ++n;
   }
 
   void drain_depth() {
@@ -697,6 +700,20 @@ class Learner {
     }
     *out = vae_job_.get();
     ++vae_rounds_;
+    // DESIGN.md §6: the round's effect on the policy, as the mean return of the episodes
+    // flown with the encoder before the previous round and since it.
+    auto mean = [&](std::uint64_t v) {
+      const auto it = return_by_encoder_.find(v);
+      std::ostringstream os;
+      if (it == return_by_encoder_.end() || it->second.second == 0) return std::string("-");
+      os << std::fixed << std::setprecision(1) << it->second.first / it->second.second << " ("
+         << it->second.second << " episodes)";
+      return os.str();
+    };
+    std::cerr << "learner: VAE round " << vae_rounds_ << " done: mean return with encoder v"
+              << encoder_version_ - 1 << " " << mean(encoder_version_ - 1) << ", with v"
+              << encoder_version_ << " " << mean(encoder_version_) << "; publishing v"
+              << encoder_version_ + 1 << "\n";
     ++encoder_version_;
     broadcast_encoder();
     return true;
@@ -868,6 +885,7 @@ class Learner {
   std::unique_ptr<MetricsLog> metrics_;
   std::map<std::uint32_t, ActorInfo> actors_;
   std::vector<msg::ExperienceChunk> pending_;
+  std::map<std::uint64_t, std::pair<double, std::uint64_t>> return_by_encoder_;  // sum, count
   std::vector<msg::EpisodeEnd> held_episodes_;  // sync mode: applied at the update
   std::vector<msg::DepthFrame> held_frames_;
   std::uint64_t pending_steps_ = 0;
