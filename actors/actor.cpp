@@ -185,10 +185,8 @@ class Actor {
 
   // obs_ = [state | mu(depth)] for the pool's current observation.
   void observe() {
-    const int px = pool_.image_width() * pool_.image_height();
     latent_.resize(static_cast<std::size_t>(B_) * kLatentDim);
     encoder_->mu(pool_.depth(), B_, latent_.data());
-    (void)px;
     for (int b = 0; b < B_; ++b) {
       float* o = obs_.data() + static_cast<std::size_t>(b) * kObsDim;
       std::copy_n(pool_.state_obs() + b * sim::kStateObsDim, sim::kStateObsDim, o);

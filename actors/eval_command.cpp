@@ -163,7 +163,6 @@ std::vector<EpisodeResult> evaluate(const EvalOptions& o, const std::string& che
     argv.insert(argv.end(), extra.begin(), extra.end());
     SpawnOptions s;
     s.log_file = parts.back() + ".log";
-    s.pin_cpu = -1;
     procs.push_back(std::make_unique<ChildProcess>(argv, s));
   }
   std::vector<EpisodeResult> all;
