@@ -389,14 +389,16 @@ std::string json_key_suffix(const std::string& profile) {
 }
 
 void print_table(const std::vector<Row>& rows, std::ostream& os) {
-  os << std::left << std::setw(10) << "profile" << std::setw(22) << "payload" << std::right
+  int profile_w = 10;  // profile files have long names
+  for (const Row& r : rows) profile_w = std::max(profile_w, static_cast<int>(r.profile.size()) + 2);
+  os << std::left << std::setw(profile_w) << "profile" << std::setw(22) << "payload" << std::right
      << std::setw(9) << "MB/sample" << std::setw(12) << "delivered" << std::setw(12) << "samples/s"
      << std::setw(11) << "MB/s" << std::setw(11) << "p50 [ms]" << std::setw(11) << "p99 [ms]"
      << std::setw(6) << "bad"
      << "\n";
   os << std::fixed;
   for (const Row& r : rows) {
-    os << std::left << std::setw(10) << r.profile << std::setw(22) << r.payload << std::right
+    os << std::left << std::setw(profile_w) << r.profile << std::setw(22) << r.payload << std::right
        << std::setprecision(3) << std::setw(9) << r.sample_mb << std::setw(12)
        << (std::to_string(r.received) + "/" + std::to_string(r.sent)) << std::setprecision(1)
        << std::setw(12) << r.samples_per_s << std::setw(11) << r.mb_per_s << std::setprecision(2)

@@ -108,7 +108,7 @@ fdds::DomainParticipantQos participant_qos(const DdsConfig& cfg, std::string& de
     if (cfg.profile == "local" || cfg.profile == "multihost") {
       xml_key = cfg.profile;
       xml = embedded_profile_xml(cfg.profile);
-      description = cfg.profile == "local" ? "profile local (SHM 32 MiB + UDPv4)"
+      description = cfg.profile == "local" ? "profile local (UDPv4)"
                                            : "profile multihost (UDPv4 + discovery server)";
     } else {
       xml_key = cfg.profile;

@@ -3,8 +3,8 @@
 // and topics. Endpoints (dds/endpoint.h) borrow it and must be destroyed before it.
 //
 // Transport profile (DdsConfig::profile):
-//   local      deploy/dds/local.xml, compiled into the binary: SHM with a 32 MiB segment
-//              and 16 MiB messages, plus UDPv4 for other hosts.
+//   local      deploy/dds/local.xml, compiled into the binary: UDPv4 with 4 MiB socket
+//              buffers, no shared memory (robust to SIGKILLed peers; see the file).
 //   multihost  deploy/dds/multihost.xml, compiled in: UDPv4 only, discovery server client.
 //   builtin    Fast DDS' library defaults (UDPv4 + 512 KiB SHM), for comparison.
 //   FILE.xml   any Fast DDS profiles file; participant_profile names the profile to use.
@@ -47,7 +47,7 @@ class Participant {
 
   const std::string& run_id() const { return run_id_; }
   const DdsConfig& config() const { return config_; }
-  // e.g. "profile local (SHM 32 MiB + UDPv4), domain 0".
+  // e.g. "profile local (UDPv4), domain 0".
   const std::string& description() const { return description_; }
 
  private:

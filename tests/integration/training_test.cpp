@@ -91,6 +91,18 @@ Csv read_csv(const std::string& path) {
   return c;
 }
 
+// Prints the named logs when the test has failed by the end of the scope (an ASSERT
+// returns early, and the learner's log is what explains most failures).
+struct LogsOnFailure {
+  std::vector<std::string> paths;
+  ~LogsOnFailure() {
+    if (!::testing::Test::HasFailure()) return;
+    for (const std::string& p : paths) {
+      std::cerr << "===== " << p << " =====\n" << slurp(p) << "\n";
+    }
+  }
+};
+
 // Waits until `pred` holds, polling; false after `timeout`.
 template <class Pred>
 bool eventually(Pred pred, std::chrono::seconds timeout) {
@@ -170,6 +182,7 @@ TEST(Training, ActorKilledAndRestartedWhileBadChunksAreDropped) {
   const std::string run_id = "faults-" + std::to_string(getpid());
   const std::string cfg = write_config(dir, run_id, "async", 0);
   const std::string metrics = dir + "/run/metrics.csv";
+  const LogsOnFailure logs{{dir + "/learner.log", dir + "/actor0.log", dir + "/actor1.log"}};
   auto learner = start({"learner", "--config", cfg}, dir + "/learner.log");
   auto a0 = start({"actor", "--config", cfg, "--id", "0"}, dir + "/actor0.log");
   auto a1 = start({"actor", "--config", cfg, "--id", "1"}, dir + "/actor1.log");
