@@ -12,6 +12,7 @@
 #include <iostream>
 #include <map>
 #include <random>
+#include <set>
 #include <sstream>
 #include <tuple>
 
@@ -278,6 +279,7 @@ class Learner {
       it->second.status = s;
       if (s.state() == msg::STOPPING) {
         std::cerr << "learner: actor " << s.actor_id() << " stopped\n";
+        contributing_.erase(s.actor_id());
         actors_.erase(it);
       }
     }
@@ -287,6 +289,7 @@ class Learner {
           std::chrono::duration<double>(cfg_.learner.actor_timeout_s)) {
         std::cerr << "learner: actor " << it->first << " silent for "
                   << cfg_.learner.actor_timeout_s << " s, counted as gone\n";
+        contributing_.erase(it->first);
         it = actors_.erase(it);
       } else {
         ++it;
@@ -438,6 +441,10 @@ class Learner {
       }
       if (pending_.empty()) first_chunk_ = Clock::now();
       last_progress_ = Clock::now();
+      if (contributing_.insert(c.actor_id()).second) {
+        std::cerr << "learner: actor " << c.actor_id() << " contributing (first chunk accepted "
+                  << "since it joined)\n";
+      }
       pending_steps_ += static_cast<std::uint64_t>(c.num_steps()) * c.num_envs();
       lag_sum_ += static_cast<double>(policy_version_ - c.policy_version());
       pending_.push_back(std::move(c));
@@ -895,6 +902,7 @@ class Learner {
   PpoBatch batch_;
   std::vector<float> vae_batches_;  // read by the VAE job: declared (destroyed) around it
   std::future<VaeLossValues> vae_job_;
+  std::set<std::uint32_t> contributing_;  // actors whose chunks were accepted since they joined
   bool vae_round_pending_ = false;
   std::string curriculum_stop_;
   std::vector<std::uint16_t> reservoir_;

@@ -51,8 +51,21 @@ gtest_discover_tests(navrl_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIM
 add_executable(navrl_training_tests integration/training_test.cpp)
 target_link_libraries(navrl_training_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
 target_compile_definitions(navrl_training_tests PRIVATE NAVRL_BINARY="$<TARGET_FILE:navrl>")
+target_include_directories(navrl_training_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(navrl_training_tests navrl)
 gtest_discover_tests(navrl_training_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 400)
+
+# Learner, discovery server and actors on "hosts" made of network namespaces (needs root;
+# the tests skip themselves otherwise). RUN_SERIAL: the faults are timed, and each test
+# already runs five processes.
+add_executable(navrl_multihost_tests multihost/multihost_test.cpp)
+target_link_libraries(navrl_multihost_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main)
+target_include_directories(navrl_multihost_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(navrl_multihost_tests PRIVATE NAVRL_BINARY="$<TARGET_FILE:navrl>"
+                           NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(navrl_multihost_tests navrl)
+gtest_discover_tests(navrl_multihost_tests DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # The navrl binary as a user runs it: --help of every subcommand, exit codes, bench dds.
 add_test(NAME cli_smoke

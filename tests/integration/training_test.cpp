@@ -16,6 +16,7 @@
 #include "actors/actor_endpoints.h"
 #include "messages/experience_layout.h"
 #include "nets/vae_inference.h"
+#include "support/run_files.h"
 #include "util/sections.h"
 #include "util/subprocess.h"
 
@@ -24,14 +25,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
-
-std::string tmp_dir(const std::string& name) {
-  const fs::path d =
-      fs::path(::testing::TempDir()) / ("navrl_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
+using namespace testing_support;
 
 // A tiny run: 4 envs per actor, 64 steps per iteration, VAE fine-tuning every 2 iterations.
 std::string write_config(const std::string& dir, const std::string& run_id, const std::string& mode,
@@ -50,68 +44,7 @@ std::string write_config(const std::string& dir, const std::string& run_id, cons
 std::unique_ptr<ChildProcess> start(const std::vector<std::string>& args, const std::string& log) {
   std::vector<std::string> argv{NAVRL_BINARY};
   argv.insert(argv.end(), args.begin(), args.end());
-  SpawnOptions o;
-  o.log_file = log;
-  return std::make_unique<ChildProcess>(argv, o);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), {});
-}
-
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  std::string get(std::size_t row, const std::string& col) const {
-    for (std::size_t i = 0; i < header.size(); ++i) {
-      if (header[i] == col) return i < rows[row].size() ? rows[row][i] : "";
-    }
-    ADD_FAILURE() << "no column " << col;
-    return "";
-  }
-};
-
-Csv read_csv(const std::string& path) {
-  Csv c;
-  std::ifstream in(path);
-  std::string line;
-  bool first = true;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ls(line);
-    std::string cell;
-    while (std::getline(ls, cell, ',')) cells.push_back(cell);
-    if (first)
-      c.header = cells;
-    else
-      c.rows.push_back(cells);
-    first = false;
-  }
-  return c;
-}
-
-// Prints the named logs when the test has failed by the end of the scope (an ASSERT
-// returns early, and the learner's log is what explains most failures).
-struct LogsOnFailure {
-  std::vector<std::string> paths;
-  ~LogsOnFailure() {
-    if (!::testing::Test::HasFailure()) return;
-    for (const std::string& p : paths) {
-      std::cerr << "===== " << p << " =====\n" << slurp(p) << "\n";
-    }
-  }
-};
-
-// Waits until `pred` holds, polling; false after `timeout`.
-template <class Pred>
-bool eventually(Pred pred, std::chrono::seconds timeout) {
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < until) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(100ms);
-  }
-  return pred();
+  return start_logged(argv, log);
 }
 
 TEST(Training, SyncModeGivesIdenticalMetricsForTheSameSeed) {
