@@ -60,8 +60,8 @@ class Actor {
   Actor(const Config& cfg, const ActorOptions& o)
       : cfg_(cfg),
         opt_(o),
-        participant_(cfg.run, cfg.dds),
-        io_(participant_),
+        participant_(std::make_unique<dds::Participant>(cfg.run, cfg.dds)),
+        io_(std::make_unique<ActorEndpoints>(*participant_)),
         pool_(make_env_params(cfg.sim), cfg.actor.num_envs,
               static_cast<std::uint64_t>(cfg.run.seed), o.id),
         policy_slot_({cfg.run.run_id, msg::POLICY, nets::kPolicyArchitecture,
@@ -88,7 +88,7 @@ class Actor {
 
   int run() {
     std::cerr << "actor " << opt_.id << ": " << B_ << " envs " << pool_.image_width() << "x"
-              << pool_.image_height() << ", " << participant_.description() << ", run '"
+              << pool_.image_height() << ", " << participant_->description() << ", run '"
               << cfg_.run.run_id << "'\n";
     pool_.set_level(level_);
     pool_.reset_all();
@@ -114,7 +114,11 @@ class Actor {
                     << (!have_control_ ? " and control" : "") << " from the learner\n";
           last_wait_log = Clock::now();
         }
-        io_.weights.wait_for_data(std::chrono::milliseconds(20));
+        // Waiting for a learner this actor has worked with, and nothing comes.
+        if (announced_ && command_ == msg::RUN && unreachable_for(last_heard_)) {
+          reconnect("no weights or control from the learner while waiting");
+        }
+        io_->weights.wait_for_data(std::chrono::milliseconds(20));
         continue;
       }
       if (!announced_) {
@@ -128,7 +132,7 @@ class Actor {
     }
     command_ = msg::STOP;
     heartbeat(msg::STOPPING, true);
-    io_.experience.wait_for_acknowledgments(std::chrono::seconds(2));
+    io_->experience.wait_for_acknowledgments(std::chrono::seconds(2));
     std::cerr << "actor " << opt_.id << ": stopped after " << env_steps_ << " env steps, "
               << chunks_sent_ << " chunks, " << episodes_ << " episodes\n";
     return 0;
@@ -137,12 +141,13 @@ class Actor {
  private:
   void poll_inputs() {
     msg::Control c;
-    while (io_.control.take(c)) {
+    while (io_->control.take(c)) {
       if (c.run_id() != cfg_.run.run_id || c.sequence_number() <= control_seq_) continue;
       if (c.target_actor() >= 0 && static_cast<std::uint32_t>(c.target_actor()) != opt_.id)
         continue;
       control_seq_ = c.sequence_number();
       have_control_ = true;
+      last_heard_ = Clock::now();
       command_ = c.command();
       sync_chunks_ = c.sync_chunks();
       control_policy_version_ = c.policy_version();
@@ -153,7 +158,8 @@ class Actor {
       }
     }
     msg::Weights w;
-    while (io_.weights.take(w)) {
+    while (io_->weights.take(w)) {
+      last_heard_ = Clock::now();
       const bool policy = w.kind() == msg::POLICY;
       if (policy) newest_policy_seen_ = std::max(newest_policy_seen_, w.version());
       messages::WeightsSlot& slot = policy ? policy_slot_ : encoder_slot_;
@@ -248,14 +254,38 @@ class Actor {
     chunk_.stamp_ns(steady_ns());
     chunk_.depth_frames(static_cast<std::uint32_t>(depth_frames_written_ - frames_before));
     messages::seal_chunk(chunk_);
-    if (io_.experience.write(chunk_)) {
+    if (io_->experience.write(chunk_)) {
       ++chunks_sent_;
       ++sent_this_version_;
+      last_write_ok_ = Clock::now();
     } else {
       std::cerr << "actor " << opt_.id << ": experience write failed ("
-                << io_.experience.last_error() << "); chunk " << chunk_.sequence_number()
+                << io_->experience.last_error() << "); chunk " << chunk_.sequence_number()
                 << " lost\n";
+      if (unreachable_for(last_write_ok_)) reconnect("experience writes failing");
     }
+  }
+
+  // True once `since` is longer ago than actor.reconnect_after_s (0: never).
+  bool unreachable_for(Clock::time_point since) const {
+    return cfg_.actor.reconnect_after_s > 0 &&
+           Clock::now() - since > std::chrono::duration<double>(cfg_.actor.reconnect_after_s);
+  }
+
+  // A learner that stays matched but unreachable (the writes fail on a full history), or
+  // that never sends again while this actor waits for it: after a network outage longer
+  // than the DDS lease, Fast DDS 2.9's discovery-server clients were seen never to find
+  // each other again. A new participant registers afresh; the weights slots keep their
+  // versions, so only newer weights and control are applied.
+  void reconnect(const std::string& why) {
+    ++reconnects_;
+    std::cerr << "actor " << opt_.id << ": " << why << " for over " << cfg_.actor.reconnect_after_s
+              << " s; recreating the DDS participant (reconnect " << reconnects_ << ")\n";
+    io_.reset();
+    participant_.reset();
+    participant_ = std::make_unique<dds::Participant>(cfg_.run, cfg_.dds);
+    io_ = std::make_unique<ActorEndpoints>(*participant_);
+    last_write_ok_ = last_heard_ = Clock::now();
   }
 
   void send_episode_ends() {
@@ -280,7 +310,7 @@ class Actor {
       for (const Eigen::Vector3f& p : f.trajectory_W) {
         e.trajectory_W().insert(e.trajectory_W().end(), {p.x(), p.y(), p.z()});
       }
-      io_.episode_end.write(e);
+      io_->episode_end.write(e);
     }
   }
 
@@ -311,7 +341,7 @@ class Actor {
             static_cast<std::uint16_t>(std::lround(std::clamp(d[i], 0.f, 1.f) * max_mm));
       }
       messages::seal_depth_frame(frame_);
-      if (io_.depth.write(frame_)) ++depth_frames_written_;
+      if (io_->depth.write(frame_)) ++depth_frames_written_;
     }
   }
 
@@ -332,14 +362,14 @@ class Actor {
     s.env_steps_total(env_steps_);
     s.episodes_total(episodes_);
     s.chunks_sent(chunks_sent_);
-    s.write_failures(io_.experience.write_failures() + io_.depth.write_failures() +
-                     io_.episode_end.write_failures());
+    s.write_failures(io_->experience.write_failures() + io_->depth.write_failures() +
+                     io_->episode_end.write_failures());
     s.weights_rejected(weights_rejected_);
     s.policy_version(policy_version_);
     s.encoder_version(encoder_version_);
     s.policy_lag(newest_policy_seen_ > policy_version_ ? newest_policy_seen_ - policy_version_ : 0);
     s.curriculum_level(static_cast<std::uint32_t>(level_));
-    io_.status.write(s);
+    io_->status.write(s);
     last_steps_per_s_ = s.env_steps_per_s();
     last_beat_ = now;
     beat_steps_ = env_steps_;
@@ -357,8 +387,11 @@ class Actor {
 
   Config cfg_;
   ActorOptions opt_;
-  dds::Participant participant_;
-  ActorEndpoints io_;
+  // Recreated by reconnect(), so both live on the heap.
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<ActorEndpoints> io_;
+  Clock::time_point last_write_ok_ = Clock::now(), last_heard_ = Clock::now();
+  int reconnects_ = 0;
   EnvPool pool_;
   messages::WeightsSlot policy_slot_, encoder_slot_;
   std::unique_ptr<nets::PolicyInference> policy_;

@@ -132,6 +132,9 @@ void ActorConfig::describe(config::Fields& f) {
   f.add("heartbeat_ms", heartbeat_ms, range(50, 60000), "status heartbeat period [ms]");
   f.add("stochastic", stochastic, "sample actions (false: act with the policy mean)");
   f.add("wait_log_s", wait_log_s, range(0.1, 3600), "period of 'waiting' messages [s]");
+  f.add("reconnect_after_s", reconnect_after_s, range(0, 3600),
+        "learner unreachable this long (writes failing, or no weights while waiting): "
+        "recreate the DDS participant (0: never) [s]");
 }
 
 void LearnerConfig::describe(config::Fields& f) {
