@@ -21,6 +21,8 @@ packages=(
   libopenblas0-openmp
   # multi-host test harness (network namespaces) and process tools
   iproute2 procps
+  # the deployment-file check (tests/deploy/check_deploy_files.py)
+  python3 python3-yaml
 )
 
 if [ "$(id -u)" -ne 0 ]; then

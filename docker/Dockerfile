@@ -2,6 +2,8 @@
 # runs), navrl built in a builder stage, and a non-root runtime user.
 #   docker build -f docker/Dockerfile -t navrl .
 #   docker run --rm navrl --help
+#   docker compose -f docker/compose.yaml up --scale actor=N   (docker/compose.yaml)
+# Run directories go to /runs: mount a volume there (compose does).
 FROM debian:bookworm AS builder
 COPY deploy/install-deps.sh /tmp/install-deps.sh
 RUN bash /tmp/install-deps.sh && rm -rf /var/lib/apt/lists/*
@@ -20,6 +22,5 @@ RUN useradd --create-home --uid 1000 navrl && mkdir -p /runs && chown navrl:navr
 USER navrl
 WORKDIR /runs
 ENV PATH=/opt/navrl/bin:$PATH
-VOLUME ["/runs"]
 ENTRYPOINT ["navrl"]
 CMD ["--help"]

@@ -72,3 +72,10 @@ add_test(NAME cli_smoke
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke_test.sh $<TARGET_FILE:navrl>
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_smoke PROPERTIES TIMEOUT 300)
+
+# docker/compose.yaml, deploy/k8s/ and the Dockerfile: structure, ports, images, the
+# configs and wrapper commands accepted by this navrl (no Docker engine or cluster needed).
+add_test(NAME deploy_files
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deploy_files.py
+                 $<TARGET_FILE:navrl>)
+set_tests_properties(deploy_files PROPERTIES TIMEOUT 120)
