@@ -54,13 +54,15 @@ add_library(navrl_common STATIC
     util/sections.cpp
     util/paths.cpp
     dds/bench_dds.cpp
+    log/experience_log.cpp
+    log/log_commands.cpp
     cli/common_commands.cpp
     cli/app.cpp)
 target_include_directories(navrl_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(navrl_common SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(navrl_common
     PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES} opencv_core
-    PRIVATE navrl_warnings yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
+    PRIVATE navrl_warnings SQLite::SQLite3 yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
             embree opencv_imgproc opencv_imgcodecs opencv_dnn ${HDF5_LIBRARIES})
 
 # The navrl executable: git-style subcommands registered by each folder's library.

@@ -19,9 +19,10 @@ add_executable(navrl_common_tests
     common/nets/encoder_inference_test.cpp
     common/nets/running_stats_test.cpp
     common/util/sections_test.cpp
+    common/log/experience_log_test.cpp
     common/data/depth_dataset_test.cpp)
 target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main
-                      ${HDF5_LIBRARIES})
+                      SQLite::SQLite3 ${HDF5_LIBRARIES})
 target_include_directories(navrl_common_tests SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(navrl_common_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -48,7 +49,8 @@ add_dependencies(navrl_integration_tests navrl_test_actor_peer)
 gtest_discover_tests(navrl_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Training with real learner/actor/train processes (the navrl binary).
-add_executable(navrl_training_tests integration/training_test.cpp)
+add_executable(navrl_training_tests integration/training_test.cpp
+    integration/record_replay_test.cpp)
 target_link_libraries(navrl_training_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
 target_compile_definitions(navrl_training_tests PRIVATE NAVRL_BINARY="$<TARGET_FILE:navrl>")
 target_include_directories(navrl_training_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

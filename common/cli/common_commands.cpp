@@ -5,6 +5,7 @@
 
 #include "cli/app.h"
 #include "dds/bench_dds.h"
+#include "log/log_commands.h"
 
 namespace navrl::cli {
 
@@ -23,6 +24,7 @@ void register_common_commands(CommandRegistry& registry) {
       /*print_config=*/false);
   config.add_option("--output,-o", *output, "also write it to this YAML file");
   dds::register_bench_dds(registry);
+  log::register_log_commands(registry);
 }
 
 }  // namespace navrl::cli

@@ -1,0 +1,477 @@
+// `navrl record`, `navrl replay`, `navrl log info`, `navrl log export` (DESIGN.md §9): DDS
+// samples of a run to an experience log and back.
+#include "log/log_commands.h"
+
+#include <chrono>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "actor_statusPubSubTypes.h"
+#include "cli/app.h"
+#include "controlPubSubTypes.h"
+#include "data/depth_dataset.h"
+#include "dds/endpoint.h"
+#include "dds/participant.h"
+#include "depth_framePubSubTypes.h"
+#include "episode_endPubSubTypes.h"
+#include "experience_chunkPubSubTypes.h"
+#include "log/experience_log.h"
+#include "messages/cdr.h"
+#include "messages/experience_layout.h"
+#include "util/duration.h"
+#include "util/flat_json.h"
+#include "util/stop.h"
+#include "weightsPubSubTypes.h"
+
+namespace navrl::log {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using dds::TopicKind;
+
+std::int64_t unix_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::int64_t i64(std::uint64_t v) { return static_cast<std::int64_t>(v); }
+
+// The side-index fields of each message type.
+IndexFields index_of(const msg::ExperienceChunk& m) {
+  return {m.actor_id(), i64(m.policy_version()), i64(m.encoder_version()),
+          i64(m.sequence_number())};
+}
+IndexFields index_of(const msg::DepthFrame& m) {
+  return {m.actor_id(), i64(m.policy_version()), i64(m.encoder_version()),
+          i64(m.sequence_number())};
+}
+IndexFields index_of(const msg::EpisodeEnd& m) {
+  return {m.actor_id(), i64(m.policy_version()), i64(m.encoder_version()), i64(m.episode_index())};
+}
+IndexFields index_of(const msg::ActorStatus& m) {
+  return {m.actor_id(), i64(m.policy_version()), i64(m.encoder_version()),
+          i64(m.sequence_number())};
+}
+IndexFields index_of(const msg::Weights& m) {
+  IndexFields f;
+  (m.kind() == msg::POLICY ? f.policy_version : f.encoder_version) = i64(m.version());
+  return f;
+}
+IndexFields index_of(const msg::Control& m) {
+  return {-1, i64(m.policy_version()), -1, i64(m.sequence_number())};
+}
+
+// The topic names users type: experience, depth, weights, episode_end, status, control.
+std::string user_name(TopicKind k) {
+  return k == TopicKind::kActorStatus ? "status" : dds::topic_suffix(k);
+}
+
+TopicKind kind_of(const std::string& name) {
+  for (TopicKind k : dds::kAllTopics) {
+    if (name == user_name(k) || name == dds::topic_suffix(k)) return k;
+  }
+  throw std::invalid_argument("unknown topic '" + name +
+                              "'; expected experience, depth, weights, episode_end, status or "
+                              "control");
+}
+
+std::set<std::string> suffixes_of(const std::vector<std::string>& names) {
+  std::set<std::string> out;
+  for (const std::string& n : names) out.insert(dds::topic_suffix(kind_of(n)));
+  return out;
+}
+
+// Calls f.template operator()<PubSubType>() for the type of `kind`.
+template <class F>
+void with_type(TopicKind kind, F&& f) {
+  switch (kind) {
+    case TopicKind::kExperience:
+      return f(msg::ExperienceChunkPubSubType{});
+    case TopicKind::kDepthFrame:
+      return f(msg::DepthFramePubSubType{});
+    case TopicKind::kWeights:
+      return f(msg::WeightsPubSubType{});
+    case TopicKind::kEpisodeEnd:
+      return f(msg::EpisodeEndPubSubType{});
+    case TopicKind::kActorStatus:
+      return f(msg::ActorStatusPubSubType{});
+    case TopicKind::kControl:
+      return f(msg::ControlPubSubType{});
+  }
+}
+
+// --- record ---
+
+struct TopicTap {
+  virtual ~TopicTap() = default;
+  virtual std::uint64_t drain(LogWriter& log) = 0;  // messages written
+  virtual dds::ReaderBase& reader() = 0;
+};
+
+template <class PST>
+struct TypedTap : TopicTap {
+  dds::Reader<PST> r;
+  std::int64_t topic_id;
+  typename PST::type m;
+  TypedTap(dds::Participant& p, TopicKind kind, LogWriter& log)
+      : r(p, kind), topic_id(log.topic(dds::topic_name(p.run_id(), kind), PST().getName())) {}
+  std::uint64_t drain(LogWriter& log) override {
+    std::uint64_t n = 0;
+    while (r.take(m)) {
+      log.write(topic_id, unix_ns(), messages::to_cdr<PST>(m), index_of(m));
+      ++n;
+    }
+    return n;
+  }
+  dds::ReaderBase& reader() override { return r; }
+};
+
+struct RecordOptions {
+  std::string output;
+  std::vector<std::string> topics{"experience",  "depth",  "weights",
+                                  "episode_end", "status", "control"};
+  double max_mb = 0;
+  double duration_s = 0;
+  int commit_ms = 200;
+};
+
+int record(const Config& cfg, const RecordOptions& o) {
+  if (o.output.empty()) throw std::invalid_argument("navrl record: --output FILE is required");
+  std::ostringstream meta;
+  meta << "navrl_log: 1\nrun_id: \"" << cfg.run.run_id << "\"\npreset: \"" << cfg.run.preset
+       << "\"\nseed: " << cfg.run.seed << "\n";
+  LogWriter log(o.output, meta.str(), static_cast<std::int64_t>(o.max_mb * 1024 * 1024),
+                o.commit_ms);
+  dds::Participant p(cfg.run, cfg.dds);
+  std::vector<std::unique_ptr<TopicTap>> taps;
+  dds::ReaderWaitSet waitset;
+  for (const std::string& name : o.topics) {
+    with_type(kind_of(name), [&](auto type) {
+      using PST = decltype(type);
+      taps.push_back(std::make_unique<TypedTap<PST>>(p, kind_of(name), log));
+    });
+    waitset.add(taps.back()->reader());
+  }
+  std::cerr << "record: run '" << cfg.run.run_id << "', " << p.description() << ", topics";
+  for (const std::string& t : o.topics) std::cerr << " " << t;
+  std::cerr << " -> " << o.output << "\n";
+  const auto start = Clock::now();
+  auto last_line = start;
+  std::uint64_t at_last_line = 0, bytes_at_last_line = 0;
+  while (!stop_requested()) {
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    if (o.duration_s > 0 && elapsed >= o.duration_s) break;
+    waitset.wait(std::chrono::milliseconds(100));
+    for (auto& t : taps) t->drain(log);
+    if (Clock::now() - last_line > std::chrono::seconds(2)) {
+      const double dt = std::chrono::duration<double>(Clock::now() - last_line).count();
+      std::cerr << std::fixed << std::setprecision(1) << "record: " << log.messages()
+                << " messages (" << static_cast<double>(log.messages() - at_last_line) / dt
+                << "/s), " << static_cast<double>(log.payload_bytes()) / 1e6 << " MB ("
+                << static_cast<double>(log.payload_bytes() - bytes_at_last_line) / 1e6 / dt
+                << " MB/s), " << log.files().size() << " file(s), " << format_duration(elapsed)
+                << "\n";
+      last_line = Clock::now();
+      at_last_line = log.messages();
+      bytes_at_last_line = log.payload_bytes();
+    }
+  }
+  for (auto& t : taps) t->drain(log);
+  log.commit();
+  std::cerr << "record: wrote " << log.messages() << " messages, "
+            << static_cast<double>(log.payload_bytes()) / 1e6 << " MB to";
+  for (const std::string& f : log.files()) std::cerr << " " << f;
+  std::cerr << "\n";
+  return 0;
+}
+
+// --- filters shared by replay and export ---
+
+struct FilterOptions {
+  std::vector<std::string> topics;
+  std::vector<std::int64_t> actors;
+  std::string versions;  // "A:B" policy versions
+  double from_s = -std::numeric_limits<double>::infinity();
+  double to_s = std::numeric_limits<double>::infinity();
+
+  void add_to(CLI::App& app) {
+    app.add_option("--topics", topics, "only these topics (experience,depth,weights,...)")
+        ->delimiter(',');
+    app.add_option("--actors", actors, "only messages of these actor ids")->delimiter(',');
+    app.add_option("--versions", versions, "only policy versions A:B (either side may be empty)");
+    app.add_option("--from", from_s, "only messages this many seconds after the log's first");
+    app.add_option("--to", to_s, "only messages up to this many seconds after the first");
+  }
+
+  LogFilter filter() const {
+    LogFilter f;
+    f.topic_suffixes = suffixes_of(topics);
+    f.actors.insert(actors.begin(), actors.end());
+    if (!versions.empty()) {
+      const auto colon = versions.find(':');
+      if (colon == std::string::npos) {
+        throw std::invalid_argument("--versions '" + versions + "': expected A:B");
+      }
+      const std::string a = versions.substr(0, colon), b = versions.substr(colon + 1);
+      try {
+        if (!a.empty()) f.min_policy_version = std::stoll(a);
+        if (!b.empty()) f.max_policy_version = std::stoll(b);
+      } catch (const std::exception&) {
+        throw std::invalid_argument("--versions '" + versions + "': expected integers A:B");
+      }
+    }
+    f.from_s = from_s;
+    f.to_s = to_s;
+    return f;
+  }
+};
+
+// "navrl/<run_id>/<suffix>" -> run_id.
+std::string run_id_of(const std::string& topic_name) {
+  const auto a = topic_name.find('/'), b = topic_name.rfind('/');
+  if (a == std::string::npos || a == b) return "";
+  return topic_name.substr(a + 1, b - a - 1);
+}
+
+// --- replay ---
+
+struct TopicPublisher {
+  virtual ~TopicPublisher() = default;
+  virtual bool publish(const std::vector<std::uint8_t>& cdr, const std::string& run_id) = 0;
+  virtual dds::WriterBase& writer() = 0;
+};
+
+template <class PST>
+struct TypedPublisher : TopicPublisher {
+  dds::Writer<PST> w;
+  typename PST::type m;
+  TypedPublisher(dds::Participant& p, TopicKind kind) : w(p, kind) {}
+  bool publish(const std::vector<std::uint8_t>& cdr, const std::string& run_id) override {
+    if (!messages::from_cdr<PST>(cdr.data(), cdr.size(), m)) return false;
+    if (!run_id.empty() && m.run_id() != run_id) {
+      m.run_id(run_id);
+      if constexpr (std::is_same_v<PST, msg::ExperienceChunkPubSubType>) messages::seal_chunk(m);
+    }
+    return w.write(m);
+  }
+  dds::WriterBase& writer() override { return w; }
+};
+
+struct ReplayOptions {
+  std::string input;
+  std::string rate = "1";
+  std::string run_id;  // publish as this run (default: the log's)
+  int wait_readers = 0;
+  FilterOptions filter;
+};
+
+int replay(const Config& cfg, const ReplayOptions& o) {
+  LogReader reader(o.input);
+  double rate = 0;  // 0: as fast as possible
+  if (o.rate != "max") {
+    try {
+      rate = std::stod(o.rate);
+    } catch (const std::exception&) {
+      rate = -1;
+    }
+    if (!(rate > 0)) {
+      throw std::invalid_argument("--rate '" + o.rate + "': expected a factor > 0 or 'max'");
+    }
+  }
+  std::string log_run;
+  for (const TopicInfo& t : reader.topics()) {
+    if (log_run.empty()) log_run = run_id_of(t.name);
+  }
+  RunConfig run = cfg.run;
+  run.run_id = o.run_id.empty() ? log_run : o.run_id;
+  if (run.run_id.empty()) throw LogError("replay: '" + o.input + "' has no navrl topics");
+  dds::Participant p(run, cfg.dds);
+  std::map<std::int64_t, std::unique_ptr<TopicPublisher>> publishers;  // by topic id
+  const LogFilter filter = o.filter.filter();
+  for (const TopicInfo& t : reader.topics()) {
+    const std::string suffix = topic_suffix_of(t.name);
+    if (!filter.topic_suffixes.empty() && !filter.topic_suffixes.count(suffix)) continue;
+    const TopicKind kind = kind_of(suffix);
+    with_type(kind, [&](auto type) {
+      using PST = decltype(type);
+      publishers[t.id] = std::make_unique<TypedPublisher<PST>>(p, kind);
+    });
+    if (o.wait_readers > 0 &&
+        !publishers[t.id]->writer().wait_for_readers(o.wait_readers, std::chrono::seconds(60))) {
+      throw LogError("replay: fewer than " + std::to_string(o.wait_readers) + " readers of " +
+                     t.name + " matched within 60 s");
+    }
+  }
+  std::cerr << "replay: " << o.input << " as run '" << run.run_id << "' at "
+            << (rate > 0 ? o.rate + "x" : std::string("max")) << " rate, " << p.description()
+            << "\n";
+  const auto start = Clock::now();
+  auto last_line = start;
+  std::int64_t first_ns = -1;
+  std::uint64_t sent = 0, failed = 0;
+  reader.for_each(filter, [&](const LogMessage& m) {
+    if (stop_requested()) return false;
+    const auto pub = publishers.find(m.topic_id);
+    if (pub == publishers.end()) return true;
+    if (first_ns < 0) first_ns = m.timestamp_ns;
+    if (rate > 0) {
+      const auto due = start + std::chrono::nanoseconds(static_cast<std::int64_t>(
+                                   static_cast<double>(m.timestamp_ns - first_ns) / rate));
+      std::this_thread::sleep_until(due);
+    }
+    (pub->second->publish(m.data, run.run_id) ? sent : failed) += 1;
+    if (Clock::now() - last_line > std::chrono::seconds(2)) {
+      std::cerr << "replay: " << sent << " messages sent, " << failed << " failed, "
+                << format_duration(std::chrono::duration<double>(Clock::now() - start).count())
+                << "\n";
+      last_line = Clock::now();
+    }
+    return true;
+  });
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  // Reliable delivery of the tail before the writers go away.
+  for (auto& [id, pub] : publishers)
+    pub->writer().wait_for_acknowledgments(std::chrono::seconds(5));
+  std::cerr << "replay: sent " << sent << " messages in " << std::fixed << std::setprecision(2)
+            << wall << " s (" << failed << " failed: malformed or not accepted by DDS)\n";
+  return failed ? 1 : 0;
+}
+
+// --- log info / export ---
+
+int info(const std::string& path, const std::string& json) {
+  LogReader reader(path);
+  const LogSummary s = reader.summary();
+  const double span = static_cast<double>(s.last_ns - s.first_ns) / 1e9;
+  std::cout << path << ": " << s.messages << " messages, " << std::fixed << std::setprecision(1)
+            << static_cast<double>(s.file_bytes) / 1e6 << " MB on disk, " << std::setprecision(2)
+            << span << " s\n";
+  std::cout << std::left << std::setw(36) << "topic" << std::right << std::setw(12) << "messages"
+            << std::setw(12) << "MB"
+            << "\n";
+  for (const TopicSummary& t : s.topics) {
+    std::cout << std::left << std::setw(36) << t.topic.name << std::right << std::setw(12)
+              << t.messages << std::setw(12) << std::setprecision(2)
+              << static_cast<double>(t.bytes) / 1e6 << "\n";
+  }
+  std::cout << "actors:";
+  for (std::int64_t a : s.actors) std::cout << " " << a;
+  std::cout << "\npolicy versions " << s.min_policy_version << "-" << s.max_policy_version
+            << ", encoder versions " << s.min_encoder_version << "-" << s.max_encoder_version
+            << "\n";
+  if (!json.empty()) {
+    FlatJson j;
+    j.add("messages", static_cast<double>(s.messages));
+    j.add("file_bytes", static_cast<double>(s.file_bytes));
+    j.add("span_s", span);
+    j.add("actors", static_cast<double>(s.actors.size()));
+    j.add("min_policy_version", static_cast<double>(s.min_policy_version));
+    j.add("max_policy_version", static_cast<double>(s.max_policy_version));
+    for (const TopicSummary& t : s.topics) {
+      j.add("messages_" + topic_suffix_of(t.topic.name), static_cast<double>(t.messages));
+    }
+    j.write(json);
+  }
+  return 0;
+}
+
+// CSV of the selected messages' index; with a .h5 output, the selected depth frames as a
+// depth dataset (navrl vae-train reads it).
+int export_log(const std::string& path, const std::string& output, const FilterOptions& fo) {
+  LogReader reader(path);
+  LogFilter f = fo.filter();
+  std::map<std::int64_t, std::string> topic_names;
+  for (const TopicInfo& t : reader.topics()) topic_names[t.id] = t.name;
+  const bool h5 = output.size() > 3 && output.substr(output.size() - 3) == ".h5";
+  std::uint64_t n = 0;
+  if (h5) {
+    f.topic_suffixes = {dds::topic_suffix(TopicKind::kDepthFrame)};
+    std::unique_ptr<data::DepthDatasetWriter> out;
+    msg::DepthFrame frame;
+    std::set<int> levels;
+    reader.for_each(f, [&](const LogMessage& m) {
+      if (!messages::from_cdr<msg::DepthFramePubSubType>(m.data.data(), m.data.size(), frame) ||
+          !messages::check_depth_frame(frame).empty()) {
+        std::cerr << "log export: skipped malformed depth frame (message " << m.id << ")\n";
+        return true;
+      }
+      if (!out) {
+        data::DatasetMeta meta;
+        meta.width = static_cast<int>(frame.width());
+        meta.height = static_cast<int>(frame.height());
+        meta.max_range_m = frame.max_range_mm() / 1000.0;
+        meta.created_by = "navrl log export " + path;
+        out = std::make_unique<data::DepthDatasetWriter>(output, meta);
+      }
+      out->append_mm(frame.depth_mm().data(), static_cast<int>(frame.curriculum_level()));
+      ++n;
+      return true;
+    });
+    if (!out) throw LogError("log export: '" + path + "' has no depth frames to export");
+    out->close();
+  } else {
+    std::ofstream csv(output);
+    if (!csv) throw LogError("log export: cannot write '" + output + "'");
+    csv << "id,timestamp_ns,topic,actor_id,policy_version,encoder_version,sequence_number,bytes\n";
+    reader.for_each(f, [&](const LogMessage& m) {
+      csv << m.id << ',' << m.timestamp_ns << ',' << topic_suffix_of(topic_names[m.topic_id]) << ','
+          << m.index.actor_id << ',' << m.index.policy_version << ',' << m.index.encoder_version
+          << ',' << m.index.sequence_number << ',' << m.data.size() << '\n';
+      ++n;
+      return true;
+    });
+  }
+  std::cerr << "log export: " << n << " " << (h5 ? "depth frames" : "messages") << " -> " << output
+            << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void register_log_commands(cli::CommandRegistry& registry) {
+  auto rec = std::make_shared<RecordOptions>();
+  CLI::App& r = registry.add(nullptr, "record", "write a run's DDS topics to an experience log",
+                             [rec](const Config& cfg) { return record(cfg, *rec); });
+  r.add_option("--output,-o", rec->output, "log file to create (.db3)")->required();
+  r.add_option("--topics", rec->topics, "topics to record")->delimiter(',');
+  r.add_option("--max-mb", rec->max_mb, "start a new file after this many MB (0: one file)");
+  r.add_option("--duration", rec->duration_s, "stop after this many seconds (0: at SIGINT)");
+  r.add_option("--commit-ms", rec->commit_ms, "commit period: at most this much is lost on a crash")
+      ->check(CLI::Range(10, 10000));
+
+  auto rep = std::make_shared<ReplayOptions>();
+  CLI::App& p = registry.add(nullptr, "replay", "publish an experience log onto DDS",
+                             [rep](const Config& cfg) { return replay(cfg, *rep); });
+  p.add_option("input", rep->input, "log file")->required();
+  p.add_option("--rate", rep->rate, "pace: a multiple of the recorded one, or 'max'");
+  p.add_option("--run-id", rep->run_id, "publish as this run id (default: the log's)");
+  p.add_option("--wait-readers", rep->wait_readers,
+               "wait for this many readers on every replayed topic before the first message");
+  rep->filter.add_to(p);
+
+  CLI::App& group = registry.group("log", "inspect and export experience logs");
+  auto path = std::make_shared<std::string>();
+  auto json = std::make_shared<std::string>();
+  CLI::App& i = registry.add(
+      &group, "info", "topics, counts, time span, actors, versions, size",
+      [path, json](const Config&) { return info(*path, *json); }, /*print_config=*/false);
+  i.add_option("input", *path, "log file")->required();
+  i.add_option("--json", *json, "also write a flat JSON summary");
+
+  auto out = std::make_shared<std::string>();
+  auto exf = std::make_shared<FilterOptions>();
+  CLI::App& e = registry.add(
+      &group, "export", "the selected messages' index as CSV, or depth frames as HDF5 (.h5)",
+      [path, out, exf](const Config&) { return export_log(*path, *out, *exf); },
+      /*print_config=*/false);
+  e.add_option("input", *path, "log file")->required();
+  e.add_option("--output,-o", *out, "CSV file, or .h5 for a depth dataset")->required();
+  exf->add_to(e);
+}
+
+}  // namespace navrl::log

@@ -1,0 +1,178 @@
+// `navrl record` and `navrl replay` as real processes: a recorder SIGKILLed during a
+// training run leaves a consistent log that lost at most its last second; replay keeps the
+// recorded pace (or goes as fast as it can) and publishes exactly what the filters select.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+
+#include "dds/endpoint.h"
+#include "dds/participant.h"
+#include "episode_endPubSubTypes.h"
+#include "log/experience_log.h"
+#include "messages/cdr.h"
+#include "support/run_files.h"
+
+namespace navrl {
+namespace {
+
+using namespace std::chrono_literals;
+using namespace testing_support;
+
+std::unique_ptr<ChildProcess> navrl(std::vector<std::string> args, const std::string& log) {
+  args.insert(args.begin(), NAVRL_BINARY);
+  return start_logged(args, log);
+}
+
+std::int64_t unix_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+TEST(Record, SigkilledRecorderLeavesAConsistentLogMissingAtMostTheLastSecond) {
+  const std::string dir = tmp_dir("record");
+  const std::string run_id = "rec-" + std::to_string(getpid());
+  const std::string cfg = dir + "/config.yaml";
+  std::ofstream(cfg)
+      << "run: {run_id: " << run_id << ", run_dir: " << dir << "/run, seed: 3}\n"
+      << "ppo: {mode: sync, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
+      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
+      << "learner: {vae_every: 0, checkpoint_every: 0}\n"
+      << "train: {max_minutes: 2}\n";
+  const LogsOnFailure logs{{dir + "/record.log", dir + "/learner.log"}};
+  const std::string db = dir + "/run.db3";
+  auto rec = navrl({"record", "--config", cfg, "-o", db}, dir + "/record.log");
+  auto learner = navrl({"learner", "--config", cfg}, dir + "/learner.log");
+  auto actor = navrl({"actor", "--config", cfg, "--id", "0"}, dir + "/actor.log");
+  ASSERT_TRUE(
+      eventually([&] { return count_in_file(dir + "/record.log", " messages (") >= 2; }, 60s));
+  const std::int64_t killed_ns = unix_ns();
+  rec->signal(SIGKILL);
+  ASSERT_EQ(rec->wait(10s).value_or(-1), 128 + SIGKILL);
+  learner->signal(SIGINT);
+  EXPECT_EQ(learner->wait(60s).value_or(-1), 0);
+  EXPECT_EQ(actor->wait(30s).value_or(-1), 0);
+
+  const log::LogReader r(db);
+  const log::LogSummary s = r.summary();
+  EXPECT_GT(s.messages, 20u);
+  std::map<std::string, std::uint64_t> by_topic;
+  for (const auto& t : s.topics) by_topic[log::topic_suffix_of(t.topic.name)] = t.messages;
+  EXPECT_GT(by_topic["experience"], 0u);
+  EXPECT_GT(by_topic["weights"], 0u);
+  EXPECT_GT(by_topic["actor_status"], 0u);  // heartbeats every 200 ms until the kill
+  EXPECT_GE(s.last_ns, killed_ns - 1'000'000'000) << "more than the last second was lost";
+  // Every stored sample decodes.
+  std::uint64_t decoded = 0;
+  msg::EpisodeEnd e;
+  log::LogFilter episodes;
+  episodes.topic_suffixes = {"episode_end"};
+  r.for_each(episodes, [&](const log::LogMessage& m) {
+    decoded += messages::from_cdr<msg::EpisodeEndPubSubType>(m.data.data(), m.data.size(), e);
+    return true;
+  });
+  EXPECT_EQ(decoded, by_topic["episode_end"]);
+
+  // log info and export on it.
+  auto info = navrl({"log", "info", db, "--json", dir + "/info.json"}, dir + "/info.log");
+  ASSERT_EQ(info->wait(30s).value_or(-1), 0) << slurp(dir + "/info.log");
+  EXPECT_NE(slurp(dir + "/info.log").find("navrl/" + run_id + "/experience"), std::string::npos);
+  auto ex = navrl({"log", "export", db, "-o", dir + "/exp.csv", "--topics", "experience"},
+                  dir + "/export.log");
+  ASSERT_EQ(ex->wait(30s).value_or(-1), 0) << slurp(dir + "/export.log");
+  EXPECT_EQ(count_in_file(dir + "/exp.csv", ",experience,"),
+            static_cast<int>(by_topic["experience"]));
+  auto bad = navrl({"log", "info", dir + "/config.yaml"}, dir + "/bad.log");
+  EXPECT_EQ(bad->wait(30s).value_or(-1), 1);
+  EXPECT_NE(slurp(dir + "/bad.log").find("not an SQLite file"), std::string::npos)
+      << slurp(dir + "/bad.log");
+}
+
+// A log of episode ends from actors 0-2 over `span_s`, one every 50 ms.
+std::string episode_log(const std::string& dir, const std::string& run_id, double span_s) {
+  const std::string path = dir + "/episodes.db3";
+  log::LogWriter w(path, "");
+  const auto topic = w.topic("navrl/" + run_id + "/episode_end", "navrl::msg::EpisodeEnd");
+  const std::int64_t t0 = 1'700'000'000'000'000'000;
+  const int n = static_cast<int>(span_s / 0.05) + 1;
+  for (int i = 0; i < n; ++i) {
+    msg::EpisodeEnd e;
+    e.run_id(run_id);
+    e.actor_id(static_cast<std::uint32_t>(i % 3));
+    e.episode_index(static_cast<std::uint64_t>(i));
+    e.policy_version(static_cast<std::uint64_t>(1 + i / 30));
+    w.write(topic, t0 + static_cast<std::int64_t>(i) * 50'000'000,
+            messages::to_cdr<msg::EpisodeEndPubSubType>(e),
+            {e.actor_id(), static_cast<std::int64_t>(e.policy_version()), -1, i});
+  }
+  return path;
+}
+
+// Replays and counts what a reader of the run receives; returns the replay's own timing.
+double replay_and_receive(const std::string& dir, const std::string& run_id,
+                          const std::vector<std::string>& args, std::vector<msg::EpisodeEnd>* got) {
+  RunConfig run;
+  run.run_id = run_id;
+  DdsConfig dds;
+  dds::Participant p(run, dds);
+  dds::Reader<msg::EpisodeEndPubSubType> reader(p, dds::TopicKind::kEpisodeEnd);
+  std::vector<std::string> argv{"replay", dir + "/episodes.db3"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  static int call = 0;
+  const std::string log = dir + "/replay" + std::to_string(++call) + ".log";
+  auto r = navrl(argv, log);
+  msg::EpisodeEnd e;
+  std::optional<int> rc;
+  while (!(rc = r->wait(50ms))) {
+    while (reader.take(e)) got->push_back(e);
+  }
+  reader.wait_for_data(500ms);
+  while (reader.take(e)) got->push_back(e);
+  EXPECT_EQ(*rc, 0) << slurp(log);
+  const std::string out = slurp(log);
+  const auto at = out.find(" messages in ");
+  return at == std::string::npos ? -1 : std::stod(out.substr(at + 13));
+}
+
+TEST(Replay, KeepsTheRecordedPaceOrGoesFlatOut) {
+  const std::string dir = tmp_dir("replay_pace");
+  const std::string run_id = "pace-" + std::to_string(getpid());
+  episode_log(dir, run_id, 10.0);
+  std::vector<msg::EpisodeEnd> got;
+  const double paced =
+      replay_and_receive(dir, run_id, {"--rate", "1", "--wait-readers", "1"}, &got);
+  std::cout << "[ measured ] 10 s log at 1x: " << paced << " s" << std::endl;
+  EXPECT_NEAR(paced, 10.0, 0.5);
+  got.clear();
+  const double flat =
+      replay_and_receive(dir, run_id, {"--rate", "max", "--wait-readers", "1"}, &got);
+  std::cout << "[ measured ] 10 s log at max: " << flat << " s" << std::endl;
+  EXPECT_LE(flat, paced / 10);
+  EXPECT_EQ(got.size(), 201u);  // every message, also flat out (reliable, KEEP_ALL)
+}
+
+TEST(Replay, PublishesExactlyWhatTheFiltersSelect) {
+  const std::string dir = tmp_dir("replay_filter");
+  const std::string run_id = "filt-" + std::to_string(getpid());
+  episode_log(dir, run_id, 3.0);  // 61 episodes, actors i % 3, policy version 1 + i / 30
+  std::vector<msg::EpisodeEnd> got;
+  replay_and_receive(dir, run_id,
+                     {"--rate", "max", "--wait-readers", "1", "--actors", "1", "--versions", "2:"},
+                     &got);
+  std::vector<std::uint64_t> want, have;
+  for (int i = 30; i <= 60; ++i) {
+    if (i % 3 == 1) want.push_back(static_cast<std::uint64_t>(i));
+  }
+  for (const auto& e : got) have.push_back(e.episode_index());
+  EXPECT_EQ(have, want);
+  // Malformed filter values are refused with the expected form.
+  auto bad = navrl({"replay", dir + "/episodes.db3", "--versions", "x"}, dir + "/bad.log");
+  EXPECT_EQ(bad->wait(30s).value_or(-1), 1);
+  EXPECT_NE(slurp(dir + "/bad.log").find("expected"), std::string::npos) << slurp(dir + "/bad.log");
+}
+
+}  // namespace
+}  // namespace navrl
