@@ -10,6 +10,7 @@ add_library(navrl_learner STATIC
     episode_stats.cpp
     metrics.cpp
     learner.cpp
+    log_feed.cpp
     train_command.cpp
     commands.cpp)
 target_include_directories(navrl_learner PUBLIC ${PROJECT_SOURCE_DIR})

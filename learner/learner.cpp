@@ -21,6 +21,7 @@
 #include "learner/episode_stats.h"
 #include "learner/experience.h"
 #include "learner/learner_endpoints.h"
+#include "learner/log_feed.h"
 #include "learner/metrics.h"
 #include "learner/ppo.h"
 #include "learner/vae_trainer.h"
@@ -30,6 +31,7 @@
 #include "util/clock.h"
 #include "util/duration.h"
 #include "util/flat_json.h"
+#include "util/hash.h"
 #include "util/paths.h"
 #include "util/sections.h"
 #include "util/stop.h"
@@ -107,11 +109,14 @@ std::map<std::string, double> parse_counters(const std::string& text) {
 
 class Learner {
  public:
-  Learner(const Config& cfg, const LearnerOptions& opt)
+  // With a log feed (--from-log) the learner trains on the log and publishes under its
+  // own run id, so a recorded run that still goes on is left alone.
+  Learner(const Config& cfg, const LearnerOptions& opt, std::unique_ptr<LogFeed> feed)
       : cfg_(cfg),
         opt_(opt),
         dir_(cfg.run.run_dir),
-        participant_(cfg.run, cfg.dds),
+        feed_(std::move(feed)),
+        participant_(participant_run(cfg, feed_.get()), cfg.dds),
         io_(participant_),
         ppo_(cfg.ppo, static_cast<std::uint64_t>(cfg.run.seed)),
         vae_(cfg.sim.camera_height, cfg.sim.camera_width, finetune_config(cfg),
@@ -153,6 +158,12 @@ class Learner {
     start_ = Clock::now();
     if (vae_round_pending_) start_vae_round();  // the round the checkpoint was taken before
     const int code = loop();
+    if (feed_) {
+      std::cerr << "learner: from log: the policy matched the recorded weights at " << log_matched_
+                << " of " << log_compared_ << " versions";
+      if (feed_->malformed()) std::cerr << " (" << feed_->malformed() << " malformed samples)";
+      std::cerr << "\n";
+    }
     broadcast_control(msg::STOP);
     save_checkpoint();
     metrics_->plot((dir_ / "plots" / "training.png").string());
@@ -166,6 +177,12 @@ class Learner {
   }
 
  private:
+  static RunConfig participant_run(const Config& cfg, const LogFeed* feed) {
+    RunConfig run = cfg.run;
+    if (feed) run.run_id = cfg.run.run_id + "-from-log";
+    return run;
+  }
+
   static VaeConfig finetune_config(const Config& cfg) {
     VaeConfig v = cfg.vae;
     v.lr = cfg.learner.vae_lr;
@@ -197,8 +214,9 @@ class Learner {
   // A learner restarted while actors kept running must publish versions newer than what
   // the actors hold, or they would refuse its weights as stale.
   void adopt_running_actors() {
-    const auto until =
-        Clock::now() + std::chrono::milliseconds(static_cast<int>(1.5 * cfg_.actor.heartbeat_ms));
+    const auto until = feed_ ? Clock::now()
+                             : Clock::now() + std::chrono::milliseconds(
+                                                  static_cast<int>(1.5 * cfg_.actor.heartbeat_ms));
     while (Clock::now() < until && !stop_requested()) {
       io_.status.wait_for_data(std::chrono::milliseconds(50));
       drain_status();
@@ -451,6 +469,79 @@ class Learner {
     }
   }
 
+  // --from-log: what the actors sent, as recorded. Records (episode ends, depth frames) of
+  // the versions acted so far go in first, then chunks: sync takes every recorded chunk of
+  // the current version (the recorded learner waited for exactly those), async takes
+  // chunks in recorded order until the iteration is full. Chunks and records of a version
+  // arrive after that version's weights, so the scan stops a few versions ahead.
+  void drain_log() {
+    const std::uint64_t v = policy_version_;
+    auto take = [v](auto& queue, auto&& use) {
+      for (auto it = queue.begin(); it != queue.end();) {
+        if (it->policy_version() > v + 2) break;
+        if (it->policy_version() <= v) {
+          use(*it);
+          it = queue.erase(it);
+        } else {
+          ++it;
+        }
+      }
+    };
+    take(feed_->episodes(), [&](msg::EpisodeEnd& e) {
+      if (e.run_id() != cfg_.run.run_id) {
+        ++dropped_episodes_;
+      } else if (sync()) {
+        held_episodes_.push_back(std::move(e));
+      } else {
+        apply_episode(e);
+      }
+    });
+    take(feed_->frames(), [&](msg::DepthFrame& f) {
+      if (f.run_id() != cfg_.run.run_id || !messages::check_depth_frame(f).empty() ||
+          f.width() != static_cast<std::uint32_t>(cfg_.sim.camera_width) ||
+          f.height() != static_cast<std::uint32_t>(cfg_.sim.camera_height)) {
+        ++dropped_depth_;
+      } else if (sync()) {
+        held_frames_.push_back(std::move(f));
+      } else {
+        add_to_reservoir(f);
+      }
+    });
+    auto admit = [&](msg::ExperienceChunk& c) {
+      if (!gate_.admit(c, policy_version_, encoder_version_).empty()) return;
+      if (pending_.empty()) first_chunk_ = Clock::now();
+      last_progress_ = Clock::now();
+      pending_steps_ += static_cast<std::uint64_t>(c.num_steps()) * c.num_envs();
+      lag_sum_ += static_cast<double>(policy_version_ - c.policy_version());
+      pending_.push_back(std::move(c));
+    };
+    if (sync()) {
+      take(feed_->chunks(), admit);
+      return;
+    }
+    auto& chunks = feed_->chunks();
+    while (!chunks.empty() &&
+           pending_steps_ < static_cast<std::uint64_t>(cfg_.ppo.steps_per_iteration)) {
+      admit(chunks.front());
+      chunks.pop_front();
+    }
+  }
+
+  // --from-log: the new policy against the one the recorded learner broadcast.
+  void compare_with_log() {
+    const Sha256* recorded = feed_->policy_sha(policy_version_);
+    if (!recorded) return;
+    const std::vector<std::uint8_t> blob = ppo_.policy_blob();
+    const bool same = sha256(blob.data(), blob.size()) == *recorded;
+    ++log_compared_;
+    log_matched_ += same;
+    if (!same && log_first_divergence_ == 0) {
+      log_first_divergence_ = iteration_;
+      std::cerr << "learner: from log: policy v" << policy_version_ << " after iteration "
+                << iteration_ << " differs from the recorded one (first divergence)\n";
+    }
+  }
+
   // Returns the exit code.
   int loop() {
     auto last_wait_log = Clock::now();
@@ -461,12 +552,20 @@ class Learner {
         stop_reason_ = "stopped by signal";
         return 0;
       }
-      waitset_.wait(std::chrono::milliseconds(100));
       const std::size_t alive_before = actors_.size();
-      drain_status();
-      drain_episodes();
-      drain_depth();
-      drain_experience();
+      if (feed_) {
+        drain_log();
+        if (!iteration_full() && feed_->chunks().empty()) {
+          stop_reason_ = "experience log exhausted";
+          return 0;
+        }
+      } else {
+        waitset_.wait(std::chrono::milliseconds(100));
+        drain_status();
+        drain_episodes();
+        drain_depth();
+        drain_experience();
+      }
       if (actors_.size() != alive_before && sync() && sync_chunks() != sent_sync_chunks_) {
         broadcast_control(msg::RUN);  // the chunks per actor follow the actors alive
       }
@@ -510,6 +609,7 @@ class Learner {
       }
       last_wait_log = Clock::now();
       iterate(iteration_start, steps_at_start);
+      if (feed_) compare_with_log();
       iteration_start = Clock::now();
       steps_at_start = env_steps_;
       if (const std::string reason = criteria_met(); !reason.empty()) {
@@ -524,6 +624,7 @@ class Learner {
   bool iteration_full() const {
     if (!sync()) return pending_steps_ >= static_cast<std::uint64_t>(cfg_.ppo.steps_per_iteration);
     if (pending_.empty()) return false;
+    if (feed_) return true;  // drain_log took every recorded chunk of the version
     std::map<std::uint32_t, std::uint32_t> per_actor;
     for (const auto& [id, a] : actors_) per_actor[id] = 0;
     for (const msg::ExperienceChunk& c : pending_) ++per_actor[c.actor_id()];
@@ -874,12 +975,19 @@ class Learner {
       j.add("level" + std::to_string(level) + "_passed_wall_s", at.first);
       j.add("level" + std::to_string(level) + "_passed_env_steps", at.second);
     }
+    if (feed_) {
+      j.add("log_weights_compared", static_cast<double>(log_compared_));
+      j.add("log_weights_matched", static_cast<double>(log_matched_));
+      j.add("log_first_divergence_iteration", static_cast<double>(log_first_divergence_));
+    }
     j.write((dir_ / "summary.json").string());
   }
 
   Config cfg_;
   LearnerOptions opt_;
   fs::path dir_;
+  std::unique_ptr<LogFeed> feed_;  // --from-log
+  std::uint64_t log_compared_ = 0, log_matched_ = 0, log_first_divergence_ = 0;
   dds::Participant participant_;
   LearnerEndpoints io_;
   dds::ReaderWaitSet waitset_;  // declared after the readers it watches: destroyed first
@@ -932,7 +1040,21 @@ int run_learner(const Config& cfg, const LearnerOptions& options) {
     }
   }
   VaeTrainer::set_threads(cfg.learner.threads);
-  Learner learner(cfg, options);
+  std::unique_ptr<LogFeed> feed;
+  Config c = cfg;
+  if (!options.from_log.empty()) {
+    if (options.resume)
+      throw std::invalid_argument("learner: --from-log and --resume exclude each other");
+    feed = std::make_unique<LogFeed>(options.from_log);
+    if (feed->run_id() != c.run.run_id) {
+      std::cerr << "learner: the log is of run '" << feed->run_id() << "'; training as that run\n";
+      c.run.run_id = feed->run_id();
+    }
+    std::cerr << "learner: from log " << options.from_log << ": " << feed->chunks().size()
+              << " chunks, " << feed->episodes().size() << " episode ends, "
+              << feed->frames().size() << " depth frames\n";
+  }
+  Learner learner(c, options, std::move(feed));
   return learner.run();
 }
 
@@ -944,6 +1066,9 @@ void register_learner_command(cli::CommandRegistry& registry) {
   cmd.add_flag("--resume", o->resume, "continue from <run.run_dir>/checkpoints/latest.ckpt");
   cmd.add_option("--level", o->level, "start at this curriculum level")->check(CLI::Range(0, 7));
   cmd.add_option("--cpu", o->cpu, "pin the process to this core")->check(CLI::Range(0, 4095));
+  cmd.add_option("--from-log", o->from_log,
+                 "train on an experience log (navrl record) instead of actors, in recorded "
+                 "order; compares the policy with the recorded weights");
 }
 
 }  // namespace navrl::learner

@@ -15,9 +15,10 @@ class CommandRegistry;
 namespace navrl::learner {
 
 struct LearnerOptions {
-  bool resume = false;  // continue from <run_dir>/checkpoints/latest.ckpt
-  int level = -1;       // >= 0: start at this curriculum level (overrides the checkpoint's)
-  int cpu = -1;         // >= 0: pin the process to this core
+  bool resume = false;   // continue from <run_dir>/checkpoints/latest.ckpt
+  int level = -1;        // >= 0: start at this curriculum level (overrides the checkpoint's)
+  int cpu = -1;          // >= 0: pin the process to this core
+  std::string from_log;  // train on this experience log (navrl record) instead of actors
 };
 
 // Exit code 0 when a stop criterion or a signal ended the run.

@@ -193,6 +193,10 @@ void LogWriter::write(std::int64_t topic_id, std::int64_t timestamp_ns,
   ++messages_;
   payload_bytes_ += cdr.size();
   bytes_in_file_ += cdr.size();
+  commit_if_due();
+}
+
+void LogWriter::commit_if_due() {
   if (steady_ms() - last_commit_ms_ >= commit_ms_) {
     commit();
     maybe_split();

@@ -74,6 +74,9 @@ class LogWriter {
   void write(std::int64_t topic_id, std::int64_t timestamp_ns, const std::vector<std::uint8_t>& cdr,
              const IndexFields& index);
   void commit();  // makes everything written so far durable
+  // Commits (and splits) if commit_ms has passed since the last commit: call it regularly,
+  // so a quiet spell does not leave the last messages uncommitted.
+  void commit_if_due();
 
   std::uint64_t messages() const { return messages_; }
   std::uint64_t payload_bytes() const { return payload_bytes_; }

@@ -168,6 +168,7 @@ int record(const Config& cfg, const RecordOptions& o) {
     if (o.duration_s > 0 && elapsed >= o.duration_s) break;
     waitset.wait(std::chrono::milliseconds(100));
     for (auto& t : taps) t->drain(log);
+    log.commit_if_due();
     if (Clock::now() - last_line > std::chrono::seconds(2)) {
       const double dt = std::chrono::duration<double>(Clock::now() - last_line).count();
       std::cerr << std::fixed << std::setprecision(1) << "record: " << log.messages()

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <set>
 
 #include "dds/endpoint.h"
 #include "dds/participant.h"
@@ -172,6 +173,78 @@ TEST(Replay, PublishesExactlyWhatTheFiltersSelect) {
   auto bad = navrl({"replay", dir + "/episodes.db3", "--versions", "x"}, dir + "/bad.log");
   EXPECT_EQ(bad->wait(30s).value_or(-1), 1);
   EXPECT_NE(slurp(dir + "/bad.log").find("expected"), std::string::npos) << slurp(dir + "/bad.log");
+}
+
+// A sync run recorded, then a fresh learner trained from the log alone: the same seed and
+// config give the recorded policy weights bit for bit at every version, and the same
+// metrics (timing columns aside).
+TEST(Replay, LearnerFromALogReproducesTheRecordedWeights) {
+  const std::string dir = tmp_dir("from_log");
+  const std::string run_id = "fromlog-" + std::to_string(getpid());
+  const std::string cfg = dir + "/config.yaml";
+  std::ofstream(cfg)
+      << "run: {run_id: " << run_id << ", run_dir: " << dir << "/run, seed: 7}\n"
+      << "ppo: {mode: sync, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
+      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
+      << "learner: {vae_every: 2, vae_batch: 4, vae_steps: 1, reservoir_frames: 64,\n"
+      << "          checkpoint_every: 2}\n"
+      << "train: {max_minutes: 3, max_iterations: 6}\n";
+  const LogsOnFailure logs{{dir + "/record.log", dir + "/learner.log", dir + "/from_log.log"}};
+  const std::string db = dir + "/run.db3";
+  auto rec = navrl({"record", "--config", cfg, "-o", db}, dir + "/record.log");
+  ASSERT_TRUE(
+      eventually([&] { return count_in_file(dir + "/record.log", "record: run") > 0; }, 30s));
+  auto learner = navrl({"learner", "--config", cfg}, dir + "/learner.log");
+  // The whole run takes ~2 s: let the recorder match the learner's writers first (seen to
+  // take up to a few seconds for a participant that joins after the recorder's).
+  auto recorded = [&](const std::string& suffix) {
+    try {
+      for (const auto& t : log::LogReader(db).summary().topics) {
+        if (log::topic_suffix_of(t.topic.name) == suffix && t.messages > 0) return true;
+      }
+    } catch (const log::LogError&) {
+    }
+    return false;
+  };
+  ASSERT_TRUE(eventually([&] { return recorded("weights") && recorded("control"); }, 30s));
+  auto actor = navrl({"actor", "--config", cfg, "--id", "0"}, dir + "/actor.log");
+  ASSERT_EQ(learner->wait(120s).value_or(-1), 0);
+  EXPECT_EQ(actor->wait(30s).value_or(-1), 0);
+  std::this_thread::sleep_for(1s);
+  rec->signal(SIGINT);
+  ASSERT_EQ(rec->wait(30s).value_or(-1), 0);
+
+  auto again = navrl(
+      {"learner", "--config", cfg, "--from-log", db, "--set", "run.run_dir=" + dir + "/again"},
+      dir + "/from_log.log");
+  ASSERT_EQ(again->wait(120s).value_or(-1), 0);
+  EXPECT_NE(slurp(dir + "/from_log.log").find("matched the recorded weights at 6 of 6 versions"),
+            std::string::npos);
+  const Csv a = read_csv(dir + "/run/metrics.csv"), b = read_csv(dir + "/again/metrics.csv");
+  ASSERT_EQ(a.rows.size(), 6u);
+  ASSERT_EQ(b.rows.size(), 6u);
+  const std::set<std::string> timing = {"wall_s", "env_steps_per_s", "update_s", "iteration_s",
+                                        "actors_alive"};
+  for (std::size_t row = 0; row < 6; ++row) {
+    for (const std::string& col : a.header) {
+      if (timing.count(col)) continue;
+      EXPECT_EQ(a.get(row, col), b.get(row, col)) << "iteration " << row + 1 << " column " << col;
+    }
+  }
+  EXPECT_EQ(a.get(5, "encoder_version"), b.get(5, "encoder_version"));
+
+  // Another seed: the comparison names the first iteration that differs.
+  auto other = navrl({"learner", "--config", cfg, "--from-log", db, "--set", "run.seed=8", "--set",
+                      "run.run_dir=" + dir + "/other"},
+                     dir + "/other.log");
+  ASSERT_EQ(other->wait(120s).value_or(-1), 0);
+  EXPECT_NE(slurp(dir + "/other.log").find("after iteration 1 differs from the recorded one"),
+            std::string::npos)
+      << slurp(dir + "/other.log");
+  // A file that is not a log.
+  auto bad = navrl({"learner", "--config", cfg, "--from-log", cfg}, dir + "/bad.log");
+  EXPECT_EQ(bad->wait(30s).value_or(-1), 1);
+  EXPECT_NE(slurp(dir + "/bad.log").find("not an SQLite file"), std::string::npos);
 }
 
 }  // namespace

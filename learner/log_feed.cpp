@@ -1,0 +1,55 @@
+#include "learner/log_feed.h"
+
+#include "log/experience_log.h"
+#include "messages/cdr.h"
+#include "weightsPubSubTypes.h"
+
+namespace navrl::learner {
+
+LogFeed::LogFeed(const std::string& path) {
+  const log::LogReader reader(path);
+  std::map<std::int64_t, std::string> suffix;
+  for (const log::TopicInfo& t : reader.topics()) {
+    suffix[t.id] = log::topic_suffix_of(t.name);
+    const auto a = t.name.find('/'), b = t.name.rfind('/');
+    if (run_id_.empty() && a != std::string::npos && a < b)
+      run_id_ = t.name.substr(a + 1, b - a - 1);
+  }
+  log::LogFilter f;
+  f.topic_suffixes = {"experience", "episode_end", "depth", "weights"};
+  msg::Weights w;
+  reader.for_each(f, [&](const log::LogMessage& m) {
+    const std::string& s = suffix[m.topic_id];
+    const std::uint8_t* d = m.data.data();
+    const std::size_t n = m.data.size();
+    bool ok = true;
+    if (s == "experience") {
+      chunks_.emplace_back();
+      ok = messages::from_cdr<msg::ExperienceChunkPubSubType>(d, n, chunks_.back());
+      if (!ok) chunks_.pop_back();
+    } else if (s == "episode_end") {
+      episodes_.emplace_back();
+      ok = messages::from_cdr<msg::EpisodeEndPubSubType>(d, n, episodes_.back());
+      if (!ok) episodes_.pop_back();
+    } else if (s == "depth") {
+      frames_.emplace_back();
+      ok = messages::from_cdr<msg::DepthFramePubSubType>(d, n, frames_.back());
+      if (!ok) frames_.pop_back();
+    } else if (s == "weights") {
+      ok = messages::from_cdr<msg::WeightsPubSubType>(d, n, w);
+      if (ok && w.kind() == msg::POLICY) {
+        policy_[w.version()] = sha256(w.blob().data(), w.blob().size());
+      }
+    }
+    malformed_ += !ok;
+    return true;
+  });
+  if (run_id_.empty()) throw log::LogError("experience log '" + path + "' has no navrl topics");
+}
+
+const Sha256* LogFeed::policy_sha(std::uint64_t version) const {
+  const auto it = policy_.find(version);
+  return it == policy_.end() ? nullptr : &it->second;
+}
+
+}  // namespace navrl::learner
