@@ -16,6 +16,7 @@
 #include "data/depth_dataset.h"
 #include "learner/vae_train_command.h"
 #include "learner/vae_trainer.h"
+#include "log/log_commands.h"
 #include "plot/plot.h"
 #include "util/duration.h"
 #include "util/sections.h"
@@ -144,11 +145,26 @@ VaeLossValues weighted_mean(const VaeLossValues& acc, const VaeLossValues& b) {
 }
 
 int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
-  if (o.data.empty()) throw std::runtime_error("vae-train: give at least one --data FILE.h5");
+  if (o.data.empty()) {
+    throw std::runtime_error("vae-train: give at least one --data FILE.h5 (or a .db3 log)");
+  }
   const fs::path dir(o.out_dir);
   fs::create_directories(dir);
   save_config(cfg, (dir / "config.yaml").string());
-  const Frames frames = load_frames(o.data, cfg.vae.max_memory_mb);
+  // Experience logs (navrl record) contribute their depth frames through an HDF5 copy.
+  std::vector<std::string> data;
+  for (const std::string& path : o.data) {
+    if (fs::path(path).extension() != ".db3") {
+      data.push_back(path);
+      continue;
+    }
+    const std::string h5 = (dir / ("frames_of_" + fs::path(path).stem().string() + ".h5")).string();
+    fs::remove(h5);
+    const std::uint64_t n = log::export_depth_frames(path, h5, {});
+    std::cerr << "vae-train: " << n << " depth frames from the experience log " << path << "\n";
+    data.push_back(h5);
+  }
+  const Frames frames = load_frames(data, cfg.vae.max_memory_mb);
   const std::size_t n = frames.count();
   if (n < 2)
     throw std::runtime_error("vae-train: the data holds " + std::to_string(n) +
@@ -277,7 +293,9 @@ void register_vae_train_command(cli::CommandRegistry& registry) {
   CLI::App& cmd =
       registry.add(nullptr, "vae-train", "train and evaluate the depth VAE on dataset files",
                    [o](const Config& cfg) { return run_vae_train(cfg, *o); });
-  cmd.add_option("--data", o->data, "HDF5 file(s) from 'navrl dataset'")->check(CLI::ExistingFile);
+  cmd.add_option("--data", o->data,
+                 "HDF5 file(s) from 'navrl dataset', or experience logs (.db3) from 'navrl record'")
+      ->check(CLI::ExistingFile);
   cmd.add_option("--output-dir,-o", o->out_dir, "where checkpoints, curves and PNGs go");
   cmd.add_flag("--resume", o->resume, "continue from the checkpoint in the output directory");
   cmd.add_option("--grid-images", o->grid_images, "test images in the reconstruction PNG")

@@ -391,30 +391,7 @@ int export_log(const std::string& path, const std::string& output, const FilterO
   const bool h5 = output.size() > 3 && output.substr(output.size() - 3) == ".h5";
   std::uint64_t n = 0;
   if (h5) {
-    f.topic_suffixes = {dds::topic_suffix(TopicKind::kDepthFrame)};
-    std::unique_ptr<data::DepthDatasetWriter> out;
-    msg::DepthFrame frame;
-    std::set<int> levels;
-    reader.for_each(f, [&](const LogMessage& m) {
-      if (!messages::from_cdr<msg::DepthFramePubSubType>(m.data.data(), m.data.size(), frame) ||
-          !messages::check_depth_frame(frame).empty()) {
-        std::cerr << "log export: skipped malformed depth frame (message " << m.id << ")\n";
-        return true;
-      }
-      if (!out) {
-        data::DatasetMeta meta;
-        meta.width = static_cast<int>(frame.width());
-        meta.height = static_cast<int>(frame.height());
-        meta.max_range_m = frame.max_range_mm() / 1000.0;
-        meta.created_by = "navrl log export " + path;
-        out = std::make_unique<data::DepthDatasetWriter>(output, meta);
-      }
-      out->append_mm(frame.depth_mm().data(), static_cast<int>(frame.curriculum_level()));
-      ++n;
-      return true;
-    });
-    if (!out) throw LogError("log export: '" + path + "' has no depth frames to export");
-    out->close();
+    n = export_depth_frames(path, output, f);
   } else {
     std::ofstream csv(output);
     if (!csv) throw LogError("log export: cannot write '" + output + "'");
@@ -433,6 +410,35 @@ int export_log(const std::string& path, const std::string& output, const FilterO
 }
 
 }  // namespace
+
+std::uint64_t export_depth_frames(const std::string& path, const std::string& output, LogFilter f) {
+  const LogReader reader(path);
+  f.topic_suffixes = {dds::topic_suffix(dds::TopicKind::kDepthFrame)};
+  std::unique_ptr<data::DepthDatasetWriter> out;
+  msg::DepthFrame frame;
+  std::uint64_t n = 0;
+  reader.for_each(f, [&](const LogMessage& m) {
+    if (!messages::from_cdr<msg::DepthFramePubSubType>(m.data.data(), m.data.size(), frame) ||
+        !messages::check_depth_frame(frame).empty()) {
+      std::cerr << "log export: skipped malformed depth frame (message " << m.id << ")\n";
+      return true;
+    }
+    if (!out) {
+      data::DatasetMeta meta;
+      meta.width = static_cast<int>(frame.width());
+      meta.height = static_cast<int>(frame.height());
+      meta.max_range_m = frame.max_range_mm() / 1000.0;
+      meta.created_by = "navrl log export " + path;
+      out = std::make_unique<data::DepthDatasetWriter>(output, meta);
+    }
+    out->append_mm(frame.depth_mm().data(), static_cast<int>(frame.curriculum_level()));
+    ++n;
+    return true;
+  });
+  if (!out) throw LogError("log export: '" + path + "' has no depth frames to export");
+  out->close();
+  return n;
+}
 
 void register_log_commands(cli::CommandRegistry& registry) {
   auto rec = std::make_shared<RecordOptions>();

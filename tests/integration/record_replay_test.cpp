@@ -241,6 +241,13 @@ TEST(Replay, LearnerFromALogReproducesTheRecordedWeights) {
   EXPECT_NE(slurp(dir + "/other.log").find("after iteration 1 differs from the recorded one"),
             std::string::npos)
       << slurp(dir + "/other.log");
+  // The log's depth frames train a VAE too.
+  auto vae = navrl(
+      {"vae-train", "--config", cfg, "--data", db, "--set", "vae.epochs=1", "-o", dir + "/vae"},
+      dir + "/vae.log");
+  ASSERT_EQ(vae->wait(120s).value_or(-1), 0) << slurp(dir + "/vae.log");
+  EXPECT_NE(slurp(dir + "/vae.log").find("depth frames from the experience log"),
+            std::string::npos);
   // A file that is not a log.
   auto bad = navrl({"learner", "--config", cfg, "--from-log", cfg}, dir + "/bad.log");
   EXPECT_EQ(bad->wait(30s).value_or(-1), 1);
