@@ -56,8 +56,9 @@ Contract contract(TopicKind kind, const DdsConfig& cfg, bool writer) {
     case TopicKind::kEpisodeEnd:
       return {true, writer ? kEpisodeEndDepth : kEpisodeEndDepth * 4, false};
     case TopicKind::kActorStatus:
-      // Keyed by actor: a writer has one instance, a reader one per actor.
-      return {false, 1, false, writer ? 1 : kMaxActors};
+      // Keyed by actor: an actor's writer has one instance, but navrl replay republishes
+      // every actor's heartbeats through one writer; readers keep one per actor.
+      return {false, 1, false, kMaxActors};
     case TopicKind::kControl:
       return {false, 1, true};
   }

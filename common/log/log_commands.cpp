@@ -245,6 +245,8 @@ struct TopicPublisher {
   virtual ~TopicPublisher() = default;
   virtual bool publish(const std::vector<std::uint8_t>& cdr, const std::string& run_id) = 0;
   virtual dds::WriterBase& writer() = 0;
+  std::string last_error() { return malformed ? "malformed CDR" : writer().last_error(); }
+  bool malformed = false;
 };
 
 template <class PST>
@@ -253,7 +255,8 @@ struct TypedPublisher : TopicPublisher {
   typename PST::type m;
   TypedPublisher(dds::Participant& p, TopicKind kind) : w(p, kind) {}
   bool publish(const std::vector<std::uint8_t>& cdr, const std::string& run_id) override {
-    if (!messages::from_cdr<PST>(cdr.data(), cdr.size(), m)) return false;
+    malformed = !messages::from_cdr<PST>(cdr.data(), cdr.size(), m);
+    if (malformed) return false;
     if (!run_id.empty() && m.run_id() != run_id) {
       m.run_id(run_id);
       if constexpr (std::is_same_v<PST, msg::ExperienceChunkPubSubType>) messages::seal_chunk(m);
@@ -293,6 +296,8 @@ int replay(const Config& cfg, const ReplayOptions& o) {
   if (run.run_id.empty()) throw LogError("replay: '" + o.input + "' has no navrl topics");
   dds::Participant p(run, cfg.dds);
   std::map<std::int64_t, std::unique_ptr<TopicPublisher>> publishers;  // by topic id
+  std::map<std::int64_t, std::string> topic_names;
+  for (const TopicInfo& t : reader.topics()) topic_names[t.id] = t.name;
   const LogFilter filter = o.filter.filter();
   for (const TopicInfo& t : reader.topics()) {
     const std::string suffix = topic_suffix_of(t.name);
@@ -325,7 +330,15 @@ int replay(const Config& cfg, const ReplayOptions& o) {
                                    static_cast<double>(m.timestamp_ns - first_ns) / rate));
       std::this_thread::sleep_until(due);
     }
-    (pub->second->publish(m.data, run.run_id) ? sent : failed) += 1;
+    if (pub->second->publish(m.data, run.run_id)) {
+      ++sent;
+    } else {
+      ++failed;
+      if (failed <= 10) {
+        std::cerr << "replay: message " << m.id << " on " << topic_names[m.topic_id]
+                  << " not published: " << pub->second->last_error() << "\n";
+      }
+    }
     if (Clock::now() - last_line > std::chrono::seconds(2)) {
       std::cerr << "replay: " << sent << " messages sent, " << failed << " failed, "
                 << format_duration(std::chrono::duration<double>(Clock::now() - start).count())
