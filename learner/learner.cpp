@@ -4,6 +4,7 @@
 #include <torch/torch.h>  // only for the default generator's state in checkpoints
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <thread>
 #include <tuple>
 
 #include "cli/app.h"
@@ -25,6 +27,7 @@
 #include "learner/metrics.h"
 #include "learner/ppo.h"
 #include "learner/vae_trainer.h"
+#include "log/log_commands.h"
 #include "messages/experience_layout.h"
 #include "messages/weights_codec.h"
 #include "nets/policy_inference.h"
@@ -1054,6 +1057,31 @@ int run_learner(const Config& cfg, const LearnerOptions& options) {
               << " chunks, " << feed->episodes().size() << " episode ends, "
               << feed->frames().size() << " depth frames\n";
   }
+  // --record: a recorder thread with its own participant, started before the learner's
+  // writers exist so it sees the first weights, and stopped after the last control.
+  std::atomic<bool> stop_recording{false};
+  std::thread recorder;
+  if (!options.record.empty()) {
+    log::RecordOptions ro;
+    ro.output = options.record;
+    recorder = std::thread([&c, ro, &stop_recording] {
+      try {
+        log::record(c, ro, &stop_recording);
+      } catch (const std::exception& e) {
+        std::cerr << "learner: recording stopped: " << e.what() << "\n";
+      }
+    });
+  }
+  struct JoinRecorder {
+    std::thread& t;
+    std::atomic<bool>& stop;
+    ~JoinRecorder() {
+      if (!t.joinable()) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the tail, acknowledged
+      stop = true;
+      t.join();
+    }
+  } join{recorder, stop_recording};
   Learner learner(c, options, std::move(feed));
   return learner.run();
 }
@@ -1066,6 +1094,8 @@ void register_learner_command(cli::CommandRegistry& registry) {
   cmd.add_flag("--resume", o->resume, "continue from <run.run_dir>/checkpoints/latest.ckpt");
   cmd.add_option("--level", o->level, "start at this curriculum level")->check(CLI::Range(0, 7));
   cmd.add_option("--cpu", o->cpu, "pin the process to this core")->check(CLI::Range(0, 4095));
+  cmd.add_option("--record", o->record,
+                 "also record the run's topics to this experience log (as navrl record does)");
   cmd.add_option("--from-log", o->from_log,
                  "train on an experience log (navrl record) instead of actors, in recorded "
                  "order; compares the policy with the recorded weights");

@@ -19,6 +19,7 @@ struct LearnerOptions {
   int level = -1;        // >= 0: start at this curriculum level (overrides the checkpoint's)
   int cpu = -1;          // >= 0: pin the process to this core
   std::string from_log;  // train on this experience log (navrl record) instead of actors
+  std::string record;    // record the run's topics to this log from a thread of the learner
 };
 
 // Exit code 0 when a stop criterion or a signal ended the run.

@@ -34,6 +34,7 @@ struct TrainOptions {
   int until_level = -2;
   int actors = -1;
   bool resume = false;
+  bool record = false;
 };
 
 std::vector<int> allowed_cores() {
@@ -149,6 +150,14 @@ int run_train(Config cfg, const TrainOptions& o) {
   std::vector<std::string> learner_argv = {exe,      "learner", "--config",
                                            cfg_file, "--cpu",   std::to_string(learner_core)};
   if (o.resume) learner_argv.push_back("--resume");
+  if (o.record) {
+    // A resumed run records into a new file next to the earlier ones.
+    std::string log = (dir / "experience.db3").string();
+    for (int k = 1; fs::exists(log); ++k)
+      log = (dir / ("experience_" + std::to_string(k) + ".db3")).string();
+    learner_argv.insert(learner_argv.end(), {"--record", log});
+    std::cerr << "train: recording the run to " << log << "\n";
+  }
   SpawnOptions learner_spawn;
   learner_spawn.log_file = learner_log;
   ChildProcess learner(learner_argv, learner_spawn);
@@ -226,6 +235,9 @@ void register_train_command(cli::CommandRegistry& registry) {
   cmd.add_option("--actors", o->actors, "actor processes (train.actors, 0: one per free core)")
       ->check(CLI::Range(0, 1024));
   cmd.add_flag("--resume", o->resume, "continue the run in --run-dir from its checkpoint");
+  cmd.add_flag(
+      "--record", o->record,
+      "record the run's DDS topics to <run-dir>/experience.db3 (navrl replay, learner --from-log)");
 }
 
 }  // namespace navrl::learner

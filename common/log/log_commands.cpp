@@ -131,16 +131,9 @@ struct TypedTap : TopicTap {
   dds::ReaderBase& reader() override { return r; }
 };
 
-struct RecordOptions {
-  std::string output;
-  std::vector<std::string> topics{"experience",  "depth",  "weights",
-                                  "episode_end", "status", "control"};
-  double max_mb = 0;
-  double duration_s = 0;
-  int commit_ms = 200;
-};
+}  // namespace
 
-int record(const Config& cfg, const RecordOptions& o) {
+int record(const Config& cfg, const RecordOptions& o, const std::atomic<bool>* stop) {
   if (o.output.empty()) throw std::invalid_argument("navrl record: --output FILE is required");
   std::ostringstream meta;
   meta << "navrl_log: 1\nrun_id: \"" << cfg.run.run_id << "\"\npreset: \"" << cfg.run.preset
@@ -163,7 +156,7 @@ int record(const Config& cfg, const RecordOptions& o) {
   const auto start = Clock::now();
   auto last_line = start;
   std::uint64_t at_last_line = 0, bytes_at_last_line = 0;
-  while (!stop_requested()) {
+  while (!stop_requested() && !(stop && stop->load())) {
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     if (o.duration_s > 0 && elapsed >= o.duration_s) break;
     waitset.wait(std::chrono::milliseconds(100));
@@ -190,6 +183,8 @@ int record(const Config& cfg, const RecordOptions& o) {
   std::cerr << "\n";
   return 0;
 }
+
+namespace {
 
 // --- filters shared by replay and export ---
 
@@ -456,7 +451,7 @@ std::uint64_t export_depth_frames(const std::string& path, const std::string& ou
 void register_log_commands(cli::CommandRegistry& registry) {
   auto rec = std::make_shared<RecordOptions>();
   CLI::App& r = registry.add(nullptr, "record", "write a run's DDS topics to an experience log",
-                             [rec](const Config& cfg) { return record(cfg, *rec); });
+                             [rec](const Config& cfg) { return record(cfg, *rec, nullptr); });
   r.add_option("--output,-o", rec->output, "log file to create (.db3)")->required();
   r.add_option("--topics", rec->topics, "topics to record")->delimiter(',');
   r.add_option("--max-mb", rec->max_mb, "start a new file after this many MB (0: one file)");

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <set>
 
@@ -21,6 +22,7 @@ namespace {
 
 using namespace std::chrono_literals;
 using namespace testing_support;
+namespace fs = std::filesystem;
 
 std::unique_ptr<ChildProcess> navrl(std::vector<std::string> args, const std::string& log) {
   args.insert(args.begin(), NAVRL_BINARY);
@@ -252,6 +254,32 @@ TEST(Replay, LearnerFromALogReproducesTheRecordedWeights) {
   auto bad = navrl({"learner", "--config", cfg, "--from-log", cfg}, dir + "/bad.log");
   EXPECT_EQ(bad->wait(30s).value_or(-1), 1);
   EXPECT_NE(slurp(dir + "/bad.log").find("not an SQLite file"), std::string::npos);
+}
+
+// navrl train --record: the learner records in a thread; the log reproduces the run.
+TEST(Record, TrainRecordsInsideTheLearnerAndTheLogReproducesTheRun) {
+  const std::string dir = tmp_dir("train_record");
+  const std::string cfg = dir + "/config.yaml";
+  std::ofstream(cfg)
+      << "run: {run_id: trrec-" << getpid() << ", seed: 3}\n"
+      << "ppo: {mode: sync, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
+      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
+      << "learner: {vae_every: 2, vae_batch: 4, vae_steps: 1, reservoir_frames: 64,\n"
+      << "          checkpoint_every: 2}\n"
+      << "train: {max_iterations: 6}\n";
+  const LogsOnFailure logs{{dir + "/train.log", dir + "/run/logs/learner.log", dir + "/again.log"}};
+  auto train =
+      navrl({"train", "--config", cfg, "--run-dir", dir + "/run", "--actors", "1", "--record"},
+            dir + "/train.log");
+  ASSERT_EQ(train->wait(150s).value_or(-1), 0);
+  const std::string db = dir + "/run/experience.db3";
+  ASSERT_TRUE(fs::exists(db)) << slurp(dir + "/train.log");
+  auto again = navrl(
+      {"learner", "--config", cfg, "--from-log", db, "--set", "run.run_dir=" + dir + "/again"},
+      dir + "/again.log");
+  ASSERT_EQ(again->wait(120s).value_or(-1), 0);
+  EXPECT_NE(slurp(dir + "/again.log").find("matched the recorded weights at 6 of 6 versions"),
+            std::string::npos);
 }
 
 }  // namespace
