@@ -326,14 +326,18 @@ class Learner {
   // and reservoir do not depend on arrival timing.
   void drain_episodes() {
     msg::EpisodeEnd e;
-    while (io_.episode_end.take(e)) {
-      if (e.run_id() != cfg_.run.run_id) {
-        ++dropped_episodes_;
-      } else if (sync()) {
-        held_episodes_.push_back(std::move(e));
-      } else {
-        apply_episode(e);
-      }
+    while (io_.episode_end.take(e)) accept_episode(e);
+  }
+
+  // An episode end from DDS or a log: counted as dropped, held for the sync update, or
+  // applied at once.
+  void accept_episode(msg::EpisodeEnd& e) {
+    if (e.run_id() != cfg_.run.run_id) {
+      ++dropped_episodes_;
+    } else if (sync()) {
+      held_episodes_.push_back(std::move(e));
+    } else {
+      apply_episode(e);
     }
   }
 
@@ -355,16 +359,19 @@ class Learner {
 
   void drain_depth() {
     msg::DepthFrame f;
-    while (io_.depth.take(f)) {
-      if (f.run_id() != cfg_.run.run_id || !messages::check_depth_frame(f).empty() ||
-          f.width() != static_cast<std::uint32_t>(cfg_.sim.camera_width) ||
-          f.height() != static_cast<std::uint32_t>(cfg_.sim.camera_height)) {
-        ++dropped_depth_;
-      } else if (sync()) {
-        held_frames_.push_back(std::move(f));
-      } else {
-        add_to_reservoir(f);
-      }
+    while (io_.depth.take(f)) accept_frame(f);
+  }
+
+  // A depth frame from DDS or a log, like accept_episode.
+  void accept_frame(msg::DepthFrame& f) {
+    if (f.run_id() != cfg_.run.run_id || !messages::check_depth_frame(f).empty() ||
+        f.width() != static_cast<std::uint32_t>(cfg_.sim.camera_width) ||
+        f.height() != static_cast<std::uint32_t>(cfg_.sim.camera_height)) {
+      ++dropped_depth_;
+    } else if (sync()) {
+      held_frames_.push_back(std::move(f));
+    } else {
+      add_to_reservoir(f);
     }
   }
 
@@ -452,24 +459,27 @@ class Learner {
   void drain_experience() {
     msg::ExperienceChunk c;
     const auto target = static_cast<std::uint64_t>(cfg_.ppo.steps_per_iteration);
-    while ((sync() || pending_steps_ < target) && io_.experience.take(c)) {
-      const std::string why = gate_.admit(c, policy_version_, encoder_version_);
-      if (!why.empty()) {
-        if (why != "stale_policy" && why != "stale_encoder") {
-          std::cerr << "learner: dropped a chunk (" << why << "): " << gate_.last_detail() << "\n";
-        }
-        continue;
+    while ((sync() || pending_steps_ < target) && io_.experience.take(c)) accept_chunk(c);
+  }
+
+  // A chunk from DDS or a log through the gate into the pending iteration.
+  void accept_chunk(msg::ExperienceChunk& c) {
+    const std::string why = gate_.admit(c, policy_version_, encoder_version_);
+    if (!why.empty()) {
+      if (why != "stale_policy" && why != "stale_encoder") {
+        std::cerr << "learner: dropped a chunk (" << why << "): " << gate_.last_detail() << "\n";
       }
-      if (pending_.empty()) first_chunk_ = Clock::now();
-      last_progress_ = Clock::now();
-      if (contributing_.insert(c.actor_id()).second) {
-        std::cerr << "learner: actor " << c.actor_id() << " contributing (first chunk accepted "
-                  << "since it joined)\n";
-      }
-      pending_steps_ += static_cast<std::uint64_t>(c.num_steps()) * c.num_envs();
-      lag_sum_ += static_cast<double>(policy_version_ - c.policy_version());
-      pending_.push_back(std::move(c));
+      return;
     }
+    if (pending_.empty()) first_chunk_ = Clock::now();
+    last_progress_ = Clock::now();
+    if (contributing_.insert(c.actor_id()).second) {
+      std::cerr << "learner: actor " << c.actor_id() << " contributing (first chunk accepted "
+                << "since it joined)\n";
+    }
+    pending_steps_ += static_cast<std::uint64_t>(c.num_steps()) * c.num_envs();
+    lag_sum_ += static_cast<double>(policy_version_ - c.policy_version());
+    pending_.push_back(std::move(c));
   }
 
   // --from-log: what the actors sent, as recorded. Records (episode ends, depth frames) of
@@ -490,42 +500,16 @@ class Learner {
         }
       }
     };
-    take(feed_->episodes(), [&](msg::EpisodeEnd& e) {
-      if (e.run_id() != cfg_.run.run_id) {
-        ++dropped_episodes_;
-      } else if (sync()) {
-        held_episodes_.push_back(std::move(e));
-      } else {
-        apply_episode(e);
-      }
-    });
-    take(feed_->frames(), [&](msg::DepthFrame& f) {
-      if (f.run_id() != cfg_.run.run_id || !messages::check_depth_frame(f).empty() ||
-          f.width() != static_cast<std::uint32_t>(cfg_.sim.camera_width) ||
-          f.height() != static_cast<std::uint32_t>(cfg_.sim.camera_height)) {
-        ++dropped_depth_;
-      } else if (sync()) {
-        held_frames_.push_back(std::move(f));
-      } else {
-        add_to_reservoir(f);
-      }
-    });
-    auto admit = [&](msg::ExperienceChunk& c) {
-      if (!gate_.admit(c, policy_version_, encoder_version_).empty()) return;
-      if (pending_.empty()) first_chunk_ = Clock::now();
-      last_progress_ = Clock::now();
-      pending_steps_ += static_cast<std::uint64_t>(c.num_steps()) * c.num_envs();
-      lag_sum_ += static_cast<double>(policy_version_ - c.policy_version());
-      pending_.push_back(std::move(c));
-    };
+    take(feed_->episodes(), [&](msg::EpisodeEnd& e) { accept_episode(e); });
+    take(feed_->frames(), [&](msg::DepthFrame& f) { accept_frame(f); });
     if (sync()) {
-      take(feed_->chunks(), admit);
+      take(feed_->chunks(), [&](msg::ExperienceChunk& c) { accept_chunk(c); });
       return;
     }
     auto& chunks = feed_->chunks();
     while (!chunks.empty() &&
            pending_steps_ < static_cast<std::uint64_t>(cfg_.ppo.steps_per_iteration)) {
-      admit(chunks.front());
+      accept_chunk(chunks.front());
       chunks.pop_front();
     }
   }

@@ -35,16 +35,29 @@ std::int64_t unix_ns() {
       .count();
 }
 
+// A tiny sync run: 4 envs, 64 steps per iteration; `learner` and `train` are the YAML flow
+// maps of those sections.
+std::string write_sync_config(const std::string& dir, const std::string& run_line,
+                              const std::string& learner, const std::string& train) {
+  const std::string path = dir + "/config.yaml";
+  std::ofstream(path)
+      << "run: {" << run_line << "}\n"
+      << "ppo: {mode: sync, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
+      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
+      << "learner: {" << learner << "}\n"
+      << "train: {" << train << "}\n";
+  return path;
+}
+
+const char* kVaeRounds =
+    "vae_every: 2, vae_batch: 4, vae_steps: 1, reservoir_frames: 64, checkpoint_every: 2";
+
 TEST(Record, SigkilledRecorderLeavesAConsistentLogMissingAtMostTheLastSecond) {
   const std::string dir = tmp_dir("record");
   const std::string run_id = "rec-" + std::to_string(getpid());
-  const std::string cfg = dir + "/config.yaml";
-  std::ofstream(cfg)
-      << "run: {run_id: " << run_id << ", run_dir: " << dir << "/run, seed: 3}\n"
-      << "ppo: {mode: sync, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
-      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
-      << "learner: {vae_every: 0, checkpoint_every: 0}\n"
-      << "train: {max_minutes: 2}\n";
+  const std::string cfg =
+      write_sync_config(dir, "run_id: " + run_id + ", run_dir: " + dir + "/run, seed: 3",
+                        "vae_every: 0, checkpoint_every: 0", "max_minutes: 2");
   const LogsOnFailure logs{{dir + "/record.log", dir + "/learner.log"}};
   const std::string db = dir + "/run.db3";
   auto rec = navrl({"record", "--config", cfg, "-o", db}, dir + "/record.log");
@@ -183,14 +196,9 @@ TEST(Replay, PublishesExactlyWhatTheFiltersSelect) {
 TEST(Replay, LearnerFromALogReproducesTheRecordedWeights) {
   const std::string dir = tmp_dir("from_log");
   const std::string run_id = "fromlog-" + std::to_string(getpid());
-  const std::string cfg = dir + "/config.yaml";
-  std::ofstream(cfg)
-      << "run: {run_id: " << run_id << ", run_dir: " << dir << "/run, seed: 7}\n"
-      << "ppo: {mode: sync, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
-      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
-      << "learner: {vae_every: 2, vae_batch: 4, vae_steps: 1, reservoir_frames: 64,\n"
-      << "          checkpoint_every: 2}\n"
-      << "train: {max_minutes: 3, max_iterations: 6}\n";
+  const std::string cfg =
+      write_sync_config(dir, "run_id: " + run_id + ", run_dir: " + dir + "/run, seed: 7",
+                        kVaeRounds, "max_minutes: 3, max_iterations: 6");
   const LogsOnFailure logs{{dir + "/record.log", dir + "/learner.log", dir + "/from_log.log"}};
   const std::string db = dir + "/run.db3";
   auto rec = navrl({"record", "--config", cfg, "-o", db}, dir + "/record.log");
@@ -259,14 +267,9 @@ TEST(Replay, LearnerFromALogReproducesTheRecordedWeights) {
 // navrl train --record: the learner records in a thread; the log reproduces the run.
 TEST(Record, TrainRecordsInsideTheLearnerAndTheLogReproducesTheRun) {
   const std::string dir = tmp_dir("train_record");
-  const std::string cfg = dir + "/config.yaml";
-  std::ofstream(cfg)
-      << "run: {run_id: trrec-" << getpid() << ", seed: 3}\n"
-      << "ppo: {mode: sync, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
-      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
-      << "learner: {vae_every: 2, vae_batch: 4, vae_steps: 1, reservoir_frames: 64,\n"
-      << "          checkpoint_every: 2}\n"
-      << "train: {max_iterations: 6}\n";
+  const std::string cfg =
+      write_sync_config(dir, "run_id: trrec-" + std::to_string(getpid()) + ", seed: 3", kVaeRounds,
+                        "max_iterations: 6");
   const LogsOnFailure logs{{dir + "/train.log", dir + "/run/logs/learner.log", dir + "/again.log"}};
   auto train =
       navrl({"train", "--config", cfg, "--run-dir", dir + "/run", "--actors", "1", "--record"},
