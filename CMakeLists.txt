@@ -39,6 +39,14 @@ add_subdirectory(actors)
 add_subdirectory(learner)
 add_subdirectory(deploy)
 
+# The navrl executable: git-style subcommands, each registered by the library of the folder
+# that owns it. Its main sits here, above common/, actors/ and learner/, so that common/
+# depends on neither (actors/ and learner/ use common/, never the reverse).
+add_executable(navrl navrl_main.cpp)
+target_link_libraries(navrl PRIVATE navrl_common navrl_actors navrl_learner navrl_warnings)
+set_target_properties(navrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+install(TARGETS navrl RUNTIME DESTINATION bin)
+
 if(NAVRL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -1,6 +1,5 @@
 #include "actors/actor.h"
 
-#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -14,46 +13,21 @@
 #include "actors/actor_endpoints.h"
 #include "actors/env_pool.h"
 #include "cli/app.h"
+#include "messages/episode_outcome.h"
 #include "messages/experience_layout.h"
 #include "messages/weights_codec.h"
 #include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
 #include "nets/policy_inference.h"
 #include "util/clock.h"
+#include "util/cpu_affinity.h"
 #include "util/stop.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::actors {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr int kLatentDim = 64;
-constexpr int kObsDim = sim::kStateObsDim + kLatentDim;
-
-void pin_to_cpu(int cpu) {
-  const long cores = sysconf(_SC_NPROCESSORS_CONF);
-  if (cpu >= cores || cpu >= CPU_SETSIZE) {
-    throw std::runtime_error("actor: --cpu " + std::to_string(cpu) + " does not exist; this " +
-                             "machine has cores 0-" + std::to_string(cores - 1));
-  }
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(cpu, &set);
-  if (sched_setaffinity(0, sizeof set, &set) != 0) {
-    throw std::runtime_error("actor: cannot pin to core " + std::to_string(cpu) +
-                             " (not in this process' allowed set?)");
-  }
-}
-
-msg::EpisodeOutcome to_msg(sim::Outcome o) {
-  switch (o) {
-    case sim::Outcome::kCollision:
-      return msg::COLLISION;
-    case sim::Outcome::kOutOfBounds:
-      return msg::OUT_OF_BOUNDS;
-    default:
-      return msg::TIMEOUT;
-  }
-}
 
 class Actor {
  public:
@@ -73,12 +47,12 @@ class Actor {
         level_(cfg.sim.level) {
     B_ = pool_.num_envs();
     obs_.assign(static_cast<std::size_t>(B_) * kObsDim, 0.f);
-    mean_.resize(static_cast<std::size_t>(B_) * 3);
+    mean_.resize(static_cast<std::size_t>(B_) * kActionDim);
     value_.resize(static_cast<std::size_t>(B_));
-    actions_.resize(static_cast<std::size_t>(B_) * 3);
+    actions_.resize(static_cast<std::size_t>(B_) * kActionDim);
     messages::resize_chunk(chunk_,
                            messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
-                                                static_cast<std::uint32_t>(B_), kObsDim, 3});
+                                                static_cast<std::uint32_t>(B_), kObsDim, kActionDim});
     chunk_.run_id(cfg.run.run_id);
     chunk_.actor_id(o.id);
     char host[256] = {};
@@ -193,12 +167,7 @@ class Actor {
   void observe() {
     latent_.resize(static_cast<std::size_t>(B_) * kLatentDim);
     encoder_->mu(pool_.depth(), B_, latent_.data());
-    for (int b = 0; b < B_; ++b) {
-      float* o = obs_.data() + static_cast<std::size_t>(b) * kObsDim;
-      std::copy_n(pool_.state_obs() + b * sim::kStateObsDim, sim::kStateObsDim, o);
-      std::copy_n(latent_.data() + static_cast<std::size_t>(b) * kLatentDim, kLatentDim,
-                  o + sim::kStateObsDim);
-    }
+    assemble_observations(pool_.state_obs(), latent_.data(), B_, obs_.data());
     obs_encoder_version_ = encoder_version_;
   }
 
@@ -208,8 +177,8 @@ class Actor {
     const std::uint64_t frames_before = depth_frames_written_;
     if (obs_encoder_version_ != encoder_version_) observe();
     const auto& log_std = policy_->log_std();
-    float sigma[3], log_norm = 0;
-    for (int k = 0; k < 3; ++k) {
+    float sigma[kActionDim], log_norm = 0;
+    for (int k = 0; k < kActionDim; ++k) {
       sigma[k] = std::exp(log_std[static_cast<std::size_t>(k)]);
       log_norm +=
           -log_std[static_cast<std::size_t>(k)] - 0.5f * std::log(2.0f * static_cast<float>(M_PI));
@@ -221,8 +190,8 @@ class Actor {
       policy_->act(obs_.data(), B_, mean_.data(), value_.data());
       for (std::size_t b = 0; b < B; ++b) {
         float lp = log_norm;
-        for (int k = 0; k < 3; ++k) {
-          const std::size_t i = b * 3 + static_cast<std::size_t>(k);
+        for (int k = 0; k < kActionDim; ++k) {
+          const std::size_t i = b * kActionDim + static_cast<std::size_t>(k);
           const float eps = cfg_.actor.stochastic ? normal(rng_) : 0.f;
           actions_[i] = mean_[i] + sigma[k] * eps;
           lp += -0.5f * eps * eps;
@@ -231,9 +200,9 @@ class Actor {
         chunk_.value()[row + b] = value_[b];
       }
       std::copy(actions_.begin(), actions_.end(),
-                chunk_.action().begin() + static_cast<long>(row * 3));
+                chunk_.action().begin() + static_cast<long>(row * kActionDim));
       std::copy(mean_.begin(), mean_.end(),
-                chunk_.action_mean().begin() + static_cast<long>(row * 3));
+                chunk_.action_mean().begin() + static_cast<long>(row * kActionDim));
       pool_.step(actions_.data());
       std::copy_n(pool_.reward(), B, chunk_.reward().begin() + static_cast<long>(row));
       std::copy_n(pool_.terminated(), B, chunk_.terminated().begin() + static_cast<long>(row));
@@ -299,11 +268,11 @@ class Actor {
       e.encoder_version(encoder_version_);
       e.curriculum_level(static_cast<std::uint32_t>(f.level));
       e.stamp_ns(steady_ns());
-      e.outcome(to_msg(f.outcome));
+      e.outcome(messages::to_message(f.outcome));
       e.length_steps(static_cast<std::uint32_t>(f.length_steps));
       e.episode_return(static_cast<float>(f.episode_return));
       e.final_goal_distance_m(static_cast<float>(f.final_goal_distance_m));
-      e.goal_reached(f.outcome == sim::Outcome::kTimeout && f.final_goal_distance_m <= 1.0);
+      e.goal_reached(sim::goal_reached(f.outcome, f.final_goal_distance_m));
       e.goal_W({static_cast<float>(f.p_WG.x()), static_cast<float>(f.p_WG.y()),
                 static_cast<float>(f.p_WG.z())});
       e.trajectory_W().reserve(f.trajectory_W.size() * 3);
@@ -424,7 +393,7 @@ class Actor {
 }  // namespace
 
 int run_actor(const Config& cfg, const ActorOptions& options) {
-  if (options.cpu >= 0) pin_to_cpu(options.cpu);
+  if (options.cpu >= 0) pin_to_core(options.cpu, "actor --cpu");
   nets::set_torch_threads(1);
   Actor actor(cfg, options);
   return actor.run();

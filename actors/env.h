@@ -19,6 +19,7 @@
 #include "sim/ode_world.h"
 #include "sim/quadrotor.h"
 #include "sim/task.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::actors {
 
@@ -62,7 +63,7 @@ class Env {
   // Changes the curriculum level used by the next reset (no effect for fixed layouts).
   void set_level(int level) { params_.level = level; }
 
-  const std::array<float, sim::kStateObsDim>& state_obs() const { return state_obs_; }
+  const std::array<float, kStateDim>& state_obs() const { return state_obs_; }
   const std::vector<float>& depth() const { return depth_; }
   const sim::BodyState& body() const { return body_; }
   const sim::WorldLayout& layout() const { return layout_; }
@@ -89,7 +90,7 @@ class Env {
   sim::WorldLayout layout_;
   std::mt19937_64 rng_;
   sim::BodyState body_;
-  std::array<float, sim::kStateObsDim> state_obs_{};
+  std::array<float, kStateDim> state_obs_{};
   std::vector<float> depth_;
   StepInfo info_;
   double episode_return_ = 0;

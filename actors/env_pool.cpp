@@ -1,4 +1,5 @@
 #include "actors/env_pool.h"
+#include "messages/observation_layout.h"
 
 #include <algorithm>
 
@@ -30,7 +31,7 @@ EnvPool::EnvPool(const EnvParams& params, int num_envs, std::uint64_t run_seed,
     envs_.push_back(std::make_unique<Env>(params, process_embree_device()));
     seed_rngs_.emplace_back(mix_seed(run_seed, actor_id, i));
   }
-  state_obs_.assign(b * sim::kStateObsDim, 0.f);
+  state_obs_.assign(b * kStateDim, 0.f);
   depth_.assign(b * static_cast<std::size_t>(width_) * height_, 1.f);
   reward_.assign(b, 0.f);
   terminated_.assign(b, 0);
@@ -41,7 +42,7 @@ EnvPool::EnvPool(const EnvParams& params, int num_envs, std::uint64_t run_seed,
 void EnvPool::copy_obs(std::size_t i) {
   const auto& s = envs_[i]->state_obs();
   std::copy(s.begin(), s.end(),
-            state_obs_.begin() + static_cast<std::ptrdiff_t>(i * sim::kStateObsDim));
+            state_obs_.begin() + static_cast<std::ptrdiff_t>(i * kStateDim));
   const auto& d = envs_[i]->depth();
   std::copy(d.begin(), d.end(), depth_.begin() + static_cast<std::ptrdiff_t>(i * d.size()));
 }

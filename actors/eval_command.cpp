@@ -6,6 +6,7 @@
 #include "actors/eval_command.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -28,6 +29,7 @@
 #include "plot/plot.h"
 #include "util/duration.h"
 #include "util/hash.h"
+#include "util/json.h"
 #include "util/sections.h"
 #include "util/stop.h"
 #include "util/subprocess.h"
@@ -92,6 +94,29 @@ std::uint64_t layout_seed(std::int64_t seed, const std::string& layout) {
                   0);
 }
 
+// A name for output files of `layout`: a built-in name or levelN as it is, a YAML path as
+// its stem with characters outside [A-Za-z0-9._-] replaced; a stem that two layouts of the
+// run share gets the layout's position appended. Any path, relative or absolute, works.
+std::string file_name(const std::string& layout, const std::vector<std::string>& all) {
+  auto stem = [](const std::string& l) {
+    std::string n = l.find('/') == std::string::npos && fs::path(l).extension() != ".yaml"
+                        ? l
+                        : fs::path(l).stem().string();
+    for (char& c : n) {
+      if (!std::isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '_' && c != '-') c = '_';
+    }
+    return n.empty() ? std::string("layout") : n;
+  };
+  const std::string mine = stem(layout);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (all[i] != layout && stem(all[i]) == mine) {
+      const auto at = std::find(all.begin(), all.end(), layout) - all.begin();
+      return mine + "-" + std::to_string(at);
+    }
+  }
+  return mine;
+}
+
 struct Loaded {
   EvalPolicy policy;
   SimConfig sim;
@@ -146,7 +171,9 @@ std::vector<EpisodeResult> evaluate(const EvalOptions& o, const std::string& che
   std::vector<std::string> parts;
   for (int i = 0; i < k; ++i) {
     const int first = i * o.episodes / k, last = (i + 1) * o.episodes / k;
-    parts.push_back((tmp / (study + "_" + layout + "_" + std::to_string(i) + ".txt")).string());
+    parts.push_back(
+        (tmp / (study + "_" + file_name(layout, o.layouts) + "_" + std::to_string(i) + ".txt"))
+            .string());
     std::vector<std::string> argv{cli::self_executable(),
                                   "eval-worker",
                                   "--layout",
@@ -284,22 +311,22 @@ void write_csv(const fs::path& path, const std::vector<Row>& rows) {
 }
 
 std::string json_of(const std::vector<Row>& rows) {
-  std::ostringstream js;
-  js << "{";
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const Row& r = rows[i];
-    js << (i ? ",\n" : "\n") << "  \"" << r.layout << "\": {\"episodes\": " << r.episodes
-       << ", \"timeouts\": " << r.timeouts << ", \"collisions\": " << r.collisions
-       << ", \"out_of_bounds\": " << r.out_of_bounds << ", \"timeout_rate\": " << r.rate(r.timeouts)
-       << ", \"goal_reached_rate\": " << r.rate(r.goal_reached)
-       << ", \"collision_rate\": " << r.rate(r.collisions) << ", \"obstacles\": " << r.obstacles
-       << ", \"mean_path_length_m\": " << r.mean_path_length_m << ", \"mean_time_to_goal_s\": "
-       << (std::isnan(r.mean_time_to_goal_s) ? std::string("null")
-                                             : std::to_string(r.mean_time_to_goal_s))
-       << "}";
+  JsonObject all;
+  for (const Row& r : rows) {
+    JsonObject j;
+    j.add("episodes", r.episodes)
+        .add("timeouts", r.timeouts)
+        .add("collisions", r.collisions)
+        .add("out_of_bounds", r.out_of_bounds)
+        .add("timeout_rate", r.rate(r.timeouts))
+        .add("goal_reached_rate", r.rate(r.goal_reached))
+        .add("collision_rate", r.rate(r.collisions))
+        .add("obstacles", r.obstacles)
+        .add("mean_path_length_m", r.mean_path_length_m)
+        .add("mean_time_to_goal_s", r.mean_time_to_goal_s);  // null when none reached it
+    all.add(r.layout, std::move(j));
   }
-  js << "\n}\n";
-  return js.str();
+  return all.text();
 }
 
 void write_text(const fs::path& path, const std::string& text) {
@@ -407,7 +434,7 @@ int run_replay(const Config& cfg, const EvalOptions& o) {
                static_cast<double>(d.rows) / top.rows);
     rows.push_back({d, plot::colorize_depth(recon.data(), w, h), scaled});
     std::ostringstream lab;
-    lab << "t=" << std::fixed << std::setprecision(1) << step * 0.2 << "s";
+    lab << "t=" << std::fixed << std::setprecision(1) << step * params.physics.step_s() << "s";
     labels.push_back(lab.str());
   };
   snapshot(0);
@@ -426,7 +453,7 @@ int run_replay(const Config& cfg, const EvalOptions& o) {
     }
   }
   const fs::path path =
-      fs::path(o.out_dir) / ("replay_" + layout + "_" + std::to_string(index) + ".png");
+      fs::path(o.out_dir) / ("replay_" + file_name(layout, {layout}) + "_" + std::to_string(index) + ".png");
   plot::write_png(path.string(), plot::grid(rows, labels));
   std::cout << "eval: episode " << index << " on " << layout << " ended by " << outcome
             << "; strip (depth | VAE reconstruction | top-down) in " << path.string() << "\n";
@@ -470,7 +497,7 @@ int run_eval(const Config& cfg, const EvalOptions& o) {
       const SimConfig sim = study_sim(l.sim, study, layout, o.jitter);
       const auto results = evaluate(o, o.checkpoint, study, layout, dir / "tmp", workers);
       rows.push_back(summarize(layout, sim, results));
-      draw(dir / study / (layout + "_topdown.png"), sim, results);
+      draw(dir / study / (file_name(layout, o.layouts) + "_topdown.png"), sim, results);
       ++done;
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const Row& r = rows.back();
@@ -489,8 +516,8 @@ int run_eval(const Config& cfg, const EvalOptions& o) {
     if (first_json.empty()) first_json = js;
     report << md << "\n";
     for (const std::string& layout : o.layouts) {
-      report << "![" << study << " " << layout << "](" << study << "/" << layout
-             << "_topdown.png)\n";
+      report << "![" << study << " " << layout << "](" << study << "/"
+             << file_name(layout, o.layouts) << "_topdown.png)\n";
     }
     report << "\nTrajectories: green timeout, red collision, blue out of bounds.\n\n";
   }

@@ -8,6 +8,7 @@
 #include "actors/env.h"
 #include "actors/env_pool.h"
 #include "config/config_io.h"
+#include "messages/observation_layout.h"
 #include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
 #include "nets/policy_inference.h"
@@ -49,14 +50,11 @@ class PolicyController : public EvalController {
   PolicyController(const EvalPolicy& p, int h, int w)
       : encoder_(nets::make_fast_encoder(p.encoder, h, w)), policy_(p.policy) {}
   void act(const float* state, const float* depth, int n, float* actions) override {
-    latent_.resize(static_cast<std::size_t>(n) * 64);
-    obs_.resize(static_cast<std::size_t>(n) * 77);
+    latent_.resize(static_cast<std::size_t>(n) * kLatentDim);
+    obs_.resize(static_cast<std::size_t>(n) * kObsDim);
     value_.resize(static_cast<std::size_t>(n));
     encoder_->mu(depth, n, latent_.data());
-    for (int i = 0; i < n; ++i) {
-      std::copy_n(state + i * 13, 13, obs_.data() + i * 77);
-      std::copy_n(latent_.data() + i * 64, 64, obs_.data() + i * 77 + 13);
-    }
+    assemble_observations(state, latent_.data(), n, obs_.data());
     policy_.act(obs_.data(), n, actions, value_.data());  // deterministic: the mean
   }
 
@@ -71,11 +69,13 @@ class StraightController : public EvalController {
   void act(const float* state, const float*, int n, float* actions) override {
     for (int i = 0; i < n; ++i) {
       // s[0:3) = p_GB_B: the goal lies at -p_GB_B in the body frame.
-      const float x = -state[i * 13], y = -state[i * 13 + 1], z = -state[i * 13 + 2];
+      const float* s = state + i * kStateDim;
+      const float x = -s[0], y = -s[1], z = -s[2];
       const float heading = std::atan2(y, x);
-      actions[i * 3 + 0] = std::abs(heading) < 0.3f ? 1.f : 0.2f;
-      actions[i * 3 + 1] = std::clamp(2.f * z, -1.f, 1.f);
-      actions[i * 3 + 2] = std::clamp(2.f * heading, -1.f, 1.f);
+      float* a = actions + i * kActionDim;
+      a[0] = std::abs(heading) < 0.3f ? 1.f : 0.2f;
+      a[1] = std::clamp(2.f * z, -1.f, 1.f);
+      a[2] = std::clamp(2.f * heading, -1.f, 1.f);
     }
   }
 };
@@ -99,13 +99,13 @@ EpisodeResult finish(int index, const Env& env) {
   r.length_steps = info.step;
   r.episode_return = env.episode_return();
   r.final_goal_distance_m = info.goal_distance_m;
-  r.goal_reached = r.outcome == sim::Outcome::kTimeout && r.final_goal_distance_m <= 1.0;
+  r.goal_reached = sim::goal_reached(r.outcome, r.final_goal_distance_m);
   r.p_WG = env.layout().p_WG;
   r.trajectory_W = env.trajectory();
-  const double dt = env.params().physics.dt_s * env.params().physics.substeps;
+  const double dt = env.params().physics.step_s();
   for (std::size_t k = 0; k < r.trajectory_W.size(); ++k) {
     if (k > 0) r.path_length_m += (r.trajectory_W[k] - r.trajectory_W[k - 1]).norm();
-    if (r.time_to_goal_s < 0 && (r.trajectory_W[k].cast<double>() - r.p_WG).norm() <= 1.0) {
+    if (r.time_to_goal_s < 0 && (r.trajectory_W[k].cast<double>() - r.p_WG).norm() <= sim::kGoalReachedRadius_m) {
       r.time_to_goal_s = static_cast<double>(k) * dt;
     }
   }
@@ -145,20 +145,20 @@ std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& co
     }
     if (active.empty()) break;
     const std::size_t n = active.size();
-    state.resize(n * 13);
+    state.resize(n * kStateDim);
     depth.resize(n * px);
-    actions.resize(n * 3);
+    actions.resize(n * kActionDim);
     for (std::size_t k = 0; k < n; ++k) {
       const Env& e = *envs[static_cast<std::size_t>(active[k])];
       std::copy(e.state_obs().begin(), e.state_obs().end(),
-                state.begin() + static_cast<long>(k * 13));
+                state.begin() + static_cast<long>(k * kStateDim));
       std::copy(e.depth().begin(), e.depth().end(), depth.begin() + static_cast<long>(k * px));
     }
     controller.act(state.data(), depth.data(), static_cast<int>(n), actions.data());
     for (std::size_t k = 0; k < n; ++k) {
       const int slot = active[k];
       Env& e = *envs[static_cast<std::size_t>(slot)];
-      const StepInfo& info = e.step(actions.data() + 3 * k);
+      const StepInfo& info = e.step(actions.data() + kActionDim * k);
       if (info.end.outcome != sim::Outcome::kNone) {
         results.push_back(finish(episode[static_cast<std::size_t>(slot)], e));
         start(slot);

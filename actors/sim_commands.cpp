@@ -15,7 +15,7 @@
 #include "cli/app.h"
 #include "plot/plot.h"
 #include "util/clock.h"
-#include "util/flat_json.h"
+#include "util/json.h"
 #include "util/stop.h"
 
 namespace navrl::actors {
@@ -135,7 +135,7 @@ int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string&
       }
       throw std::logic_error("missing bench row");
     };
-    FlatJson js;
+    JsonObject js;
     js.add("render_fps_thesis", find("thesis", "rigid_body").render_fps);
     js.add("render_fps_fast", find("fast", "rigid_body").render_fps);
     js.add("steps_per_s_fast_rigid", find("fast", "rigid_body").steps_per_s);

@@ -25,6 +25,7 @@ add_library(navrl_common STATIC
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_presets.cpp
     messages/experience_layout.cpp
     messages/weights_codec.cpp
+    messages/episode_outcome.cpp
     sim/task.cpp
     sim/quadrotor.cpp
     sim/mesh.cpp
@@ -47,15 +48,18 @@ add_library(navrl_common STATIC
     plot/plot.cpp
     data/depth_dataset.cpp
     util/hash.cpp
-    util/flat_json.cpp
+    util/json.cpp
     util/duration.cpp
     util/stop.cpp
     util/subprocess.cpp
     util/sections.cpp
     util/paths.cpp
+    util/cpu_affinity.cpp
     dds/bench_dds.cpp
     log/experience_log.cpp
     log/log_commands.cpp
+    log/recorder.cpp
+    log/log_export.cpp
     cli/common_commands.cpp
     cli/app.cpp)
 target_include_directories(navrl_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -64,9 +68,3 @@ target_link_libraries(navrl_common
     PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES} opencv_core
     PRIVATE navrl_warnings SQLite::SQLite3 yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
             embree opencv_imgproc opencv_imgcodecs opencv_dnn ${HDF5_LIBRARIES})
-
-# The navrl executable: git-style subcommands registered by each folder's library.
-add_executable(navrl cli/navrl_main.cpp)
-target_link_libraries(navrl PRIVATE navrl_common navrl_actors navrl_learner navrl_warnings)
-set_target_properties(navrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-install(TARGETS navrl RUNTIME DESTINATION bin)

@@ -9,7 +9,15 @@ add_library(navrl_learner STATIC
     experience.cpp
     episode_stats.cpp
     metrics.cpp
+    actor_registry.cpp
+    checkpoint.cpp
+    depth_reservoir.cpp
+    iteration_assembler.cpp
+    iteration_report.cpp
+    run_progress.cpp
+    vae_finetune.cpp
     learner.cpp
+    learner_command.cpp
     log_feed.cpp
     train_command.cpp
     commands.cpp)

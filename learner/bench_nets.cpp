@@ -1,7 +1,6 @@
 // `navrl bench nets` (DESIGN.md §3): images/s per core of the VAE encoder (libtorch's module
 // forward vs the fast path) at both presets and batch 1/8/32, VAE training images/s, and
 // actor-critic forward/backward, pinned to one core.
-#include <sched.h>
 #include <torch/torch.h>
 
 #include <chrono>
@@ -16,7 +15,9 @@
 #include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
 #include "nets/vae.h"
-#include "util/flat_json.h"
+#include "util/cpu_affinity.h"
+#include "util/json.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::learner {
 namespace {
@@ -38,17 +39,10 @@ double rate(Fn fn, int per_call, double seconds) {
   return calls * per_call / s;
 }
 
-void pin_to_current_core() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(sched_getcpu(), &set);
-  sched_setaffinity(0, sizeof set, &set);
-}
-
 int run_bench_nets(double seconds, const std::string& json) {
-  pin_to_current_core();
+  pin_to_core(current_core(), "bench nets");
   at::set_num_threads(1);
-  FlatJson js;
+  JsonObject js;
   std::cout << "one core, pinned; images/s (higher is better)\n"
             << std::left << std::setw(16) << "what" << std::setw(10) << "image" << std::right
             << std::setw(7) << "batch" << std::setw(12) << "libtorch" << std::setw(12) << "fast"
@@ -65,7 +59,7 @@ int run_bench_nets(double seconds, const std::string& json) {
     for (int batch : {1, 8, 32}) {
       std::vector<float> depth(static_cast<std::size_t>(batch) * h * w);
       for (float& v : depth) v = u(rng);
-      std::vector<float> mu(static_cast<std::size_t>(batch) * nets::kLatentDim);
+      std::vector<float> mu(static_cast<std::size_t>(batch) * kLatentDim);
       const double t = rate([&] { ref->mu(depth.data(), batch, mu.data()); }, batch, seconds);
       const double f = rate([&] { fast->mu(depth.data(), batch, mu.data()); }, batch, seconds);
       std::cout << std::left << std::setw(16) << "encoder mu" << std::setw(10)
@@ -96,8 +90,8 @@ int run_bench_nets(double seconds, const std::string& json) {
   {
     nets::ActorCritic ac;
     torch::optim::Adam adam(ac->parameters(), 1e-3);
-    const torch::Tensor obs64 = torch::randn({64, nets::kObsDim});
-    const torch::Tensor obs1024 = torch::randn({1024, nets::kObsDim});
+    const torch::Tensor obs64 = torch::randn({64, kObsDim});
+    const torch::Tensor obs1024 = torch::randn({1024, kObsDim});
     double fwd = 0;
     {
       torch::NoGradGuard g;

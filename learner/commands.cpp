@@ -2,7 +2,7 @@
 
 #include "cli/app.h"
 #include "learner/bench_nets.h"
-#include "learner/learner.h"
+#include "learner/learner_command.h"
 #include "learner/train_command.h"
 #include "learner/vae_train_command.h"
 

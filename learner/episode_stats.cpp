@@ -3,6 +3,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "messages/episode_outcome.h"
+
 namespace navrl::learner {
 
 void EpisodeWindow::add(const EpisodeRecord& r) {
@@ -15,9 +17,9 @@ OutcomeRates EpisodeWindow::rates() const {
   o.episodes = records_.size();
   if (records_.empty()) return o;
   for (const EpisodeRecord& r : records_) {
-    o.timeout += r.outcome == EpisodeOutcome::kTimeout;
-    o.collision += r.outcome == EpisodeOutcome::kCollision;
-    o.out_of_bounds += r.outcome == EpisodeOutcome::kOutOfBounds;
+    o.timeout += r.outcome == sim::Outcome::kTimeout;
+    o.collision += r.outcome == sim::Outcome::kCollision;
+    o.out_of_bounds += r.outcome == sim::Outcome::kOutOfBounds;
     o.goal_reached += r.goal_reached;
     o.mean_return += r.episode_return;
     o.mean_length += r.length_steps;
@@ -35,7 +37,7 @@ std::string EpisodeWindow::serialize() const {
   std::ostringstream os;
   os << std::hexfloat << records_.size() << '\n';
   for (const EpisodeRecord& r : records_) {
-    os << r.level << ' ' << static_cast<int>(r.outcome) << ' ' << r.goal_reached << ' '
+    os << r.level << ' ' << static_cast<int>(messages::to_message(r.outcome)) << ' ' << r.goal_reached << ' '
        << r.episode_return << ' ' << r.length_steps << ' ' << r.final_goal_distance_m << '\n';
   }
   return os.str();
@@ -50,11 +52,12 @@ void EpisodeWindow::restore(const std::string& text) {
     EpisodeRecord r;
     int outcome = 0;
     std::string ret, dist;
+    std::optional<sim::Outcome> o;
     if (!(is >> r.level >> outcome >> r.goal_reached >> ret >> r.length_steps >> dist) ||
-        outcome < 0 || outcome > 2) {
+        !(o = messages::from_message(static_cast<msg::EpisodeOutcome>(outcome)))) {
       throw std::runtime_error("episode window record " + std::to_string(i) + " is malformed");
     }
-    r.outcome = static_cast<EpisodeOutcome>(outcome);
+    r.outcome = *o;
     r.episode_return = std::strtod(ret.c_str(), nullptr);
     r.final_goal_distance_m = std::strtod(dist.c_str(), nullptr);
     add(r);

@@ -7,14 +7,14 @@
 #include <deque>
 #include <string>
 
-namespace navrl::learner {
+#include "sim/outcome.h"
 
-enum class EpisodeOutcome : std::uint8_t { kTimeout, kCollision, kOutOfBounds };
+namespace navrl::learner {
 
 struct EpisodeRecord {
   int level = 0;
-  EpisodeOutcome outcome = EpisodeOutcome::kTimeout;
-  bool goal_reached = false;  // timeout within 1 m of the goal (DESIGN.md §5)
+  sim::Outcome outcome = sim::Outcome::kNone;
+  bool goal_reached = false;  // timeout within sim::kGoalReachedRadius_m (DESIGN.md §5)
   double episode_return = 0;
   int length_steps = 0;
   double final_goal_distance_m = 0;

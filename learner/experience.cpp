@@ -1,6 +1,7 @@
 #include "learner/experience.h"
 
 #include "messages/experience_layout.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::learner {
 
@@ -26,12 +27,13 @@ std::string ChunkGate::admit(const msg::ExperienceChunk& c, std::uint64_t policy
   if (const std::string why = messages::check_chunk(c); !why.empty()) {
     return drop("malformed", from + ": " + why);
   }
-  if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) || c.obs_dim() != 13 + 64 ||
-      c.act_dim() != messages::kActionDim) {
+  if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) || c.obs_dim() != static_cast<std::uint32_t>(kObsDim) ||
+      c.act_dim() != static_cast<std::uint32_t>(kActionDim)) {
     return drop("shape", from + " has T=" + std::to_string(c.num_steps()) +
                              " obs_dim=" + std::to_string(c.obs_dim()) +
                              " act_dim=" + std::to_string(c.act_dim()) + ", expected T=" +
-                             std::to_string(ppo_.horizon) + " obs_dim=77 act_dim=3");
+                             std::to_string(ppo_.horizon) + " obs_dim=" + std::to_string(kObsDim) +
+                             " act_dim=" + std::to_string(kActionDim));
   }
   if (c.policy_version() > policy_version || c.encoder_version() > encoder_version) {
     return drop("future_version",

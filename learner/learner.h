@@ -1,18 +1,19 @@
 #pragma once
-// The learner process (`navrl learner`, DESIGN.md §1): validates and assembles experience
-// chunks into PPO iterations (sync or async), fine-tunes the VAE from a reservoir of depth
-// frames, runs the curriculum, broadcasts weights and control, writes metrics, plots and
-// checkpoints into the run directory, and stops on the run's criteria (train.*).
+// The learner loop (`navrl learner`, DESIGN.md §1): takes experience from actors over DDS
+// (or from a recorded log), assembles PPO iterations (sync or async), fine-tunes the VAE
+// from a reservoir of depth frames, runs the curriculum, broadcasts weights and control,
+// writes metrics, plots and checkpoints into the run directory, and stops on the run's
+// criteria (train.*). The command around it (core pinning, --record, --from-log) is
+// learner/learner_command.h.
 
+#include <memory>
 #include <string>
 
 #include "config/config.h"
 
-namespace navrl::cli {
-class CommandRegistry;
-}
-
 namespace navrl::learner {
+
+class LogFeed;
 
 struct LearnerOptions {
   bool resume = false;   // continue from <run_dir>/checkpoints/latest.ckpt
@@ -22,12 +23,12 @@ struct LearnerOptions {
   std::string record;    // record the run's topics to this log from a thread of the learner
 };
 
-// Exit code 0 when a stop criterion or a signal ended the run.
-int run_learner(const Config& cfg, const LearnerOptions& options);
+// Runs the loop until a stop criterion or a signal (exit code 0). With `feed`, experience
+// comes from that log instead of DDS.
+int run_learner_loop(const Config& cfg, const LearnerOptions& options,
+                     std::unique_ptr<LogFeed> feed);
 
 // The reference VAE of a preset committed under deploy/models/ ("" if there is none).
 std::string reference_vae_path(const Config& cfg);
-
-void register_learner_command(cli::CommandRegistry& registry);
 
 }  // namespace navrl::learner

@@ -1,5 +1,7 @@
 #include "learner/log_feed.h"
 
+#include <iostream>
+
 #include "log/experience_log.h"
 #include "messages/cdr.h"
 #include "weightsPubSubTypes.h"
@@ -47,9 +49,42 @@ LogFeed::LogFeed(const std::string& path) {
   if (run_id_.empty()) throw log::LogError("experience log '" + path + "' has no navrl topics");
 }
 
-const Sha256* LogFeed::policy_sha(std::uint64_t version) const {
+void LogFeed::deliver(std::uint64_t version, bool sync, const Sink& sink) {
+  auto take = [version](auto& queue, auto&& use) {
+    for (auto it = queue.begin(); it != queue.end();) {
+      if (it->policy_version() > version + 2) break;
+      if (it->policy_version() <= version) {
+        use(*it);
+        it = queue.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  };
+  take(episodes_, sink.episode);
+  take(frames_, sink.frame);
+  if (sync) {
+    take(chunks_, sink.chunk);
+    return;
+  }
+  while (!chunks_.empty() && sink.wants_more()) {
+    sink.chunk(chunks_.front());
+    chunks_.pop_front();
+  }
+}
+
+void LogFeed::compare(std::uint64_t version, std::uint64_t iteration,
+                      const std::vector<std::uint8_t>& blob) {
   const auto it = policy_.find(version);
-  return it == policy_.end() ? nullptr : &it->second;
+  if (it == policy_.end()) return;
+  const bool same = sha256(blob.data(), blob.size()) == it->second;
+  ++compared_;
+  matched_ += same;
+  if (!same && first_divergence_ == 0) {
+    first_divergence_ = iteration;
+    std::cerr << "learner: from log: policy v" << version << " after iteration " << iteration
+              << " differs from the recorded one (first divergence)\n";
+  }
 }
 
 }  // namespace navrl::learner

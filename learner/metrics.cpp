@@ -1,5 +1,6 @@
 #include "learner/metrics.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -27,19 +28,31 @@ MetricsLog::MetricsLog(std::string csv_path, std::vector<std::string> columns, d
     std::ifstream in(path_);
     std::string line;
     std::getline(in, line);
-    if (line != header(columns_)) {
-      throw std::runtime_error("metrics: '" + path_ +
-                               "' has other columns than this version "
-                               "writes; move it away to resume");
+    // Columns are matched by name: a file of an older version (fewer columns) resumes with
+    // the new ones empty; a column this version does not write is an error.
+    std::vector<std::string> file_columns;
+    std::stringstream hs(line);
+    for (std::string c; std::getline(hs, c, ',');) file_columns.push_back(c);
+    if (file_columns.empty() || file_columns.front() != columns_.front()) {
+      throw std::runtime_error("metrics: '" + path_ + "' does not start with the column '" +
+                               columns_.front() + "'; move it away to resume");
+    }
+    std::vector<std::size_t> at(file_columns.size());
+    for (std::size_t k = 0; k < file_columns.size(); ++k) {
+      const auto it = std::find(columns_.begin(), columns_.end(), file_columns[k]);
+      if (it == columns_.end()) {
+        throw std::runtime_error("metrics: '" + path_ + "' has the column '" + file_columns[k] +
+                                 "', which this version does not write; move it away to resume");
+      }
+      at[k] = static_cast<std::size_t>(it - columns_.begin());
     }
     while (std::getline(in, line)) {
-      std::vector<double> row;
+      std::vector<double> row(columns_.size(), std::numeric_limits<double>::quiet_NaN());
       std::stringstream ls(line);
       std::string cell;
-      while (std::getline(ls, cell, ',')) {
-        row.push_back(cell.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(cell));
+      for (std::size_t k = 0; k < at.size() && std::getline(ls, cell, ','); ++k) {
+        if (!cell.empty()) row[at[k]] = std::stod(cell);
       }
-      row.resize(columns_.size(), std::numeric_limits<double>::quiet_NaN());
       if (row[0] <= keep_up_to) rows_.push_back(std::move(row));
     }
   }

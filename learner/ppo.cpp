@@ -14,6 +14,7 @@
 #include "nets/policy.h"
 #include "nets/running_stats.h"
 #include "util/sections.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::learner {
 
@@ -85,7 +86,7 @@ struct PpoTrainer::Impl {
       : cfg(c),
         net(c.initial_log_std),
         adam(net->parameters(), torch::optim::AdamOptions(c.lr)),
-        obs_stats(nets::kNormalizedStateDims),
+        obs_stats(kStateDim),
         value_stats(1),
         lr(c.lr),
         rng(seed) {
@@ -95,7 +96,7 @@ struct PpoTrainer::Impl {
   // Copies the running statistics into the network's buffers (what travels to actors).
   void sync_buffers() {
     torch::NoGradGuard no_grad;
-    for (int i = 0; i < nets::kNormalizedStateDims; ++i) {
+    for (int i = 0; i < kStateDim; ++i) {
       net->obs_mean[i] = obs_stats.mean(static_cast<std::size_t>(i));
       net->obs_std[i] = std::sqrt(obs_stats.var(static_cast<std::size_t>(i)) + kNormEpsilon);
     }
@@ -138,7 +139,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   const auto n = static_cast<std::int64_t>(batch.size());
   PpoStats stats;
   if (n == 0) return stats;
-  m.obs_stats.add(batch.obs.data(), static_cast<std::size_t>(n), nets::kObsDim);
+  m.obs_stats.add(batch.obs.data(), static_cast<std::size_t>(n), kObsDim);
   if (m.cfg.normalize_value) {
     // rl_games' prepare_dataset runs the value normaliser in train mode over the values,
     // then over the returns: both update its statistics.
@@ -151,10 +152,10 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   auto view = [&](const std::vector<float>& v, std::int64_t cols) {
     return torch::from_blob(const_cast<float*>(v.data()), {n, cols}, f32);
   };
-  const torch::Tensor obs = view(batch.obs, nets::kObsDim);
-  const torch::Tensor action = view(batch.action, nets::kActDim);
-  const torch::Tensor old_mu = view(batch.old_mu, nets::kActDim);
-  const torch::Tensor old_log_std = view(batch.old_log_std, nets::kActDim);
+  const torch::Tensor obs = view(batch.obs, kObsDim);
+  const torch::Tensor action = view(batch.action, kActionDim);
+  const torch::Tensor old_mu = view(batch.old_mu, kActionDim);
+  const torch::Tensor old_log_std = view(batch.old_log_std, kActionDim);
   const torch::Tensor old_log_prob = view(batch.old_log_prob, 1).squeeze(1);
   torch::Tensor old_value, returns, advantage;
   {

@@ -5,7 +5,6 @@
 // deploy/models/) a dataset + VAE-pretraining stage runs first.
 #include "learner/train_command.h"
 
-#include <sched.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -20,6 +19,7 @@
 
 #include "cli/app.h"
 #include "learner/learner.h"
+#include "util/cpu_affinity.h"
 #include "util/stop.h"
 #include "util/subprocess.h"
 
@@ -36,19 +36,6 @@ struct TrainOptions {
   bool resume = false;
   bool record = false;
 };
-
-std::vector<int> allowed_cores() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  std::vector<int> cores;
-  if (sched_getaffinity(0, sizeof set, &set) == 0) {
-    for (int c = 0; c < CPU_SETSIZE; ++c) {
-      if (CPU_ISSET(c, &set)) cores.push_back(c);
-    }
-  }
-  if (cores.empty()) cores.push_back(0);
-  return cores;
-}
 
 std::vector<int> parse_cores(const std::string& list) {
   std::vector<int> cores;

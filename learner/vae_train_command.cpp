@@ -16,7 +16,7 @@
 #include "data/depth_dataset.h"
 #include "learner/vae_train_command.h"
 #include "learner/vae_trainer.h"
-#include "log/log_commands.h"
+#include "log/log_export.h"
 #include "plot/plot.h"
 #include "util/duration.h"
 #include "util/sections.h"

@@ -10,6 +10,7 @@
 #include "nets/vae.h"
 #include "nets/vae_inference.h"
 #include "nets/vae_loss.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::learner {
 
@@ -110,12 +111,12 @@ VaeLossValues VaeTrainer::finetune_step(const float* depth, int n, double anchor
     torch::Tensor mu_old;
     {
       torch::NoGradGuard no_grad;
-      mu_old = m.anchor->forward(x).narrow(1, 0, nets::kLatentDim);
+      mu_old = m.anchor->forward(x).narrow(1, 0, kLatentDim);
     }
     // The encoder runs again in eval mode so BatchNorm uses the running statistics the
     // actors use: the anchor constrains the mu the policy actually sees.
     m.vae->encoder->eval();
-    const torch::Tensor mu_new = m.vae->encoder->forward(x).narrow(1, 0, nets::kLatentDim);
+    const torch::Tensor mu_new = m.vae->encoder->forward(x).narrow(1, 0, kLatentDim);
     m.vae->encoder->train();
     anchor_term = (mu_new - mu_old).pow(2).sum(1).mean();
   }
@@ -193,6 +194,19 @@ std::string VaeTrainer::encoder_architecture() const { return impl_->vae->encode
 std::int64_t VaeTrainer::steps() const { return impl_->steps; }
 
 void VaeTrainer::seed_global_rng(std::uint64_t seed) { torch::manual_seed(seed); }
+
+std::vector<std::uint8_t> VaeTrainer::global_rng_state() {
+  const torch::Tensor state = at::detail::getDefaultCPUGenerator().get_state();
+  const auto* g = state.data_ptr<std::uint8_t>();
+  return std::vector<std::uint8_t>(g, g + state.numel());
+}
+
+void VaeTrainer::set_global_rng_state(const std::vector<std::uint8_t>& bytes) {
+  torch::Tensor state = torch::empty({static_cast<long>(bytes.size())}, torch::kUInt8);
+  std::copy(bytes.begin(), bytes.end(), state.data_ptr<std::uint8_t>());
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  generator.set_state(state);
+}
 
 void VaeTrainer::set_threads(int threads) {
   const int n = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());

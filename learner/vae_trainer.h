@@ -53,6 +53,10 @@ class VaeTrainer {
   std::int64_t steps() const;
   // Seeds libtorch's global generator (the reparametrisation noise), for reproducible runs.
   static void seed_global_rng(std::uint64_t seed);
+  // That generator's state, for checkpoints (a resumed sync run draws the same noise);
+  // set_global_rng_state throws c10::Error for bytes that are no generator state.
+  static std::vector<std::uint8_t> global_rng_state();
+  static void set_global_rng_state(const std::vector<std::uint8_t>& bytes);
   // libtorch intra-op threads for this process (0: one per core). Libtorch picks one per
   // physical core by default, which is 1 on a 2-vCPU machine.
   static void set_threads(int threads);

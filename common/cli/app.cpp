@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -68,6 +69,30 @@ void print_config(const Config& config, std::ostream& log) {
   log << "# effective configuration\n" << to_yaml(config) << std::flush;
 }
 
+namespace {
+
+// The first word of the command line that names no subcommand where one is required
+// ("" if there is none). CLI11 would answer `navrl nonsense --help` with the top-level help
+// and exit 0; a typo must say what was wrong instead.
+std::string unknown_subcommand(const CLI::App& root, int argc, char** argv, std::string* path) {
+  const CLI::App* app = &root;
+  *path = "navrl";
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-') break;  // options: CLI11's to check
+    const auto subs = app->get_subcommands([](const CLI::App*) { return true; });
+    if (subs.empty()) break;  // a runnable command: the rest are its arguments
+    const auto it = std::find_if(subs.begin(), subs.end(),
+                                 [&](const CLI::App* s) { return s->check_name(word); });
+    if (it == subs.end()) return word;
+    app = *it;
+    *path += " " + word;
+  }
+  return "";
+}
+
+}  // namespace
+
 int run_main(int argc, char** argv, const std::vector<Registration>& registrations) {
   CLI::App app{
       "navrl: trains depth-camera navigation policies for quadrotors with "
@@ -77,6 +102,12 @@ int run_main(int argc, char** argv, const std::vector<Registration>& registratio
   CommandRegistry registry(app);
   for (Registration r : registrations) r(registry);
   install_stop_signal_handlers();
+  std::string where;
+  if (const std::string bad = unknown_subcommand(app, argc, argv, &where); !bad.empty()) {
+    std::cerr << "navrl: unknown subcommand '" << bad << "' of '" << where << "'; '" << where
+              << " --help' lists them\n";
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -20,10 +20,11 @@
 #include "messages/experience_layout.h"
 #include "messages/weights_codec.h"
 #include "util/clock.h"
-#include "util/flat_json.h"
+#include "util/json.h"
 #include "util/stop.h"
 #include "util/subprocess.h"
 #include "weightsPubSubTypes.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::dds {
 namespace {
@@ -87,7 +88,7 @@ int run_peer(const Config& cfg, const Counts& counts, int timeout_s) {
   expect.max_bytes = static_cast<std::uint64_t>(cfg.dds.weights_max_bytes);
   const messages::ChunkShape shape{static_cast<std::uint32_t>(counts.chunk_steps),
                                    static_cast<std::uint32_t>(counts.chunk_envs), 77,
-                                   messages::kActionDim};
+                                   kActionDim};
 
   PeerTopic w, c, d;
   msg::Weights wm;
@@ -279,7 +280,7 @@ std::vector<Row> bench_profile(const Config& base, const std::string& profile, c
   msg::ExperienceChunk chunk;
   messages::resize_chunk(
       chunk, {static_cast<std::uint32_t>(n.chunk_steps), static_cast<std::uint32_t>(n.chunk_envs),
-              77, messages::kActionDim});
+              kObsDim, kActionDim});
   std::normal_distribution<float> normal;
   for (float& x : chunk.obs()) x = normal(rng);
   for (float& x : chunk.reward()) x = normal(rng);
@@ -409,7 +410,7 @@ void print_table(const std::vector<Row>& rows, std::ostream& os) {
 }
 
 void write_json(const std::vector<Row>& rows, const std::string& path) {
-  FlatJson js;
+  JsonObject js;
   for (const Row& r : rows) {
     const std::string sfx = json_key_suffix(r.profile);
     const std::string topic = r.payload.substr(0, r.payload.find(' '));

@@ -9,22 +9,18 @@
 #include <sstream>
 #include <thread>
 
-#include "actor_statusPubSubTypes.h"
 #include "cli/app.h"
-#include "controlPubSubTypes.h"
-#include "data/depth_dataset.h"
 #include "dds/endpoint.h"
 #include "dds/participant.h"
-#include "depth_framePubSubTypes.h"
-#include "episode_endPubSubTypes.h"
-#include "experience_chunkPubSubTypes.h"
 #include "log/experience_log.h"
+#include "log/log_export.h"
+#include "log/log_topics.h"
+#include "log/recorder.h"
 #include "messages/cdr.h"
 #include "messages/experience_layout.h"
 #include "util/duration.h"
-#include "util/flat_json.h"
+#include "util/json.h"
 #include "util/stop.h"
-#include "weightsPubSubTypes.h"
 
 namespace navrl::log {
 
@@ -32,159 +28,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using dds::TopicKind;
-
-std::int64_t unix_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-std::int64_t i64(std::uint64_t v) { return static_cast<std::int64_t>(v); }
-
-// The side-index fields of each message type.
-IndexFields index_of(const msg::ExperienceChunk& m) {
-  return {m.actor_id(), i64(m.policy_version()), i64(m.encoder_version()),
-          i64(m.sequence_number())};
-}
-IndexFields index_of(const msg::DepthFrame& m) {
-  return {m.actor_id(), i64(m.policy_version()), i64(m.encoder_version()),
-          i64(m.sequence_number())};
-}
-IndexFields index_of(const msg::EpisodeEnd& m) {
-  return {m.actor_id(), i64(m.policy_version()), i64(m.encoder_version()), i64(m.episode_index())};
-}
-IndexFields index_of(const msg::ActorStatus& m) {
-  return {m.actor_id(), i64(m.policy_version()), i64(m.encoder_version()),
-          i64(m.sequence_number())};
-}
-IndexFields index_of(const msg::Weights& m) {
-  IndexFields f;
-  (m.kind() == msg::POLICY ? f.policy_version : f.encoder_version) = i64(m.version());
-  return f;
-}
-IndexFields index_of(const msg::Control& m) {
-  return {-1, i64(m.policy_version()), -1, i64(m.sequence_number())};
-}
-
-// The topic names users type: experience, depth, weights, episode_end, status, control.
-std::string user_name(TopicKind k) {
-  return k == TopicKind::kActorStatus ? "status" : dds::topic_suffix(k);
-}
-
-TopicKind kind_of(const std::string& name) {
-  for (TopicKind k : dds::kAllTopics) {
-    if (name == user_name(k) || name == dds::topic_suffix(k)) return k;
-  }
-  throw std::invalid_argument("unknown topic '" + name +
-                              "'; expected experience, depth, weights, episode_end, status or "
-                              "control");
-}
-
-std::set<std::string> suffixes_of(const std::vector<std::string>& names) {
-  std::set<std::string> out;
-  for (const std::string& n : names) out.insert(dds::topic_suffix(kind_of(n)));
-  return out;
-}
-
-// Calls f.template operator()<PubSubType>() for the type of `kind`.
-template <class F>
-void with_type(TopicKind kind, F&& f) {
-  switch (kind) {
-    case TopicKind::kExperience:
-      return f(msg::ExperienceChunkPubSubType{});
-    case TopicKind::kDepthFrame:
-      return f(msg::DepthFramePubSubType{});
-    case TopicKind::kWeights:
-      return f(msg::WeightsPubSubType{});
-    case TopicKind::kEpisodeEnd:
-      return f(msg::EpisodeEndPubSubType{});
-    case TopicKind::kActorStatus:
-      return f(msg::ActorStatusPubSubType{});
-    case TopicKind::kControl:
-      return f(msg::ControlPubSubType{});
-  }
-}
-
-// --- record ---
-
-struct TopicTap {
-  virtual ~TopicTap() = default;
-  virtual std::uint64_t drain(LogWriter& log) = 0;  // messages written
-  virtual dds::ReaderBase& reader() = 0;
-};
-
-template <class PST>
-struct TypedTap : TopicTap {
-  dds::Reader<PST> r;
-  std::int64_t topic_id;
-  typename PST::type m;
-  TypedTap(dds::Participant& p, TopicKind kind, LogWriter& log)
-      : r(p, kind), topic_id(log.topic(dds::topic_name(p.run_id(), kind), PST().getName())) {}
-  std::uint64_t drain(LogWriter& log) override {
-    std::uint64_t n = 0;
-    while (r.take(m)) {
-      log.write(topic_id, unix_ns(), messages::to_cdr<PST>(m), index_of(m));
-      ++n;
-    }
-    return n;
-  }
-  dds::ReaderBase& reader() override { return r; }
-};
-
-}  // namespace
-
-int record(const Config& cfg, const RecordOptions& o, const std::atomic<bool>* stop) {
-  if (o.output.empty()) throw std::invalid_argument("navrl record: --output FILE is required");
-  std::ostringstream meta;
-  meta << "navrl_log: 1\nrun_id: \"" << cfg.run.run_id << "\"\npreset: \"" << cfg.run.preset
-       << "\"\nseed: " << cfg.run.seed << "\n";
-  LogWriter log(o.output, meta.str(), static_cast<std::int64_t>(o.max_mb * 1024 * 1024),
-                o.commit_ms);
-  dds::Participant p(cfg.run, cfg.dds);
-  std::vector<std::unique_ptr<TopicTap>> taps;
-  dds::ReaderWaitSet waitset;
-  for (const std::string& name : o.topics) {
-    with_type(kind_of(name), [&](auto type) {
-      using PST = decltype(type);
-      taps.push_back(std::make_unique<TypedTap<PST>>(p, kind_of(name), log));
-    });
-    waitset.add(taps.back()->reader());
-  }
-  std::cerr << "record: run '" << cfg.run.run_id << "', " << p.description() << ", topics";
-  for (const std::string& t : o.topics) std::cerr << " " << t;
-  std::cerr << " -> " << o.output << "\n";
-  const auto start = Clock::now();
-  auto last_line = start;
-  std::uint64_t at_last_line = 0, bytes_at_last_line = 0;
-  while (!stop_requested() && !(stop && stop->load())) {
-    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-    if (o.duration_s > 0 && elapsed >= o.duration_s) break;
-    waitset.wait(std::chrono::milliseconds(100));
-    for (auto& t : taps) t->drain(log);
-    log.commit_if_due();
-    if (Clock::now() - last_line > std::chrono::seconds(2)) {
-      const double dt = std::chrono::duration<double>(Clock::now() - last_line).count();
-      std::cerr << std::fixed << std::setprecision(1) << "record: " << log.messages()
-                << " messages (" << static_cast<double>(log.messages() - at_last_line) / dt
-                << "/s), " << static_cast<double>(log.payload_bytes()) / 1e6 << " MB ("
-                << static_cast<double>(log.payload_bytes() - bytes_at_last_line) / 1e6 / dt
-                << " MB/s), " << log.files().size() << " file(s), " << format_duration(elapsed)
-                << "\n";
-      last_line = Clock::now();
-      at_last_line = log.messages();
-      bytes_at_last_line = log.payload_bytes();
-    }
-  }
-  for (auto& t : taps) t->drain(log);
-  log.commit();
-  std::cerr << "record: wrote " << log.messages() << " messages, "
-            << static_cast<double>(log.payload_bytes()) / 1e6 << " MB to";
-  for (const std::string& f : log.files()) std::cerr << " " << f;
-  std::cerr << "\n";
-  return 0;
-}
-
-namespace {
 
 // --- filters shared by replay and export ---
 
@@ -226,13 +69,6 @@ struct FilterOptions {
     return f;
   }
 };
-
-// "navrl/<run_id>/<suffix>" -> run_id.
-std::string run_id_of(const std::string& topic_name) {
-  const auto a = topic_name.find('/'), b = topic_name.rfind('/');
-  if (a == std::string::npos || a == b) return "";
-  return topic_name.substr(a + 1, b - a - 1);
-}
 
 // --- replay ---
 
@@ -374,7 +210,7 @@ int info(const std::string& path, const std::string& json) {
             << ", encoder versions " << s.min_encoder_version << "-" << s.max_encoder_version
             << "\n";
   if (!json.empty()) {
-    FlatJson j;
+    JsonObject j;
     j.add("messages", static_cast<double>(s.messages));
     j.add("file_bytes", static_cast<double>(s.file_bytes));
     j.add("span_s", span);
@@ -418,35 +254,6 @@ int export_log(const std::string& path, const std::string& output, const FilterO
 }
 
 }  // namespace
-
-std::uint64_t export_depth_frames(const std::string& path, const std::string& output, LogFilter f) {
-  const LogReader reader(path);
-  f.topic_suffixes = {dds::topic_suffix(dds::TopicKind::kDepthFrame)};
-  std::unique_ptr<data::DepthDatasetWriter> out;
-  msg::DepthFrame frame;
-  std::uint64_t n = 0;
-  reader.for_each(f, [&](const LogMessage& m) {
-    if (!messages::from_cdr<msg::DepthFramePubSubType>(m.data.data(), m.data.size(), frame) ||
-        !messages::check_depth_frame(frame).empty()) {
-      std::cerr << "log export: skipped malformed depth frame (message " << m.id << ")\n";
-      return true;
-    }
-    if (!out) {
-      data::DatasetMeta meta;
-      meta.width = static_cast<int>(frame.width());
-      meta.height = static_cast<int>(frame.height());
-      meta.max_range_m = frame.max_range_mm() / 1000.0;
-      meta.created_by = "navrl log export " + path;
-      out = std::make_unique<data::DepthDatasetWriter>(output, meta);
-    }
-    out->append_mm(frame.depth_mm().data(), static_cast<int>(frame.curriculum_level()));
-    ++n;
-    return true;
-  });
-  if (!out) throw LogError("log export: '" + path + "' has no depth frames to export");
-  out->close();
-  return n;
-}
 
 void register_log_commands(cli::CommandRegistry& registry) {
   auto rec = std::make_shared<RecordOptions>();

@@ -9,16 +9,14 @@
 
 #include "depth_frame.h"
 #include "experience_chunk.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::messages {
-
-inline constexpr std::uint32_t kStateDim = 13;  // thesis eq. 4.2/4.3
-inline constexpr std::uint32_t kActionDim = 3;  // u (body-x), w (body-z), yaw rate
 
 struct ChunkShape {
   std::uint32_t num_steps = 8;  // T
   std::uint32_t num_envs = 64;  // B
-  std::uint32_t obs_dim = 77;   // 13 state + 64 latent
+  std::uint32_t obs_dim = kObsDim;
   std::uint32_t act_dim = kActionDim;
 };
 

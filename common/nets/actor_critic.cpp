@@ -10,9 +10,9 @@ ActorCriticImpl::ActorCriticImpl(double initial_log_std) {
   trunk = register_module(
       "trunk", nn::Sequential(nn::Linear(kObsDim, 256), nn::ELU(), nn::Linear(256, 128), nn::ELU(),
                               nn::Linear(128, 64), nn::ELU()));
-  mu_head = register_module("mu_head", nn::Linear(64, kActDim));
+  mu_head = register_module("mu_head", nn::Linear(64, kActionDim));
   value_head = register_module("value_head", nn::Linear(64, 1));
-  log_std = register_parameter("log_std", torch::full({kActDim}, initial_log_std));
+  log_std = register_parameter("log_std", torch::full({kActionDim}, initial_log_std));
 }
 
 PolicyOutput ActorCriticImpl::forward(const torch::Tensor& obs) {

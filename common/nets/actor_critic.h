@@ -8,10 +8,10 @@
 
 #include <string>
 
+#include "messages/observation_layout.h"
+
 namespace navrl::nets {
 
-inline constexpr int kObsDim = 77;  // 13 state + 64 latent
-inline constexpr int kActDim = 3;
 
 struct PolicyOutput {
   torch::Tensor mean;     // [N, 3]

@@ -355,7 +355,7 @@ class Avx512Encoder final : public EncoderInference {
     const int c = f.final_channels, hw = h * w;
     fc1_ = pack(f.fc1, [c, hw](int i) { return (i % c) * hw + i / c; });
     fc2_ = pack(f.fc2_mu, [](int i) { return i; });
-    if (fc2_.out != kMuSize || fc2_.in != fc1_.out) {
+    if (fc2_.out != kLatentDim || fc2_.in != fc1_.out) {
       throw std::invalid_argument("avx512 encoder: fc2 is not fc1.out -> 64");
     }
     features_ = make_buffer(static_cast<std::size_t>(kFcImages) * fc1_.in);
@@ -373,7 +373,7 @@ class Avx512Encoder final : public EncoderInference {
       float* out[kFcImages];
       for (int i = 0; i < n; ++i) {
         convolutions(depth + (first + i) * pixels, features_ptr_[i]);
-        out[i] = mu + static_cast<std::size_t>(first + i) * kMuSize;
+        out[i] = mu + static_cast<std::size_t>(first + i) * kLatentDim;
       }
       linear(fc1_, n, features_ptr_, hidden_ptr_, /*relu=*/true);
       linear(fc2_, n, hidden_ptr_, out, /*relu=*/false);

@@ -12,7 +12,6 @@
 namespace navrl::nets {
 namespace {
 
-static_assert(kMuSize == kLatentDim, "folded_encoder.h's mu size must follow vae.h");
 constexpr int kEncoderOutputs = 2 * kLatentDim;  // mu || log sigma^2
 
 // at::set_num_threads is process-wide: an actor is pinned to one core and steps its envs

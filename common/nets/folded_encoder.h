@@ -12,12 +12,9 @@
 #include <vector>
 
 #include "nets/encoder_inference.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::nets {
-
-// mu floats per image: kLatentDim of vae.h, which this torch-free header cannot include
-// (encoder_inference.cpp checks that they agree).
-inline constexpr int kMuSize = 64;
 
 struct FoldedConv {
   int out_channels = 0, in_channels = 0, kernel = 0, stride = 1, padding = 0;
@@ -47,7 +44,7 @@ struct FoldedEncoder {
   std::array<FoldedResBlock, 3> blocks;
   int final_channels = 0, final_height = 0, final_width = 0;  // block3 output; fc1 flattens it
   FoldedLinear fc1;                                           // in torch's C, H, W flatten order
-  FoldedLinear fc2_mu;                                        // fc2's first kMuSize rows
+  FoldedLinear fc2_mu;                                        // fc2's first kLatentDim rows
 };
 
 // Reads a VaeEncoder blob (encoder_inference.cpp, needs libtorch); throws BlobError like

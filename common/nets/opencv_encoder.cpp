@@ -127,7 +127,7 @@ class OpenCvEncoder final : public EncoderInference {
     // setInput copies into the net's input blob: wrapping the caller's buffer is safe.
     net_.setInput(cv::Mat(4, sizes, CV_32F, const_cast<float*>(depth)));
     const cv::Mat out = net_.forward(output_);
-    std::memcpy(mu, out.ptr<float>(), static_cast<std::size_t>(batch) * kMuSize * sizeof(float));
+    std::memcpy(mu, out.ptr<float>(), static_cast<std::size_t>(batch) * kLatentDim * sizeof(float));
   }
 
   const char* name() const override { return "opencv_dnn"; }

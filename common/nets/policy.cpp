@@ -6,8 +6,8 @@ namespace navrl::nets {
 
 PolicyNetImpl::PolicyNetImpl(double initial_log_std) {
   net = register_module("net", ActorCritic(initial_log_std));
-  obs_mean = register_buffer("obs_mean", torch::zeros({kNormalizedStateDims}));
-  obs_std = register_buffer("obs_std", torch::ones({kNormalizedStateDims}));
+  obs_mean = register_buffer("obs_mean", torch::zeros({kStateDim}));
+  obs_std = register_buffer("obs_std", torch::ones({kStateDim}));
   obs_clip = register_buffer("obs_clip", torch::full({1}, 5.0));
   value_mean = register_buffer("value_mean", torch::zeros({1}));
   value_std = register_buffer("value_std", torch::ones({1}));
@@ -15,9 +15,9 @@ PolicyNetImpl::PolicyNetImpl(double initial_log_std) {
 
 torch::Tensor PolicyNetImpl::normalize(const torch::Tensor& obs) const {
   const double clip = obs_clip.item<double>();
-  const torch::Tensor state = obs.narrow(1, 0, kNormalizedStateDims);
+  const torch::Tensor state = obs.narrow(1, 0, kStateDim);
   const torch::Tensor latent =
-      obs.narrow(1, kNormalizedStateDims, obs.size(1) - kNormalizedStateDims);
+      obs.narrow(1, kStateDim, obs.size(1) - kStateDim);
   return torch::cat({((state - obs_mean) / obs_std).clamp(-clip, clip), latent}, 1);
 }
 

@@ -12,10 +12,9 @@
 
 #include "nets/actor_critic.h"
 #include "nets/policy_inference.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::nets {
-
-inline constexpr int kNormalizedStateDims = 13;
 
 struct PolicyNetImpl : torch::nn::Module {
   explicit PolicyNetImpl(double initial_log_std = 0.0);

@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-namespace navrl::nets {
+#include "messages/observation_layout.h"
 
-inline constexpr int kLatentDim = 64;
+namespace navrl::nets {
 
 // Feature-map sizes (height, width) after each stride-2 stage of the encoder: conv1, conv2,
 // block1, block2, block3. For 270x480: 135x240, 68x120, 34x60, 17x30, 9x15.

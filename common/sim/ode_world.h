@@ -18,6 +18,7 @@ struct PhysicsParams {
   DynamicsMode mode = DynamicsMode::kRigidBody;
   double dt_s = 0.01;  // physics and controller period (100 Hz)
   int substeps = 20;   // per RL step: 20 x 10 ms = 0.2 s (thesis §6.2.1's dt)
+  double step_s() const { return dt_s * substeps; }  // one RL step [s]
 };
 
 class OdeWorld {

@@ -16,7 +16,7 @@ double clip_unit(float a) {
 
 }  // namespace
 
-std::array<float, kStateObsDim> build_state_observation(const BodyState& s,
+std::array<float, kStateDim> build_state_observation(const BodyState& s,
                                                         const Eigen::Vector3d& p_WG,
                                                         double position_scale) {
   // Normalising guards against integrator drift; for a unit quaternion it only rounds.
@@ -30,7 +30,7 @@ std::array<float, kStateObsDim> build_state_observation(const BodyState& s,
   const Eigen::Vector3d p_GB_B = R_BW * (s.p_WB - p_WG) / position_scale;
   const Eigen::Vector3d v_GB_B = R_BW * s.v_WB_W;
 
-  std::array<float, kStateObsDim> obs{};
+  std::array<float, kStateDim> obs{};
   for (int i = 0; i < 3; ++i) {
     obs[0 + i] = static_cast<float>(p_GB_B[i]);
     obs[3 + i] = static_cast<float>(v_GB_B[i]);

@@ -8,10 +8,10 @@
 #include <vector>
 
 #include "sim/frames.h"
+#include "sim/outcome.h"
+#include "messages/observation_layout.h"
 
 namespace navrl::sim {
-
-inline constexpr int kStateObsDim = 13;
 
 // Observation state s_t (13 floats), goal frame G, thesis eq. 4.2/4.3:
 //   [0:3)  p_GB_B  body position relative to the goal, expressed in B [m] (divided by
@@ -23,7 +23,7 @@ inline constexpr int kStateObsDim = 13;
 // position_scale: 1 for the thesis; the environment length X [m] / 16 when the size
 // normalisation (DESIGN.md §4, beyond thesis §9.2.3) is on, so that positions in a 30 m
 // world look like those of the 16 m world the policy first learned in.
-std::array<float, kStateObsDim> build_state_observation(const BodyState& s,
+std::array<float, kStateDim> build_state_observation(const BodyState& s,
                                                         const Eigen::Vector3d& p_WG,
                                                         double position_scale);
 
@@ -79,8 +79,6 @@ struct CameraModel {
 // read 1.0 are ignored; returns max_range_m if every pixel is empty. A 0 pixel counts as
 // min_range_m.
 double min_obstacle_distance(const float* depth, const CameraModel& cam);
-
-enum class Outcome : std::uint8_t { kNone, kTimeout, kCollision, kOutOfBounds };
 
 struct Bounds {
   double x_half_m = 8.0;  // |x| <= X/2

@@ -1,7 +1,6 @@
 #include "util/subprocess.h"
 
 #include <fcntl.h>
-#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -10,6 +9,8 @@
 #include <cstring>
 #include <stdexcept>
 #include <thread>
+
+#include "util/cpu_affinity.h"
 
 extern char** environ;
 
@@ -75,12 +76,7 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const SpawnOpti
       const int devnull = open("/dev/null", O_WRONLY);
       if (devnull >= 0) dup2(devnull, STDERR_FILENO);
     }
-    if (options.pin_cpu >= 0) {
-      cpu_set_t set;
-      CPU_ZERO(&set);
-      CPU_SET(options.pin_cpu, &set);
-      sched_setaffinity(0, sizeof set, &set);
-    }
+    if (options.pin_cpu >= 0) try_pin_to_core(options.pin_cpu);
     execve(args[0], args.data(), env.data());
     _exit(127);
   }

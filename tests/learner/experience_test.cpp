@@ -87,7 +87,7 @@ TEST(AppendChunk, FlattensTransitionsWithGae) {
   EXPECT_FLOAT_EQ(batch.returns[4], 1.5f);
 }
 
-EpisodeRecord episode(int level, EpisodeOutcome o, bool goal) {
+EpisodeRecord episode(int level, sim::Outcome o, bool goal) {
   EpisodeRecord r;
   r.level = level;
   r.outcome = o;
@@ -99,11 +99,11 @@ EpisodeRecord episode(int level, EpisodeOutcome o, bool goal) {
 
 TEST(EpisodeWindow, RatesOverTheLastEpisodes) {
   EpisodeWindow w(4);
-  w.add(episode(0, EpisodeOutcome::kCollision, false));  // falls out of the window
-  w.add(episode(0, EpisodeOutcome::kTimeout, true));
-  w.add(episode(0, EpisodeOutcome::kTimeout, false));
-  w.add(episode(0, EpisodeOutcome::kOutOfBounds, false));
-  w.add(episode(0, EpisodeOutcome::kCollision, false));
+  w.add(episode(0, sim::Outcome::kCollision, false));  // falls out of the window
+  w.add(episode(0, sim::Outcome::kTimeout, true));
+  w.add(episode(0, sim::Outcome::kTimeout, false));
+  w.add(episode(0, sim::Outcome::kOutOfBounds, false));
+  w.add(episode(0, sim::Outcome::kCollision, false));
   const OutcomeRates r = w.rates();
   EXPECT_EQ(r.episodes, 4u);
   EXPECT_DOUBLE_EQ(r.timeout, 0.5);
@@ -115,13 +115,13 @@ TEST(EpisodeWindow, RatesOverTheLastEpisodes) {
 
 TEST(Curriculum, PromotesWhenTheFullWindowPassesTheThreshold) {
   Curriculum c(0, 2, "goal_reached", 0.9, 10);
-  for (int i = 0; i < 9; ++i) c.add(episode(0, EpisodeOutcome::kTimeout, true));
+  for (int i = 0; i < 9; ++i) c.add(episode(0, sim::Outcome::kTimeout, true));
   EXPECT_FALSE(c.passed());  // 9 of 10 episodes seen: the window is not full yet
-  c.add(episode(1, EpisodeOutcome::kTimeout, true));  // another level: ignored
+  c.add(episode(1, sim::Outcome::kTimeout, true));  // another level: ignored
   EXPECT_FALSE(c.passed());
-  c.add(episode(0, EpisodeOutcome::kCollision, false));
+  c.add(episode(0, sim::Outcome::kCollision, false));
   EXPECT_TRUE(c.passed());                             // 9/10 = 0.9
-  c.add(episode(0, EpisodeOutcome::kTimeout, false));  // timeout but not at the goal
+  c.add(episode(0, sim::Outcome::kTimeout, false));  // timeout but not at the goal
   EXPECT_FALSE(c.passed());                            // 8/10
   EXPECT_TRUE(c.promote());
   EXPECT_EQ(c.level(), 1);
@@ -131,25 +131,25 @@ TEST(Curriculum, PromotesWhenTheFullWindowPassesTheThreshold) {
   EXPECT_EQ(c.level(), 2);
 
   Curriculum thesis_metric(0, 7, "timeout", 0.5, 2);
-  thesis_metric.add(episode(0, EpisodeOutcome::kTimeout, false));
-  thesis_metric.add(episode(0, EpisodeOutcome::kCollision, false));
+  thesis_metric.add(episode(0, sim::Outcome::kTimeout, false));
+  thesis_metric.add(episode(0, sim::Outcome::kCollision, false));
   EXPECT_TRUE(thesis_metric.passed());
 }
 
 TEST(Curriculum, CheckpointTextRoundTrip) {
   Curriculum c(1, 7, "goal_reached", 0.5, 3);
-  c.add(episode(1, EpisodeOutcome::kTimeout, true));
-  c.add(episode(1, EpisodeOutcome::kCollision, false));
+  c.add(episode(1, sim::Outcome::kTimeout, true));
+  c.add(episode(1, sim::Outcome::kCollision, false));
   Curriculum r(0, 7, "goal_reached", 0.5, 3);
   r.restore(c.serialize());
   EXPECT_EQ(r.level(), 1);
   EXPECT_EQ(r.episodes_at_level(), 2u);
   EXPECT_DOUBLE_EQ(r.success_rate(), 0.5);
-  r.add(episode(1, EpisodeOutcome::kTimeout, true));
+  r.add(episode(1, sim::Outcome::kTimeout, true));
   EXPECT_TRUE(r.passed());
 
   EpisodeWindow w(10), back(10);
-  w.add(episode(3, EpisodeOutcome::kOutOfBounds, false));
+  w.add(episode(3, sim::Outcome::kOutOfBounds, false));
   back.restore(w.serialize());
   EXPECT_DOUBLE_EQ(back.rates().out_of_bounds, 1.0);
   EXPECT_DOUBLE_EQ(back.rates().mean_return, -10.0);

@@ -1,4 +1,5 @@
 #include "sim/task.h"
+#include "messages/observation_layout.h"
 
 #include <gtest/gtest.h>
 
@@ -202,7 +203,7 @@ TEST(StateObservation, QuaternionSignIsCanonicalWithNonNegativeW) {
   EXPECT_NEAR(b[7], 0.0f, kObsTol);
   EXPECT_NEAR(b[8], 0.36f, kObsTol);
   EXPECT_NEAR(b[9], 0.48f, kObsTol);
-  for (int i = 0; i < kStateObsDim; ++i) EXPECT_NEAR(a[i], b[i], kObsTol) << "index " << i;
+  for (int i = 0; i < kStateDim; ++i) EXPECT_NEAR(a[i], b[i], kObsTol) << "index " << i;
 }
 
 TEST(StateObservation, PositionScaleDividesPositionOnly) {

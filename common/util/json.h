@@ -1,0 +1,46 @@
+#pragma once
+// navrl's one JSON writer: an object of numbers, strings, booleans and nested objects, in
+// insertion order. Benchmarks (--json), summaries, evaluation results and log info use it,
+// so scripts and CI read every file the same way.
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+namespace navrl {
+
+class JsonObject {
+ public:
+  // Numbers keep 10 significant digits (counts up to 1e10 exactly); NaN and infinities,
+  // which JSON lacks, are written as null ("could not be measured").
+  JsonObject& add(const std::string& key, double value);
+  JsonObject& add(const std::string& key, int value) {
+    return add(key, static_cast<double>(value));
+  }
+  JsonObject& add(const std::string& key, bool value);
+  JsonObject& add(const std::string& key, const std::string& value);
+  JsonObject& add(const std::string& key, const char* value) {
+    return add(key, std::string(value));
+  }
+  JsonObject& add(const std::string& key, JsonObject value);
+
+  bool empty() const { return entries_.empty(); }
+  std::string text() const;  // pretty-printed, two spaces per level, trailing newline
+  // Writes text() to `path`, creating parent directories; throws std::runtime_error.
+  void write(const std::string& path) const;
+
+ private:
+  struct Literal {
+    std::string text;  // already JSON: a number, true/false/null or a quoted string
+  };
+  using Value = std::variant<Literal, std::shared_ptr<const JsonObject>>;
+  void write_to(std::string& out, int indent) const;
+  std::vector<std::pair<std::string, Value>> entries_;
+};
+
+// `s` as a JSON string literal, quotes included.
+std::string json_quote(const std::string& s);
+
+}  // namespace navrl
