@@ -16,6 +16,8 @@ add_library(navrl_learner STATIC
     iteration_report.cpp
     run_progress.cpp
     vae_finetune.cpp
+    training_state.cpp
+    experience_intake.cpp
     learner.cpp
     learner_command.cpp
     log_feed.cpp

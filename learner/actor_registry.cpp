@@ -54,6 +54,14 @@ std::uint64_t ActorRegistry::total_envs() const {
   return n;
 }
 
+std::uint32_t ActorRegistry::chunks_per_actor(int steps, int horizon, int default_envs) const {
+  std::uint64_t envs = total_envs();
+  if (envs == 0) envs = static_cast<std::uint64_t>(default_envs);
+  const std::uint64_t per = envs * static_cast<std::uint64_t>(horizon);
+  return static_cast<std::uint32_t>(
+      std::max<std::uint64_t>(1, (static_cast<std::uint64_t>(steps) + per - 1) / per));
+}
+
 std::uint64_t ActorRegistry::max_policy_version() const {
   std::uint64_t v = 0;
   for (const auto& [id, a] : actors_) v = std::max(v, a.status.policy_version());

@@ -33,6 +33,9 @@ class ActorRegistry {
   std::vector<std::uint32_t> ids() const;
   // Envs over the actors alive (0 without any).
   std::uint64_t total_envs() const;
+  // Sync mode: chunks each actor sends per policy version so that the actors alive fill
+  // `steps` transitions of `horizon` steps (counting `default_envs` while none is known).
+  std::uint32_t chunks_per_actor(int steps, int horizon, int default_envs) const;
   // The newest policy and encoder versions any actor alive holds.
   std::uint64_t max_policy_version() const;
   std::uint64_t max_encoder_version() const;

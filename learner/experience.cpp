@@ -1,5 +1,8 @@
 #include "learner/experience.h"
 
+#include <ostream>
+
+#include "messages/episode_outcome.h"
 #include "messages/experience_layout.h"
 #include "messages/observation_layout.h"
 
@@ -27,7 +30,8 @@ std::string ChunkGate::admit(const msg::ExperienceChunk& c, std::uint64_t policy
   if (const std::string why = messages::check_chunk(c); !why.empty()) {
     return drop("malformed", from + ": " + why);
   }
-  if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) || c.obs_dim() != static_cast<std::uint32_t>(kObsDim) ||
+  if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) ||
+      c.obs_dim() != static_cast<std::uint32_t>(kObsDim) ||
       c.act_dim() != static_cast<std::uint32_t>(kActionDim)) {
     return drop("shape", from + " has T=" + std::to_string(c.num_steps()) +
                              " obs_dim=" + std::to_string(c.obs_dim()) +
@@ -56,6 +60,38 @@ std::string ChunkGate::admit(const msg::ExperienceChunk& c, std::uint64_t policy
                                      ", current v" + std::to_string(encoder_version));
   }
   return "";
+}
+
+namespace {
+bool worth_logging(std::uint64_t count) { return count <= 5 || count % 1000 == 0; }
+}  // namespace
+
+bool RecordGate::admit(const msg::EpisodeEnd& e) {
+  const std::string why = e.run_id() != run_id_
+                              ? "run '" + e.run_id() + "', expected '" + run_id_ + "'"
+                              : messages::check_episode_end(e);
+  if (why.empty()) return true;
+  if (worth_logging(++dropped_episodes_)) {
+    log_ << "learner: dropped an episode end of actor " << e.actor_id() << " (" << why << "; "
+         << dropped_episodes_ << " dropped so far)\n";
+  }
+  return false;
+}
+
+bool RecordGate::admit(const msg::DepthFrame& f) {
+  std::string why = messages::check_depth_frame(f);
+  if (f.width() != static_cast<std::uint32_t>(width_) ||
+      f.height() != static_cast<std::uint32_t>(height_)) {
+    why = std::to_string(f.width()) + "x" + std::to_string(f.height()) + " pixels, expected " +
+          std::to_string(width_) + "x" + std::to_string(height_);
+  }
+  if (f.run_id() != run_id_) why = "run '" + f.run_id() + "', expected '" + run_id_ + "'";
+  if (why.empty()) return true;
+  if (worth_logging(++dropped_frames_)) {
+    log_ << "learner: dropped a depth frame of actor " << f.actor_id() << " (" << why << "; "
+         << dropped_frames_ << " dropped so far)\n";
+  }
+  return false;
 }
 
 void append_chunk(const msg::ExperienceChunk& c, const PpoConfig& ppo, PpoBatch& batch) {

@@ -1,14 +1,17 @@
 #pragma once
-// From DDS samples to PPO batches: the gate every experience chunk passes (right run, well
-// formed, expected shape, policy/encoder versions allowed by the mode) and the conversion
-// of accepted chunks into flattened transitions with GAE. A rejected chunk is counted by
-// reason and dropped, never fatal (STYLE.md §4).
+// From DDS samples to PPO batches: the gates every experience chunk (right run, well
+// formed, expected shape, policy/encoder versions allowed by the mode), episode end and
+// depth frame passes, and the conversion of accepted chunks into flattened transitions
+// with GAE. A rejected sample is counted by reason and dropped, never fatal (STYLE.md §4).
 
 #include <cstdint>
+#include <iosfwd>
 #include <map>
 #include <string>
 
 #include "config/config.h"
+#include "depth_frame.h"
+#include "episode_end.h"
 #include "experience_chunk.h"
 #include "learner/ppo.h"
 
@@ -34,6 +37,26 @@ class ChunkGate {
   PpoConfig ppo_;
   std::map<std::string, std::uint64_t> dropped_;
   std::string detail_;
+};
+
+// Episode ends and depth frames: of this run, a known outcome and consistent fields
+// (messages::check_episode_end; an unknown outcome is never read as a timeout, the thesis'
+// success), a well-formed frame of the camera's size. A refused record is counted and
+// logged (the first few, then every 1000th, so a flood cannot flood the log).
+class RecordGate {
+ public:
+  RecordGate(std::string run_id, int width, int height, std::ostream& log)
+      : run_id_(std::move(run_id)), width_(width), height_(height), log_(log) {}
+  bool admit(const msg::EpisodeEnd& e);
+  bool admit(const msg::DepthFrame& f);
+  std::uint64_t dropped_episode_ends() const { return dropped_episodes_; }
+  std::uint64_t dropped_depth_frames() const { return dropped_frames_; }
+
+ private:
+  std::string run_id_;
+  int width_, height_;
+  std::ostream& log_;
+  std::uint64_t dropped_episodes_ = 0, dropped_frames_ = 0;
 };
 
 // Appends the chunk's T*B transitions to `batch` (advantages and returns by GAE).

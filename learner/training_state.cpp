@@ -1,0 +1,166 @@
+#include "learner/training_state.h"
+
+#include <iostream>
+#include <sstream>
+
+#include "config/config_io.h"
+#include "learner/checkpoint.h"
+#include "learner/learner.h"
+#include "messages/episode_outcome.h"
+#include "util/sections.h"
+
+namespace navrl::learner {
+
+namespace {
+
+VaeConfig finetune_config(const Config& cfg) {
+  VaeConfig v = cfg.vae;
+  v.lr = cfg.learner.vae_lr;
+  return v;
+}
+
+}  // namespace
+
+TrainingState::TrainingState(const Config& cfg)
+    : cfg_(cfg),
+      ppo_(cfg.ppo, static_cast<std::uint64_t>(cfg.run.seed)),
+      vae_(cfg.sim.camera_height, cfg.sim.camera_width, finetune_config(cfg),
+           static_cast<std::uint64_t>(cfg.run.seed) + 1, cfg.sim.camera_max_range_m),
+      reservoir_(static_cast<std::size_t>(cfg.learner.reservoir_frames),
+                 static_cast<std::size_t>(cfg.sim.camera_width) * cfg.sim.camera_height),
+      finetune_(vae_, cfg.learner),
+      window_(static_cast<std::size_t>(cfg.learner.episode_window)),
+      curriculum_(cfg.sim.level, cfg.learner.max_level, cfg.learner.promote_metric,
+                  cfg.learner.promote_threshold,
+                  static_cast<std::size_t>(cfg.learner.promote_window)),
+      progress_(cfg.train, cfg.learner, std::cerr),
+      rng_(static_cast<std::uint64_t>(cfg.run.seed) ^ 0x1EA7E5ULL) {}
+
+void TrainingState::load_vae() {
+  const std::string path = cfg_.learner.vae.empty() ? reference_vae_path(cfg_) : cfg_.learner.vae;
+  if (path.empty()) {
+    throw std::runtime_error(
+        "learner: no VAE given (learner.vae) and no reference VAE for " +
+        std::to_string(cfg_.sim.camera_width) + "x" + std::to_string(cfg_.sim.camera_height) +
+        " in deploy/models/; pretrain one with 'navrl dataset' + 'navrl vae-train' (navrl "
+        "train does this itself)");
+  }
+  try {
+    vae_.load_model(read_file(path));
+  } catch (const std::exception& e) {
+    throw std::runtime_error("learner: cannot load VAE '" + path + "': " + e.what());
+  }
+  std::cerr << "learner: VAE from " << path << "\n";
+}
+
+void TrainingState::restore(const std::string& path) {
+  const LearnerCheckpoint c = read_checkpoint(path);
+  const LearnerCounters& n = c.counters;
+  ppo_.restore(c.ppo);
+  vae_.restore(c.vae);
+  iteration_ = n.iteration;
+  policy_version_ = n.policy_version;
+  encoder_version_ = n.encoder_version;
+  env_steps_ = n.env_steps;
+  episodes_ = n.episodes;
+  curriculum_.restore(c.curriculum);
+  window_.restore(c.episode_window);
+  wall_offset_s_ = n.wall_s;
+  finetune_.set_rounds(n.vae_rounds);
+  reservoir_.restore(n.reservoir_count, n.frames_seen, n.reservoir_range_mm, c.reservoir, path);
+  vae_round_pending_ = n.vae_round_pending;
+  progress_.restore(n.passed);
+  std::istringstream rng(c.rng);
+  if (!(rng >> rng_)) throw std::runtime_error(path + ": the learner RNG state is malformed");
+  VaeTrainer::set_global_rng_state(c.torch_rng);
+}
+
+void TrainingState::save(const std::string& path, double wall_s, bool vae_round_pending) const {
+  LearnerCheckpoint c;
+  LearnerCounters& n = c.counters;
+  n.iteration = iteration_;
+  n.policy_version = policy_version_;
+  n.encoder_version = encoder_version_;
+  n.env_steps = env_steps_;
+  n.episodes = episodes_;
+  n.vae_rounds = finetune_.rounds();
+  n.frames_seen = reservoir_.seen();
+  n.reservoir_count = reservoir_.size();
+  n.reservoir_range_mm = reservoir_.range_mm();
+  n.vae_round_pending = vae_round_pending;
+  n.level = curriculum_.level();
+  n.wall_s = wall_s;
+  n.passed = progress_.passed();
+  c.ppo = ppo_.checkpoint();
+  c.vae = vae_.checkpoint();
+  std::ostringstream rng;
+  rng << rng_;
+  c.rng = rng.str();
+  c.torch_rng = VaeTrainer::global_rng_state();
+  c.reservoir = reservoir_.frame_bytes();
+  c.episode_window = window_.serialize();
+  c.curriculum = curriculum_.serialize();
+  c.config_yaml = to_yaml(cfg_);
+  write_checkpoint(path, c);
+}
+
+void TrainingState::adopt_versions(std::uint64_t max_policy, std::uint64_t max_encoder) {
+  policy_version_ = std::max(policy_version_, max_policy) + 1;
+  encoder_version_ = std::max(encoder_version_, max_encoder) + 1;
+}
+
+void TrainingState::apply_episode(const msg::EpisodeEnd& e) {
+  EpisodeRecord r;
+  r.level = static_cast<int>(e.curriculum_level());
+  r.outcome = *messages::from_message(e.outcome());  // admission checked it
+  r.goal_reached = e.goal_reached();
+  r.episode_return = e.episode_return();
+  r.length_steps = static_cast<int>(e.length_steps());
+  r.final_goal_distance_m = e.final_goal_distance_m();
+  window_.add(r);
+  curriculum_.add(r);
+  ++episodes_;
+  return_by_encoder_.add(e.encoder_version(), r.episode_return);
+}
+
+void TrainingState::add_frame(const msg::DepthFrame& f) {
+  reservoir_.add(f.depth_mm().data(), f.max_range_mm(), rng_);
+}
+
+PpoStats TrainingState::update(const PpoBatch& batch) {
+  env_steps_ += batch.size();
+  const PpoStats s = ppo_.update(batch);
+  ++iteration_;
+  ++policy_version_;
+  return s;
+}
+
+std::optional<VaeLossValues> TrainingState::finish_vae_round(bool wait) {
+  std::optional<VaeLossValues> v = finetune_.finish(wait);
+  if (!v) return v;
+  // DESIGN.md §6: the round's effect on the policy, as the mean return of the episodes
+  // flown with the encoder before the previous round and since it.
+  std::cerr << "learner: VAE round " << finetune_.rounds() << " done: mean return with encoder v"
+            << encoder_version_ - 1 << " " << return_by_encoder_.describe(encoder_version_ - 1)
+            << ", with v" << encoder_version_ << " "
+            << return_by_encoder_.describe(encoder_version_) << "; publishing v"
+            << encoder_version_ + 1 << "\n";
+  ++encoder_version_;
+  return v;
+}
+
+void TrainingState::fill(IterationReport& r) const {
+  r.iteration = iteration_;
+  r.env_steps = env_steps_;
+  r.episodes = episodes_;
+  r.policy_version = policy_version_;
+  r.encoder_version = encoder_version_;
+  r.level = curriculum_.level();
+  r.level_success_rate = curriculum_.success_rate();
+  r.level_episodes = curriculum_.episodes_at_level();
+  r.outcomes = window_.rates();
+  r.depth_frames = reservoir_.size();
+  r.vae_rounds = finetune_.rounds();
+}
+
+}  // namespace navrl::learner

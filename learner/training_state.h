@@ -1,0 +1,92 @@
+#pragma once
+// What the learner learns and keeps, and checkpoints (DESIGN.md §6, §7, §9): the PPO
+// trainer, the VAE and its fine-tuning job, the depth reservoir, the episode statistics,
+// curriculum and run progress, the version counters and the learner's RNG. It knows no
+// DDS: the loop (learner/learner.cpp) hands it the samples that passed admission and
+// publishes the weights it produces.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+
+#include "config/config.h"
+#include "depth_frame.h"
+#include "episode_end.h"
+#include "learner/depth_reservoir.h"
+#include "learner/episode_stats.h"
+#include "learner/iteration_report.h"
+#include "learner/ppo.h"
+#include "learner/run_progress.h"
+#include "learner/vae_finetune.h"
+#include "learner/vae_trainer.h"
+
+namespace navrl::learner {
+
+class TrainingState {
+ public:
+  explicit TrainingState(const Config& cfg);
+
+  // The starting VAE: learner.vae, else the preset's reference (deploy/models/).
+  void load_vae();
+  // A checkpoint file's state (checkpoint.h); its wall time becomes the run's offset.
+  void restore(const std::string& path);
+  // Writes the checkpoint (atomically). A running VAE round must have finished first.
+  void save(const std::string& path, double wall_s, bool vae_round_pending) const;
+
+  // A restarted learner's versions must be newer than any a running actor holds.
+  void adopt_versions(std::uint64_t max_policy, std::uint64_t max_encoder);
+
+  // Records that passed admission (run, outcome and fields checked).
+  void apply_episode(const msg::EpisodeEnd& e);
+  void add_frame(const msg::DepthFrame& f);
+
+  // One PPO update on `batch`: a new policy version.
+  PpoStats update(const PpoBatch& batch);
+  // VAE fine-tuning (vae_finetune.h): due after this iteration? start a round; a finished
+  // round (or, with wait, once it has) makes a new encoder version.
+  bool vae_round_due() const { return finetune_.due(iteration_, reservoir_); }
+  void start_vae_round() { finetune_.start(reservoir_, rng_); }
+  std::optional<VaeLossValues> finish_vae_round(bool wait);
+  bool vae_round_pending() const { return vae_round_pending_; }  // from the checkpoint
+  // The curriculum after an update (run_progress.h); true if the level changed.
+  bool update_curriculum(double wall_s) {
+    return progress_.after_update(curriculum_, wall_s, env_steps_);
+  }
+  std::string stop_reason() const { return progress_.stop_reason(curriculum_, iteration_); }
+  const RunProgress& progress() const { return progress_; }
+
+  std::uint64_t iteration() const { return iteration_; }
+  std::uint64_t policy_version() const { return policy_version_; }
+  std::uint64_t encoder_version() const { return encoder_version_; }
+  std::uint64_t env_steps() const { return env_steps_; }
+  int level() const { return curriculum_.level(); }
+  void set_level(int level) { curriculum_.set_level(level); }
+  double wall_offset_s() const { return wall_offset_s_; }
+
+  std::vector<std::uint8_t> policy_blob() const { return ppo_.policy_blob(); }
+  std::vector<std::uint8_t> encoder_blob() const { return vae_.encoder_blob(); }
+  std::string encoder_architecture() const { return vae_.encoder_architecture(); }
+
+  // The state's part of a report (counters, rates, curriculum, reservoir, VAE rounds).
+  void fill(IterationReport& r) const;
+
+ private:
+  const Config& cfg_;
+  PpoTrainer ppo_;
+  VaeTrainer vae_;
+  DepthReservoir reservoir_;
+  VaeFinetuneJob finetune_;  // uses vae_: declared after it, so destroyed (joined) first
+  ReturnByEncoder return_by_encoder_;
+  EpisodeWindow window_;
+  Curriculum curriculum_;
+  RunProgress progress_;
+  std::mt19937_64 rng_;  // reservoir replacement and VAE batch draws, in that order
+  std::uint64_t iteration_ = 0, policy_version_ = 0, encoder_version_ = 0;
+  std::uint64_t env_steps_ = 0, episodes_ = 0;
+  bool vae_round_pending_ = false;
+  double wall_offset_s_ = 0;  // run time before this process (resumed runs)
+};
+
+}  // namespace navrl::learner
