@@ -15,6 +15,7 @@
 #include "cli/app.h"
 #include "messages/episode_outcome.h"
 #include "messages/experience_layout.h"
+#include "messages/observation_layout.h"
 #include "messages/weights_codec.h"
 #include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
@@ -22,7 +23,6 @@
 #include "util/clock.h"
 #include "util/cpu_affinity.h"
 #include "util/stop.h"
-#include "messages/observation_layout.h"
 
 namespace navrl::actors {
 namespace {
@@ -50,9 +50,9 @@ class Actor {
     mean_.resize(static_cast<std::size_t>(B_) * kActionDim);
     value_.resize(static_cast<std::size_t>(B_));
     actions_.resize(static_cast<std::size_t>(B_) * kActionDim);
-    messages::resize_chunk(chunk_,
-                           messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
-                                                static_cast<std::uint32_t>(B_), kObsDim, kActionDim});
+    messages::resize_chunk(
+        chunk_, messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
+                                     static_cast<std::uint32_t>(B_), kObsDim, kActionDim});
     chunk_.run_id(cfg.run.run_id);
     chunk_.actor_id(o.id);
     char host[256] = {};
@@ -96,6 +96,13 @@ class Actor {
         continue;
       }
       if (!announced_) {
+        // A chunk written before a reader matched is lost to it (VOLATILE): a recorder that
+        // must reproduce the run has to see the first one too.
+        if (cfg_.actor.wait_readers > 1 &&
+            !io_->experience.wait_for_readers(cfg_.actor.wait_readers, std::chrono::seconds(10))) {
+          std::cerr << "actor " << opt_.id << ": fewer than " << cfg_.actor.wait_readers
+                    << " experience readers after 10 s (actor.wait_readers); going on\n";
+        }
         std::cerr << "actor " << opt_.id << ": running with policy v" << policy_version_
                   << " encoder v" << encoder_version_ << " at level " << level_ << "\n";
         announced_ = true;

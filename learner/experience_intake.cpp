@@ -51,6 +51,16 @@ bool ExperienceIntake::full(std::uint32_t sync_chunks) const {
   return assembler_.full(actors_.ids(), sync_chunks, feed_ != nullptr);
 }
 
+std::string ExperienceIntake::log_gap() const {
+  if (!feed_ || !sync_ || feed_->exhausted() || !assembler_.empty()) return "";
+  const std::uint64_t next = feed_->oldest_chunk_version();
+  if (next <= state_.policy_version()) return "";
+  return "experience log: no recorded chunk of policy v" + std::to_string(state_.policy_version()) +
+         " (the next are of v" + std::to_string(next) +
+         "); the recording missed them, so a sync run cannot be reproduced from it (was the "
+         "recorder matched with the actors only after they had started?)";
+}
+
 void ExperienceIntake::settle() {
   const auto deadline = Clock::now() + std::chrono::seconds(2);
   // Episode ends are reliable and kept; depth frames are samples (KEEP_LAST) that a burst

@@ -37,6 +37,9 @@ class ExperienceIntake {
   bool full(std::uint32_t sync_chunks) const;
   // From a log: nothing left to fill an iteration with.
   bool exhausted() const { return feed_ && feed_->exhausted() && !full(0); }
+  // From a log in sync mode: why it cannot go on although chunks are left (all of them
+  // newer than the current version), or "".
+  std::string log_gap() const;
   // Sync: waits (at most 2 s) until every record the pending chunks announce has arrived,
   // then applies the settled ones to the state in their settled order.
   void settle();

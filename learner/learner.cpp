@@ -117,6 +117,11 @@ class Learner {
         stop_reason_ = "experience log exhausted";
         return 0;
       }
+      if (const std::string gap = intake_.log_gap(); !gap.empty()) {
+        std::cerr << "learner: " << gap << "\n";
+        stop_reason_ = "stopped at a gap in the experience log";
+        return 1;
+      }
       if (intake_.actors().alive() != alive_before && sync() &&
           sync_chunks() != out_.sent_sync_chunks()) {
         broadcast_control(msg::RUN);  // the chunks per actor follow the actors alive

@@ -73,6 +73,14 @@ void LogFeed::deliver(std::uint64_t version, bool sync, const Sink& sink) {
   }
 }
 
+std::uint64_t LogFeed::oldest_chunk_version() const {
+  std::uint64_t v = 0;
+  for (const msg::ExperienceChunk& c : chunks_) {
+    if (v == 0 || c.policy_version() < v) v = c.policy_version();
+  }
+  return v;
+}
+
 void LogFeed::compare(std::uint64_t version, std::uint64_t iteration,
                       const std::vector<std::uint8_t>& blob) {
   const auto it = policy_.find(version);

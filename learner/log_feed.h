@@ -44,6 +44,10 @@ class LogFeed {
   // versions ahead.
   void deliver(std::uint64_t version, bool sync, const Sink& sink);
   bool exhausted() const { return chunks_.empty(); }
+  // The oldest policy version among the chunks left (0 when none is left). In sync mode a
+  // log whose next chunks are all newer than the learner's version cannot go on: the
+  // recording missed the chunks in between.
+  std::uint64_t oldest_chunk_version() const;
 
   // The learner's policy blob of `version` (after `iteration`) against the recorded one,
   // if the log has it; the first divergence is logged.

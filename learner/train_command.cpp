@@ -124,6 +124,8 @@ int run_train(Config cfg, const TrainOptions& o) {
   std::vector<int> actor_cores(cores.begin() + (cores.size() > 4 ? 1 : 0), cores.end());
   const int n_actors =
       cfg.train.actors > 0 ? cfg.train.actors : static_cast<int>(actor_cores.size());
+  // The recorder inside the learner must see every chunk, the first ones included.
+  if (o.record) cfg.actor.wait_readers = std::max(cfg.actor.wait_readers, 2);
   const std::string cfg_file = (dir / "train_config.yaml").string();
   save_config(cfg, cfg_file);
 

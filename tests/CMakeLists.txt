@@ -6,6 +6,7 @@ add_executable(navrl_common_tests
     common/messages/idl_roundtrip_test.cpp
     common/messages/weights_codec_test.cpp
     common/messages/experience_layout_test.cpp
+    common/messages/episode_outcome_test.cpp
     common/dds/topics_test.cpp
     common/dds/endpoint_test.cpp
     common/sim/task_test.cpp
@@ -19,6 +20,7 @@ add_executable(navrl_common_tests
     common/nets/encoder_inference_test.cpp
     common/nets/running_stats_test.cpp
     common/util/sections_test.cpp
+    common/util/json_test.cpp
     common/log/experience_log_test.cpp
     common/data/depth_dataset_test.cpp)
 target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main
@@ -32,7 +34,8 @@ gtest_discover_tests(navrl_actors_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 
 gtest_discover_tests(navrl_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 add_executable(navrl_learner_tests learner/vae_trainer_test.cpp learner/encoder_rendered_test.cpp
-    learner/ppo_test.cpp learner/experience_test.cpp)
+    learner/ppo_test.cpp learner/experience_test.cpp learner/depth_reservoir_test.cpp
+    learner/checkpoint_test.cpp learner/iteration_assembler_test.cpp learner/run_progress_test.cpp)
 target_link_libraries(navrl_learner_tests PRIVATE navrl_learner navrl_actors navrl_warnings
                       GTest::gtest_main)
 gtest_discover_tests(navrl_learner_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -51,7 +54,8 @@ gtest_discover_tests(navrl_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIM
 # Training with real learner/actor/train processes (the navrl binary).
 add_executable(navrl_training_tests integration/training_test.cpp
     integration/record_replay_test.cpp)
-target_link_libraries(navrl_training_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
+target_link_libraries(navrl_training_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main
+                      SQLite::SQLite3)
 target_compile_definitions(navrl_training_tests PRIVATE NAVRL_BINARY="$<TARGET_FILE:navrl>")
 target_include_directories(navrl_training_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(navrl_training_tests navrl)

@@ -135,6 +135,10 @@ void ActorConfig::describe(config::Fields& f) {
   f.add("reconnect_after_s", reconnect_after_s, range(0, 3600),
         "learner unreachable this long (writes failing, or no weights while waiting): "
         "recreate the DDS participant (0: never) [s]");
+  f.add("wait_readers", wait_readers, range(1, 64),
+        "before its first chunk, wait (up to 10 s) until this many experience readers have "
+        "matched: 1 = the learner; 2 when a recorder must see every chunk (navrl train --record "
+        "sets it)");
 }
 
 void LearnerConfig::describe(config::Fields& f) {

@@ -127,6 +127,7 @@ struct ActorConfig {
   bool stochastic = true;           // sample actions (training); false: policy mean
   double wait_log_s = 10.0;         // "waiting for weights" reminder period [s]
   double reconnect_after_s = 10.0;  // learner unreachable this long: new DDS participant
+  int wait_readers = 1;             // experience readers to wait for before the first chunk
 
   void describe(config::Fields& f);
 };

@@ -84,10 +84,24 @@ for f in report.md nominal/table.md nominal/table.csv nominal/easy_topdown.png; 
   if [ -s "$tmp/ev/$f" ]; then passes=$((passes + 1)); else
     echo "FAIL eval output $f missing"; failures=$((failures + 1)); fi
 done
-check "eval json has layouts" 0 grep -q '"level1": {"episodes": 2' "$tmp/ev.json"
+check "eval json has layouts" 0 python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert r['level1']['episodes'] == 2 and r['easy']['episodes'] == 2" "$tmp/ev.json"
+# Any layout path works, absolute or relative: output files are named by the file's stem.
+mkdir -p "$tmp/lay"
+cp "$src/deploy/envs/easy.yaml" "$tmp/lay/mine.yaml"
+check "eval absolute layout path" 0 "$navrl" eval --straight --episodes 2 --layouts "$tmp/lay/mine.yaml" \
+  --workers 1 -o "$tmp/ev_abs"
+check "eval absolute layout output" 0 test -s "$tmp/ev_abs/nominal/mine_topdown.png"
+check "eval relative layout path" 0 bash -c "cd '$tmp' && '$navrl' eval --straight --episodes 2 \
+  --layouts lay/mine.yaml,easy --workers 1 -o ev_rel"
+check "eval relative layout output" 0 test -s "$tmp/ev_rel/nominal/mine_topdown.png"
 
 check "no subcommand" 2 "$navrl"
 check "unknown subcommand" 2 "$navrl" frobnicate
+check "unknown subcommand with --help" 2 "$navrl" frobnicate --help
+expect_output "unknown subcommand named" "unknown subcommand 'frobnicate' of 'navrl'"
+check "unknown nested subcommand with --help" 2 "$navrl" bench frobnicate --help
+expect_output "unknown nested subcommand named" "unknown subcommand 'frobnicate' of 'navrl bench'"
+check "known subcommand's positional argument" 1 "$navrl" log info "$tmp/not-a-log.db3"
 check "unknown flag" 2 "$navrl" config --no-such-flag
 
 # Configuration errors exit 2 and name the key, the value and what is allowed.

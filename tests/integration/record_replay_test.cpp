@@ -3,6 +3,7 @@
 // recorded pace (or goes as fast as it can) and publishes exactly what the filters select.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -206,7 +207,9 @@ TEST(Replay, LearnerFromALogReproducesTheRecordedWeights) {
       eventually([&] { return count_in_file(dir + "/record.log", "record: run") > 0; }, 30s));
   auto learner = navrl({"learner", "--config", cfg}, dir + "/learner.log");
   // The whole run takes ~2 s: let the recorder match the learner's writers first (seen to
-  // take up to a few seconds for a participant that joins after the recorder's).
+  // take up to a few seconds for a participant that joins after the recorder's). The
+  // actor's first chunk waits for both experience readers, the learner's and the
+  // recorder's (actor.wait_readers): a chunk written before a reader matched is lost to it.
   auto recorded = [&](const std::string& suffix) {
     try {
       for (const auto& t : log::LogReader(db).summary().topics) {
@@ -217,7 +220,8 @@ TEST(Replay, LearnerFromALogReproducesTheRecordedWeights) {
     return false;
   };
   ASSERT_TRUE(eventually([&] { return recorded("weights") && recorded("control"); }, 30s));
-  auto actor = navrl({"actor", "--config", cfg, "--id", "0"}, dir + "/actor.log");
+  auto actor = navrl({"actor", "--config", cfg, "--id", "0", "--set", "actor.wait_readers=2"},
+                     dir + "/actor.log");
   ASSERT_EQ(learner->wait(120s).value_or(-1), 0);
   EXPECT_EQ(actor->wait(30s).value_or(-1), 0);
   std::this_thread::sleep_for(1s);
@@ -258,6 +262,28 @@ TEST(Replay, LearnerFromALogReproducesTheRecordedWeights) {
   ASSERT_EQ(vae->wait(120s).value_or(-1), 0) << slurp(dir + "/vae.log");
   EXPECT_NE(slurp(dir + "/vae.log").find("depth frames from the experience log"),
             std::string::npos);
+  // A log that lost the first version's chunks (a recorder that matched the actors late)
+  // cannot reproduce a sync run: the learner says so instead of waiting for ever.
+  const std::string gap = dir + "/gap.db3";
+  fs::copy_file(db, gap);
+  {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open(gap.c_str(), &h), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(h,
+                           "DELETE FROM messages WHERE id IN (SELECT m.id FROM messages m JOIN "
+                           "topics t ON m.topic_id = t.id JOIN navrl_index i ON i.message_id = "
+                           "m.id WHERE t.name LIKE '%/experience' AND i.policy_version = 1)",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(h);
+  }
+  auto gapped =
+      navrl({"learner", "--config", cfg, "--from-log", gap, "--set", "run.run_dir=" + dir + "/gap"},
+            dir + "/gap.log");
+  EXPECT_EQ(gapped->wait(60s).value_or(-1), 1);
+  EXPECT_NE(slurp(dir + "/gap.log").find("no recorded chunk of policy v1 (the next are of v2)"),
+            std::string::npos)
+      << slurp(dir + "/gap.log");
   // A file that is not a log.
   auto bad = navrl({"learner", "--config", cfg, "--from-log", cfg}, dir + "/bad.log");
   EXPECT_EQ(bad->wait(30s).value_or(-1), 1);

@@ -108,6 +108,17 @@ void inject_bad_chunks(const std::string& run_id) {
   ASSERT_TRUE(io.experience.write(make(8, 1000000)));  // from the future
   ASSERT_TRUE(io.experience.write(make(8, 1)));        // long stale (async lag 2)
   ASSERT_TRUE(io.experience.wait_for_acknowledgments(10s));
+  // An episode end whose outcome no IDL value names, claiming the goal: it must be counted
+  // and dropped, never read as a timeout (the thesis' success).
+  ASSERT_TRUE(io.episode_end.wait_for_readers(1, 10s));
+  msg::EpisodeEnd e;
+  e.run_id(run_id);
+  e.actor_id(77);
+  e.outcome(static_cast<msg::EpisodeOutcome>(7));
+  e.goal_reached(true);
+  e.length_steps(3);
+  ASSERT_TRUE(io.episode_end.write(e));
+  ASSERT_TRUE(io.episode_end.wait_for_acknowledgments(10s));
 }
 
 TEST(Training, ActorKilledAndRestartedWhileBadChunksAreDropped) {
@@ -171,6 +182,9 @@ TEST(Training, ActorKilledAndRestartedWhileBadChunksAreDropped) {
   EXPECT_NE(learner_log.find("dropped a chunk (malformed)"), std::string::npos);
   EXPECT_NE(learner_log.find("dropped a chunk (shape)"), std::string::npos);
   EXPECT_NE(learner_log.find("dropped a chunk (future_version)"), std::string::npos);
+  EXPECT_NE(learner_log.find("dropped an episode end of actor 77 (unknown outcome 7"),
+            std::string::npos);
+  EXPECT_EQ(c.get(last, "dropped_episode_ends"), "1");
   EXPECT_TRUE(fs::exists(dir + "/run/checkpoints/latest.ckpt"));
 }
 

@@ -1,10 +1,11 @@
-// The learner's chunk gate (every drop reason, sync vs async lag), GAE assembly into a
-// batch, episode windows and the curriculum's promotion rule.
+// The learner's chunk gate (every drop reason, sync vs async lag), the record gate, GAE assembly
+// into a batch, episode windows and the curriculum's promotion rule.
 #include "learner/experience.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 
 #include "learner/episode_stats.h"
 #include "messages/experience_layout.h"
@@ -120,9 +121,9 @@ TEST(Curriculum, PromotesWhenTheFullWindowPassesTheThreshold) {
   c.add(episode(1, sim::Outcome::kTimeout, true));  // another level: ignored
   EXPECT_FALSE(c.passed());
   c.add(episode(0, sim::Outcome::kCollision, false));
-  EXPECT_TRUE(c.passed());                             // 9/10 = 0.9
+  EXPECT_TRUE(c.passed());                           // 9/10 = 0.9
   c.add(episode(0, sim::Outcome::kTimeout, false));  // timeout but not at the goal
-  EXPECT_FALSE(c.passed());                            // 8/10
+  EXPECT_FALSE(c.passed());                          // 8/10
   EXPECT_TRUE(c.promote());
   EXPECT_EQ(c.level(), 1);
   EXPECT_EQ(c.episodes_at_level(), 0u);
@@ -154,6 +155,45 @@ TEST(Curriculum, CheckpointTextRoundTrip) {
   EXPECT_DOUBLE_EQ(back.rates().out_of_bounds, 1.0);
   EXPECT_DOUBLE_EQ(back.rates().mean_return, -10.0);
   EXPECT_THROW(back.restore("2\n0 9 0 1 1 1\n"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace navrl::learner
+
+namespace navrl::learner {
+namespace {
+
+msg::EpisodeEnd end_of(const std::string& run, msg::EpisodeOutcome o) {
+  msg::EpisodeEnd e;
+  e.run_id(run);
+  e.outcome(o);
+  return e;
+}
+
+TEST(RecordGate, DropsAndCountsForeignRunsUnknownOutcomesAndWrongFrames) {
+  std::ostringstream log;
+  RecordGate gate("r", 4, 2, log);
+  EXPECT_TRUE(gate.admit(end_of("r", msg::COLLISION)));
+  EXPECT_FALSE(gate.admit(end_of("other", msg::TIMEOUT)));
+  // A corrupt outcome is dropped, not read as TIMEOUT (the thesis' success).
+  EXPECT_FALSE(gate.admit(end_of("r", static_cast<msg::EpisodeOutcome>(9))));
+  EXPECT_EQ(gate.dropped_episode_ends(), 2u);
+  EXPECT_NE(log.str().find("unknown outcome 9"), std::string::npos) << log.str();
+
+  msg::DepthFrame f;
+  messages::resize_depth_frame(f, 4, 2);
+  f.run_id("r");
+  f.max_range_mm(10000);
+  messages::seal_depth_frame(f);
+  EXPECT_TRUE(gate.admit(f));
+  msg::DepthFrame wide;
+  messages::resize_depth_frame(wide, 8, 2);
+  wide.run_id("r");
+  wide.max_range_mm(10000);
+  messages::seal_depth_frame(wide);
+  EXPECT_FALSE(gate.admit(wide));
+  EXPECT_EQ(gate.dropped_depth_frames(), 1u);
+  EXPECT_NE(log.str().find("8x2 pixels, expected 4x2"), std::string::npos) << log.str();
 }
 
 }  // namespace

@@ -1,0 +1,70 @@
+// The run's progress rules: a level passes once its window is full and over the threshold,
+// promotion follows unless the run was asked to stop there, and the stop criteria.
+#include "learner/run_progress.h"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+namespace navrl::learner {
+namespace {
+
+EpisodeRecord success(int level) {
+  EpisodeRecord r;
+  r.level = level;
+  r.outcome = sim::Outcome::kTimeout;
+  r.goal_reached = true;
+  return r;
+}
+
+TEST(RunProgress, PromotesWhenTheWindowPassesAndRecordsWhen) {
+  TrainConfig train;
+  LearnerConfig learner;
+  std::ostringstream log;
+  RunProgress p(train, learner, log);
+  Curriculum c(0, 7, "goal_reached", 0.9, 4);
+  for (int i = 0; i < 3; ++i) c.add(success(0));
+  EXPECT_FALSE(p.after_update(c, 10.0, 1000));  // window of 4 not full yet
+  c.add(success(0));
+  EXPECT_TRUE(p.after_update(c, 12.5, 1500));
+  EXPECT_EQ(c.level(), 1);
+  ASSERT_EQ(p.passed().count(0), 1u);
+  EXPECT_EQ(p.passed().at(0).wall_s, 12.5);
+  EXPECT_EQ(p.passed().at(0).env_steps, 1500);
+  EXPECT_NE(log.str().find("level 0 passed"), std::string::npos);
+  EXPECT_EQ(p.stop_reason(c, 1), "");
+}
+
+TEST(RunProgress, UntilLevelStopsInsteadOfPromoting) {
+  TrainConfig train;
+  train.until_level = 0;
+  LearnerConfig learner;
+  std::ostringstream log;
+  RunProgress p(train, learner, log);
+  Curriculum c(0, 7, "goal_reached", 0.9, 2);
+  c.add(success(0));
+  c.add(success(0));
+  EXPECT_FALSE(p.after_update(c, 1.0, 10));
+  EXPECT_EQ(c.level(), 0);
+  EXPECT_EQ(p.stop_reason(c, 1), "level 0 passed its promotion threshold");
+}
+
+TEST(RunProgress, IterationAndTimeBudgets) {
+  TrainConfig train;
+  train.max_iterations = 5;
+  train.max_minutes = 1.0;
+  LearnerConfig learner;
+  std::ostringstream log;
+  const RunProgress p(train, learner, log);
+  const Curriculum c(0, 7, "goal_reached", 0.9, 2);
+  EXPECT_EQ(p.stop_reason(c, 4), "");
+  EXPECT_EQ(p.stop_reason(c, 5), "reached train.max_iterations = 5");
+  EXPECT_EQ(p.budget_exhausted(59.0), "");
+  EXPECT_NE(p.budget_exhausted(60.0), "");
+  EXPECT_DOUBLE_EQ(p.time_left_s(45.0), 15.0);
+  train.max_minutes = 0;
+  EXPECT_LT(RunProgress(train, learner, log).time_left_s(45.0), 0);
+}
+
+}  // namespace
+}  // namespace navrl::learner
