@@ -16,10 +16,10 @@
 #include "config/config.h"
 #include "sim/depth_camera.h"
 #include "sim/layout.h"
+#include "sim/observation_layout.h"
 #include "sim/ode_world.h"
 #include "sim/quadrotor.h"
 #include "sim/task.h"
-#include "messages/observation_layout.h"
 
 namespace navrl::actors {
 

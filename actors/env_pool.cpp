@@ -1,5 +1,5 @@
 #include "actors/env_pool.h"
-#include "messages/observation_layout.h"
+#include "sim/observation_layout.h"
 
 #include <algorithm>
 
@@ -41,8 +41,7 @@ EnvPool::EnvPool(const EnvParams& params, int num_envs, std::uint64_t run_seed,
 
 void EnvPool::copy_obs(std::size_t i) {
   const auto& s = envs_[i]->state_obs();
-  std::copy(s.begin(), s.end(),
-            state_obs_.begin() + static_cast<std::ptrdiff_t>(i * kStateDim));
+  std::copy(s.begin(), s.end(), state_obs_.begin() + static_cast<std::ptrdiff_t>(i * kStateDim));
   const auto& d = envs_[i]->depth();
   std::copy(d.begin(), d.end(), depth_.begin() + static_cast<std::ptrdiff_t>(i * d.size()));
 }

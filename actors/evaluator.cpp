@@ -8,11 +8,11 @@
 #include "actors/env.h"
 #include "actors/env_pool.h"
 #include "config/config_io.h"
-#include "messages/observation_layout.h"
 #include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
 #include "nets/policy_inference.h"
 #include "nets/vae_inference.h"
+#include "sim/observation_layout.h"
 #include "util/sections.h"
 
 namespace navrl::actors {
@@ -105,7 +105,8 @@ EpisodeResult finish(int index, const Env& env) {
   const double dt = env.params().physics.step_s();
   for (std::size_t k = 0; k < r.trajectory_W.size(); ++k) {
     if (k > 0) r.path_length_m += (r.trajectory_W[k] - r.trajectory_W[k - 1]).norm();
-    if (r.time_to_goal_s < 0 && (r.trajectory_W[k].cast<double>() - r.p_WG).norm() <= sim::kGoalReachedRadius_m) {
+    if (r.time_to_goal_s < 0 &&
+        (r.trajectory_W[k].cast<double>() - r.p_WG).norm() <= sim::kGoalReachedRadius_m) {
       r.time_to_goal_s = static_cast<double>(k) * dt;
     }
   }

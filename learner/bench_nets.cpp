@@ -15,9 +15,9 @@
 #include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
 #include "nets/vae.h"
+#include "sim/observation_layout.h"
 #include "util/cpu_affinity.h"
 #include "util/json.h"
-#include "messages/observation_layout.h"
 
 namespace navrl::learner {
 namespace {

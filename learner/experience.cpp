@@ -4,7 +4,7 @@
 
 #include "messages/episode_outcome.h"
 #include "messages/experience_layout.h"
-#include "messages/observation_layout.h"
+#include "sim/observation_layout.h"
 
 namespace navrl::learner {
 

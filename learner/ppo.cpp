@@ -13,8 +13,8 @@
 #include "nets/net_blob.h"
 #include "nets/policy.h"
 #include "nets/running_stats.h"
+#include "sim/observation_layout.h"
 #include "util/sections.h"
-#include "messages/observation_layout.h"
 
 namespace navrl::learner {
 

@@ -10,7 +10,7 @@
 #include "nets/vae.h"
 #include "nets/vae_inference.h"
 #include "nets/vae_loss.h"
-#include "messages/observation_layout.h"
+#include "sim/observation_layout.h"
 
 namespace navrl::learner {
 

@@ -19,12 +19,12 @@
 #include "experience_chunkPubSubTypes.h"
 #include "messages/experience_layout.h"
 #include "messages/weights_codec.h"
+#include "sim/observation_layout.h"
 #include "util/clock.h"
 #include "util/json.h"
 #include "util/stop.h"
 #include "util/subprocess.h"
 #include "weightsPubSubTypes.h"
-#include "messages/observation_layout.h"
 
 namespace navrl::dds {
 namespace {
@@ -87,8 +87,7 @@ int run_peer(const Config& cfg, const Counts& counts, int timeout_s) {
   expect.architecture = kBenchArchitecture;
   expect.max_bytes = static_cast<std::uint64_t>(cfg.dds.weights_max_bytes);
   const messages::ChunkShape shape{static_cast<std::uint32_t>(counts.chunk_steps),
-                                   static_cast<std::uint32_t>(counts.chunk_envs), 77,
-                                   kActionDim};
+                                   static_cast<std::uint32_t>(counts.chunk_envs), 77, kActionDim};
 
   PeerTopic w, c, d;
   msg::Weights wm;
@@ -278,9 +277,8 @@ std::vector<Row> bench_profile(const Config& base, const std::string& profile, c
                                            std::move(blob)));
   }
   msg::ExperienceChunk chunk;
-  messages::resize_chunk(
-      chunk, {static_cast<std::uint32_t>(n.chunk_steps), static_cast<std::uint32_t>(n.chunk_envs),
-              kObsDim, kActionDim});
+  messages::resize_chunk(chunk, {static_cast<std::uint32_t>(n.chunk_steps),
+                                 static_cast<std::uint32_t>(n.chunk_envs), kObsDim, kActionDim});
   std::normal_distribution<float> normal;
   for (float& x : chunk.obs()) x = normal(rng);
   for (float& x : chunk.reward()) x = normal(rng);

@@ -9,7 +9,7 @@
 
 #include "depth_frame.h"
 #include "experience_chunk.h"
-#include "messages/observation_layout.h"
+#include "sim/observation_layout.h"
 
 namespace navrl::messages {
 

@@ -8,10 +8,9 @@
 
 #include <string>
 
-#include "messages/observation_layout.h"
+#include "sim/observation_layout.h"
 
 namespace navrl::nets {
-
 
 struct PolicyOutput {
   torch::Tensor mean;     // [N, 3]

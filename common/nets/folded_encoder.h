@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "nets/encoder_inference.h"
-#include "messages/observation_layout.h"
+#include "sim/observation_layout.h"
 
 namespace navrl::nets {
 

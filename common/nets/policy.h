@@ -12,7 +12,7 @@
 
 #include "nets/actor_critic.h"
 #include "nets/policy_inference.h"
-#include "messages/observation_layout.h"
+#include "sim/observation_layout.h"
 
 namespace navrl::nets {
 

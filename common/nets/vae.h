@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "messages/observation_layout.h"
+#include "sim/observation_layout.h"
 
 namespace navrl::nets {
 

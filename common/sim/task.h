@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "sim/frames.h"
+#include "sim/observation_layout.h"
 #include "sim/outcome.h"
-#include "messages/observation_layout.h"
 
 namespace navrl::sim {
 
@@ -24,8 +24,8 @@ namespace navrl::sim {
 // normalisation (DESIGN.md §4, beyond thesis §9.2.3) is on, so that positions in a 30 m
 // world look like those of the 16 m world the policy first learned in.
 std::array<float, kStateDim> build_state_observation(const BodyState& s,
-                                                        const Eigen::Vector3d& p_WG,
-                                                        double position_scale);
+                                                     const Eigen::Vector3d& p_WG,
+                                                     double position_scale);
 
 // Reward parameters, thesis table 5.1.
 struct RewardParams {

@@ -1,5 +1,5 @@
 #include "sim/task.h"
-#include "messages/observation_layout.h"
+#include "sim/observation_layout.h"
 
 #include <gtest/gtest.h>
 
