@@ -77,7 +77,8 @@ gtest_discover_tests(navrl_multihost_tests DISCOVERY_TIMEOUT 60
 add_test(NAME cli_smoke
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke_test.sh $<TARGET_FILE:navrl>
                  ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_smoke PROPERTIES TIMEOUT 300)
+# ~2 min alone; several times that beside the multi-process tests of a parallel ctest.
+set_tests_properties(cli_smoke PROPERTIES TIMEOUT 900)
 
 # docker/compose.yaml, deploy/k8s/ and the Dockerfile: structure, ports, images, the
 # configs and wrapper commands accepted by this navrl (no Docker engine or cluster needed).

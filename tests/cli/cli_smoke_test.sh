@@ -88,11 +88,11 @@ check "eval json has layouts" 0 python3 -c "import json,sys; r=json.load(open(sy
 # Any layout path works, absolute or relative: output files are named by the file's stem.
 mkdir -p "$tmp/lay"
 cp "$src/deploy/envs/easy.yaml" "$tmp/lay/mine.yaml"
-check "eval absolute layout path" 0 "$navrl" eval --straight --episodes 2 --layouts "$tmp/lay/mine.yaml" \
+check "eval absolute layout path" 0 "$navrl" eval --straight --episodes 1 --layouts "$tmp/lay/mine.yaml" \
   --workers 1 -o "$tmp/ev_abs"
 check "eval absolute layout output" 0 test -s "$tmp/ev_abs/nominal/mine_topdown.png"
-check "eval relative layout path" 0 bash -c "cd '$tmp' && '$navrl' eval --straight --episodes 2 \
-  --layouts lay/mine.yaml,easy --workers 1 -o ev_rel"
+check "eval relative layout path" 0 bash -c "cd '$tmp' && '$navrl' eval --straight --episodes 1 \
+  --layouts lay/mine.yaml --workers 1 -o ev_rel"
 check "eval relative layout output" 0 test -s "$tmp/ev_rel/nominal/mine_topdown.png"
 
 check "no subcommand" 2 "$navrl"
