@@ -25,59 +25,86 @@ std::uint64_t dropped_total(const IterationReport& r) {
 }  // namespace
 
 const std::vector<std::string>& metrics_columns() {
-  static const std::vector<std::string> columns = {
-      "iteration",         "wall_s",          "env_steps",       "level",
-      "timeout_rate",      "goal_reached_rate", "collision_rate", "out_of_bounds_rate",
-      "mean_return",       "mean_length",     "episodes",        "level_success_rate",
-      "level_episodes",    "policy_version",  "encoder_version", "actor_loss",
-      "critic_loss",       "bounds_loss",     "entropy",         "kl",
-      "clip_fraction",     "lr",              "batch_steps",     "chunks",
-      "env_steps_per_s",   "update_s",        "iteration_s",     "actors_alive",
-      "dropped_total",     "dropped_stale",   "dropped_malformed", "dropped_episode_ends",
-      "dropped_depth_frames", "mean_policy_lag", "depth_frames",  "vae_loss",
-      "vae_anchor"};
+  static const std::vector<std::string> columns = {"iteration",
+                                                   "wall_s",
+                                                   "env_steps",
+                                                   "level",
+                                                   "timeout_rate",
+                                                   "goal_reached_rate",
+                                                   "collision_rate",
+                                                   "out_of_bounds_rate",
+                                                   "mean_return",
+                                                   "mean_length",
+                                                   "episodes",
+                                                   "level_success_rate",
+                                                   "level_episodes",
+                                                   "policy_version",
+                                                   "encoder_version",
+                                                   "actor_loss",
+                                                   "critic_loss",
+                                                   "bounds_loss",
+                                                   "entropy",
+                                                   "kl",
+                                                   "kl_first_epoch",
+                                                   "clip_fraction",
+                                                   "lr",
+                                                   "batch_steps",
+                                                   "chunks",
+                                                   "env_steps_per_s",
+                                                   "update_s",
+                                                   "iteration_s",
+                                                   "actors_alive",
+                                                   "dropped_total",
+                                                   "dropped_stale",
+                                                   "dropped_malformed",
+                                                   "dropped_episode_ends",
+                                                   "dropped_depth_frames",
+                                                   "mean_policy_lag",
+                                                   "depth_frames",
+                                                   "vae_loss",
+                                                   "vae_anchor"};
   return columns;
 }
 
 std::map<std::string, double> metrics_row(const IterationReport& r) {
   const auto d = [](std::uint64_t v) { return static_cast<double>(v); };
   const std::uint64_t stale = dropped(r, "stale_policy") + dropped(r, "stale_encoder");
-  std::map<std::string, double> row = {
-      {"iteration", d(r.iteration)},
-      {"wall_s", r.wall_s},
-      {"env_steps", d(r.env_steps)},
-      {"level", r.level},
-      {"timeout_rate", r.outcomes.timeout},
-      {"goal_reached_rate", r.outcomes.goal_reached},
-      {"collision_rate", r.outcomes.collision},
-      {"out_of_bounds_rate", r.outcomes.out_of_bounds},
-      {"mean_return", r.outcomes.mean_return},
-      {"mean_length", r.outcomes.mean_length},
-      {"episodes", d(r.episodes)},
-      {"level_success_rate", r.level_success_rate},
-      {"level_episodes", d(r.level_episodes)},
-      {"policy_version", d(r.policy_version)},
-      {"encoder_version", d(r.encoder_version)},
-      {"actor_loss", r.ppo.actor_loss},
-      {"critic_loss", r.ppo.critic_loss},
-      {"bounds_loss", r.ppo.bounds_loss},
-      {"entropy", r.ppo.entropy},
-      {"kl", r.ppo.kl},
-      {"clip_fraction", r.ppo.clip_fraction},
-      {"lr", r.ppo.lr},
-      {"batch_steps", d(r.batch_steps)},
-      {"chunks", d(r.chunks)},
-      {"env_steps_per_s", r.env_steps_per_s},
-      {"update_s", r.ppo.update_s},
-      {"iteration_s", r.iteration_s},
-      {"actors_alive", d(r.actors_alive)},
-      {"dropped_total", d(dropped_total(r))},
-      {"dropped_stale", d(stale)},
-      {"dropped_malformed", d(dropped_total(r) - stale)},
-      {"dropped_episode_ends", d(r.dropped_episode_ends)},
-      {"dropped_depth_frames", d(r.dropped_depth_frames)},
-      {"mean_policy_lag", r.mean_policy_lag},
-      {"depth_frames", d(r.depth_frames)}};
+  std::map<std::string, double> row = {{"iteration", d(r.iteration)},
+                                       {"wall_s", r.wall_s},
+                                       {"env_steps", d(r.env_steps)},
+                                       {"level", r.level},
+                                       {"timeout_rate", r.outcomes.timeout},
+                                       {"goal_reached_rate", r.outcomes.goal_reached},
+                                       {"collision_rate", r.outcomes.collision},
+                                       {"out_of_bounds_rate", r.outcomes.out_of_bounds},
+                                       {"mean_return", r.outcomes.mean_return},
+                                       {"mean_length", r.outcomes.mean_length},
+                                       {"episodes", d(r.episodes)},
+                                       {"level_success_rate", r.level_success_rate},
+                                       {"level_episodes", d(r.level_episodes)},
+                                       {"policy_version", d(r.policy_version)},
+                                       {"encoder_version", d(r.encoder_version)},
+                                       {"actor_loss", r.ppo.actor_loss},
+                                       {"critic_loss", r.ppo.critic_loss},
+                                       {"bounds_loss", r.ppo.bounds_loss},
+                                       {"entropy", r.ppo.entropy},
+                                       {"kl", r.ppo.kl},
+                                       {"kl_first_epoch", r.ppo.kl_first_epoch},
+                                       {"clip_fraction", r.ppo.clip_fraction},
+                                       {"lr", r.ppo.lr},
+                                       {"batch_steps", d(r.batch_steps)},
+                                       {"chunks", d(r.chunks)},
+                                       {"env_steps_per_s", r.env_steps_per_s},
+                                       {"update_s", r.ppo.update_s},
+                                       {"iteration_s", r.iteration_s},
+                                       {"actors_alive", d(r.actors_alive)},
+                                       {"dropped_total", d(dropped_total(r))},
+                                       {"dropped_stale", d(stale)},
+                                       {"dropped_malformed", d(dropped_total(r) - stale)},
+                                       {"dropped_episode_ends", d(r.dropped_episode_ends)},
+                                       {"dropped_depth_frames", d(r.dropped_depth_frames)},
+                                       {"mean_policy_lag", r.mean_policy_lag},
+                                       {"depth_frames", d(r.depth_frames)}};
   if (r.vae) {
     row["vae_loss"] = r.vae->total;
     row["vae_anchor"] = r.vae->anchor;
@@ -92,12 +119,11 @@ std::string status_line(const IterationReport& r) {
        << static_cast<double>(r.env_steps) / 1000.0 << "k steps " << r.env_steps_per_s
        << "/s | level " << r.level << " success " << std::setprecision(1)
        << 100 * r.level_success_rate << "% (" << r.level_episodes << " ep) | goal "
-       << 100 * o.goal_reached << "% timeout " << 100 * o.timeout << "% coll "
-       << 100 * o.collision << "% oob " << 100 * o.out_of_bounds << "% | return "
-       << o.mean_return << " | kl " << std::setprecision(4) << r.ppo.kl << " lr "
-       << std::scientific << std::setprecision(1) << r.ppo.lr << std::fixed << " | update "
-       << std::setprecision(0) << 1000 * r.ppo.update_s << " ms | actors " << r.actors_alive
-       << " | dropped " << dropped_total(r);
+       << 100 * o.goal_reached << "% timeout " << 100 * o.timeout << "% coll " << 100 * o.collision
+       << "% oob " << 100 * o.out_of_bounds << "% | return " << o.mean_return << " | kl "
+       << std::setprecision(4) << r.ppo.kl << " lr " << std::scientific << std::setprecision(1)
+       << r.ppo.lr << std::fixed << " | update " << std::setprecision(0) << 1000 * r.ppo.update_s
+       << " ms | actors " << r.actors_alive << " | dropped " << dropped_total(r);
   if (r.time_left_s >= 0) line << " | left " << format_duration(r.time_left_s);
   if (r.vae) {
     line << " | VAE round " << r.vae_rounds << ": loss " << std::setprecision(0) << r.vae->total

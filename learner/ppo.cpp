@@ -81,6 +81,17 @@ namespace {
 constexpr double kNormEpsilon = 1e-5;  // rl_games RunningMeanStd: (x - mean) / sqrt(var + eps)
 }
 
+std::vector<float> update_and_normalize(nets::RunningStats& stats, const std::vector<float>& values,
+                                        double clip) {
+  stats.add(values.data(), values.size(), 1);
+  const double mean = stats.mean(0), sd = std::sqrt(stats.var(0) + kNormEpsilon);
+  std::vector<float> out(values.size());
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    out[i] = static_cast<float>(std::clamp((values[i] - mean) / sd, -clip, clip));
+  }
+  return out;
+}
+
 struct PpoTrainer::Impl {
   Impl(const PpoConfig& c, std::uint64_t seed)
       : cfg(c),
@@ -101,10 +112,25 @@ struct PpoTrainer::Impl {
       net->obs_std[i] = std::sqrt(obs_stats.var(static_cast<std::size_t>(i)) + kNormEpsilon);
     }
     net->obs_clip[0] = cfg.obs_clip;
+    net->obs_raw_clip[0] = cfg.obs_raw_clip;
     if (cfg.normalize_value) {
       net->value_mean[0] = value_stats.mean(0);
       net->value_std[0] = std::sqrt(value_stats.var(0) + kNormEpsilon);
     }
+  }
+
+  // rl_games' model runs its input normaliser in train mode during the first mini-epoch:
+  // each minibatch's (raw-clipped) states update the statistics before they normalise it.
+  void update_obs_stats(const torch::Tensor& obs_minibatch) {
+    const double raw = cfg.obs_raw_clip;
+    const torch::Tensor state =
+        obs_minibatch.narrow(1, 0, kStateDim).clamp(-raw, raw).to(torch::kFloat64);
+    const torch::Tensor mean = state.mean(0).contiguous();
+    const torch::Tensor var =
+        state.size(0) > 1 ? state.var(0, /*unbiased=*/true).contiguous() : torch::zeros_like(mean);
+    obs_stats.add_moments(static_cast<double>(state.size(0)), mean.data_ptr<double>(),
+                          var.data_ptr<double>());
+    sync_buffers();
   }
 
   void set_lr(double v) {
@@ -139,14 +165,6 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   const auto n = static_cast<std::int64_t>(batch.size());
   PpoStats stats;
   if (n == 0) return stats;
-  m.obs_stats.add(batch.obs.data(), static_cast<std::size_t>(n), kObsDim);
-  if (m.cfg.normalize_value) {
-    // rl_games' prepare_dataset runs the value normaliser in train mode over the values,
-    // then over the returns: both update its statistics.
-    m.value_stats.add(batch.old_value.data(), static_cast<std::size_t>(n), 1);
-    m.value_stats.add(batch.returns.data(), static_cast<std::size_t>(n), 1);
-  }
-  m.sync_buffers();
 
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   auto view = [&](const std::vector<float>& v, std::int64_t cols) {
@@ -154,35 +172,56 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   };
   const torch::Tensor obs = view(batch.obs, kObsDim);
   const torch::Tensor action = view(batch.action, kActionDim);
-  const torch::Tensor old_mu = view(batch.old_mu, kActionDim);
-  const torch::Tensor old_log_std = view(batch.old_log_std, kActionDim);
   const torch::Tensor old_log_prob = view(batch.old_log_prob, 1).squeeze(1);
-  torch::Tensor old_value, returns, advantage;
+  // rl_games' prepare_dataset: the old values, then the returns, each through the value
+  // normaliser in train mode.
+  std::vector<float> value_in = batch.old_value, return_in = batch.returns;
+  if (m.cfg.normalize_value) {
+    value_in =
+        update_and_normalize(m.value_stats, batch.old_value, nets::PolicyNetImpl::kValueClip);
+    return_in = update_and_normalize(m.value_stats, batch.returns, nets::PolicyNetImpl::kValueClip);
+    m.sync_buffers();
+  }
+  const torch::Tensor old_value = view(value_in, 1).squeeze(1);
+  const torch::Tensor returns = view(return_in, 1).squeeze(1);
+  torch::Tensor advantage;
+  // The policy each pass's KL is measured against: the behaviour policy at first; with
+  // kl_reference previous_pass (rl_games' update_mu_sigma) each minibatch's entries are
+  // replaced by the policy that the pass evaluated, so later mini-epochs measure the change
+  // since the previous pass over those samples.
+  torch::Tensor ref_mu = view(batch.old_mu, kActionDim).clone();
+  torch::Tensor ref_sigma = torch::exp(view(batch.old_log_std, kActionDim));
   {
     torch::NoGradGuard no_grad;
-    old_value = m.net->normalize_value(view(batch.old_value, 1).squeeze(1));
-    returns = m.net->normalize_value(view(batch.returns, 1).squeeze(1));
     advantage = view(batch.advantage, 1).squeeze(1).clone();
     if (m.cfg.normalize_advantage && n > 1) {
       advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8);
     }
   }
+  const bool refresh_reference = m.cfg.kl_reference == "previous_pass";
+  const bool shuffled = m.cfg.minibatch_order == "shuffled";
 
   const std::int64_t mb = std::min<std::int64_t>(m.cfg.minibatch, n);
   const std::int64_t num_mb = std::max<std::int64_t>(1, n / mb);
   std::vector<std::int64_t> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
   m.net->train();
   double kl_sum = 0, a_sum = 0, c_sum = 0, b_sum = 0, e_sum = 0, clip_sum = 0;
   for (int epoch = 0; epoch < m.cfg.mini_epochs; ++epoch) {
-    std::iota(order.begin(), order.end(), 0);
-    std::shuffle(order.begin(), order.end(), m.rng);
+    if (shuffled) {
+      std::iota(order.begin(), order.end(), 0);
+      std::shuffle(order.begin(), order.end(), m.rng);
+    }
     const torch::Tensor perm = torch::from_blob(order.data(), {n}, torch::kInt64);
     kl_sum = a_sum = c_sum = b_sum = e_sum = clip_sum = 0;
     for (std::int64_t k = 0; k < num_mb; ++k) {
-      // Near-equal minibatches covering every sample once per epoch.
+      // Near-equal minibatches covering every sample once per epoch (rl_games requires the
+      // batch to be a multiple of the minibatch and leaves any rest out).
       const std::int64_t lo = k * n / num_mb, hi = (k + 1) * n / num_mb;
       const torch::Tensor idx = perm.slice(0, lo, hi);
-      const nets::PolicyOutput out = m.net->forward(obs.index_select(0, idx));
+      const torch::Tensor obs_mb = obs.index_select(0, idx);
+      if (epoch == 0) m.update_obs_stats(obs_mb);
+      const nets::PolicyOutput out = m.net->forward(obs_mb);
       const torch::Tensor a = action.index_select(0, idx);
       const torch::Tensor log_prob = nets::gaussian_log_prob(out.mean, out.log_std, a);
       const PpoLossTerms loss =
@@ -197,13 +236,21 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
       double kl;
       {
         torch::NoGradGuard no_grad;
-        // rl_games: policy_kl(mu, sigma, old_mu, old_sigma) = KL(new || old).
-        kl = nets::gaussian_kl(out.mean.detach(), out.log_std.detach().expand_as(out.mean),
-                               old_mu.index_select(0, idx), old_log_std.index_select(0, idx))
+        // rl_games: policy_kl(mu, sigma, old_mu, old_sigma) of the pass's (pre-step) policy
+        // against the stored one, KL(new || old).
+        const torch::Tensor mu = out.mean.detach();
+        const torch::Tensor sigma = torch::exp(out.log_std.detach()).expand_as(mu);
+        kl = nets::gaussian_kl(mu, sigma, ref_mu.index_select(0, idx),
+                               ref_sigma.index_select(0, idx))
                  .item<double>();
+        if (refresh_reference) {
+          ref_mu.index_copy_(0, idx, mu);
+          ref_sigma.index_copy_(0, idx, sigma.contiguous());
+        }
       }
       if (m.cfg.lr_schedule == "adaptive") m.set_lr(adaptive_lr(m.lr, kl, m.cfg));
       kl_sum += kl;
+      if (epoch == 0) stats.kl_first_epoch += kl / static_cast<double>(num_mb);
       a_sum += loss.actor.item<double>();
       c_sum += loss.critic.item<double>();
       b_sum += loss.bounds.item<double>();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "config/config.h"
+#include "nets/running_stats.h"
 
 namespace navrl::learner {
 
@@ -28,6 +29,12 @@ void compute_gae(int T, int B, const float* value, const float* reward,
 // kl < threshold / 2, bounded by [lr_min, lr_max].
 double adaptive_lr(double lr, double kl, const PpoConfig& cfg);
 
+// rl_games' value normaliser in train mode (prepare_dataset): `values` first update the
+// statistics, then are normalised with them, (v - mean) / sqrt(var + 1e-5), clipped to
+// +-clip. Called for the old values, then for the returns.
+std::vector<float> update_and_normalize(nets::RunningStats& stats, const std::vector<float>& values,
+                                        double clip);
+
 // One iteration's transitions, flattened (N rows).
 struct PpoBatch {
   std::size_t size() const { return old_log_prob.size(); }
@@ -44,7 +51,8 @@ struct PpoBatch {
 
 struct PpoStats {
   double actor_loss = 0, critic_loss = 0, bounds_loss = 0, entropy = 0;
-  double kl = 0;  // mean KL(old || new) over the last mini-epoch
+  double kl = 0;              // mean KL(new || reference) over the last mini-epoch
+  double kl_first_epoch = 0;  // the same over the first (always against the behaviour policy)
   double clip_fraction = 0;
   double lr = 0;  // after the update
   double update_s = 0;

@@ -121,6 +121,15 @@ void PpoConfig::describe(config::Fields& f) {
   f.add("normalize_advantage", normalize_advantage, "standardise advantages per iteration");
   f.add("normalize_value", normalize_value, "running mean/std normalisation of values");
   f.add("obs_clip", obs_clip, range(0.1, 1000), "normalised states clipped to +-this");
+  f.add("obs_raw_clip", obs_raw_clip, range(0.1, 1e6),
+        "raw states clipped to +-this before normalisation (thesis §6.3.2, Isaac Gym's "
+        "clipObservations)");
+  f.add("minibatch_order", minibatch_order, config::one_of({"contiguous", "shuffled"}),
+        "contiguous: the same consecutive minibatches every mini-epoch (rl_games); shuffled: "
+        "a new permutation each mini-epoch");
+  f.add("kl_reference", kl_reference, config::one_of({"previous_pass", "behaviour"}),
+        "KL of the adaptive lr: against the policy of the previous pass over each minibatch "
+        "(rl_games refreshes the stored mu/sigma) or against the behaviour policy");
   f.add("initial_log_std", initial_log_std, range(-5, 2), "initial policy log sigma");
 }
 

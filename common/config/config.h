@@ -113,7 +113,10 @@ struct PpoConfig {
   double lr_max = 1e-2;
   bool normalize_advantage = true;
   bool normalize_value = true;
-  double obs_clip = 5.0;  // normalised state clipped to +-obs_clip
+  double obs_clip = 5.0;                       // normalised state clipped to +-obs_clip
+  double obs_raw_clip = 5.0;                   // raw state clipped first (thesis §6.3.2)
+  std::string minibatch_order = "contiguous";  // contiguous (rl_games) | shuffled
+  std::string kl_reference = "previous_pass";  // previous_pass (rl_games) | behaviour
   double initial_log_std = 0.0;
 
   void describe(config::Fields& f);

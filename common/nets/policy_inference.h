@@ -10,7 +10,8 @@
 namespace navrl::nets {
 
 // The architecture of POLICY weights blobs (nets/policy.h).
-inline constexpr const char* kPolicyArchitecture = "policy/77-256-128-64-3/state-norm-13";
+// v2: the raw state clip (obs_raw_clip) and rl_games' value clip.
+inline constexpr const char* kPolicyArchitecture = "policy/77-256-128-64-3/state-norm-13/v2";
 
 class PolicyInference {
  public:

@@ -6,38 +6,37 @@
 
 namespace navrl::nets {
 
+namespace {
+constexpr const char* kTag = "rms2";  // this format; earlier ones start with the dimension
+}
+
 void RunningStats::add(const float* x, std::size_t n, std::size_t stride, std::size_t offset) {
   if (n == 0) return;
-  RunningStats batch(dims());
-  batch.count_ = static_cast<double>(n);
+  std::vector<double> m(dims()), v(dims());
   for (std::size_t i = 0; i < dims(); ++i) {
     double sum = 0;
     for (std::size_t r = 0; r < n; ++r) sum += x[r * stride + offset + i];
-    const double m = sum / static_cast<double>(n);
-    double m2 = 0;
+    m[i] = sum / static_cast<double>(n);
+    double ss = 0;
     for (std::size_t r = 0; r < n; ++r) {
-      const double d = x[r * stride + offset + i] - m;
-      m2 += d * d;
+      const double d = x[r * stride + offset + i] - m[i];
+      ss += d * d;
     }
-    batch.mean_[i] = m;
-    batch.m2_[i] = m2;
+    v[i] = n > 1 ? ss / static_cast<double>(n - 1) : 0.0;
   }
-  merge(batch);
+  add_moments(static_cast<double>(n), m.data(), v.data());
 }
 
-void RunningStats::merge(const RunningStats& o) {
-  if (o.dims() != dims()) {
-    throw std::invalid_argument("RunningStats::merge: " + std::to_string(o.dims()) +
-                                " dimensions, expected " + std::to_string(dims()));
-  }
-  if (o.count_ == 0) return;
-  const double n = count_ + o.count_;
+void RunningStats::add_moments(double n, const double* mean, const double* var) {
+  if (n <= 0) return;
+  const double total = count_ + n;
   for (std::size_t i = 0; i < dims(); ++i) {
-    const double delta = o.mean_[i] - mean_[i];
-    mean_[i] += delta * o.count_ / n;
-    m2_[i] += o.m2_[i] + delta * delta * count_ * o.count_ / n;
+    const double delta = mean[i] - mean_[i];
+    const double m2 = var_[i] * count_ + var[i] * n + delta * delta * count_ * n / total;
+    mean_[i] += delta * n / total;
+    var_[i] = m2 / total;
   }
-  count_ = n;
+  count_ = total;
 }
 
 std::string RunningStats::serialize() const {
@@ -47,17 +46,25 @@ std::string RunningStats::serialize() const {
     std::snprintf(buf, sizeof buf, "%a ", v);
     os << buf;
   };
-  os << dims() << ' ';
+  os << kTag << ' ' << dims() << ' ';
   put(count_);
   for (double v : mean_) put(v);
-  for (double v : m2_) put(v);
+  for (double v : var_) put(v);
   return os.str();
 }
 
 RunningStats RunningStats::deserialize(const std::string& text) {
   std::istringstream is(text);
+  std::string first;
+  if (!(is >> first)) throw std::invalid_argument("running statistics: empty record");
+  const bool current = first == kTag;
   std::size_t dims = 0;
-  if (!(is >> dims) || dims == 0 || dims > 1 << 20)
+  if (current) {
+    if (!(is >> dims)) throw std::invalid_argument("running statistics: bad dimension record");
+  } else {
+    dims = static_cast<std::size_t>(std::strtoull(first.c_str(), nullptr, 10));
+  }
+  if (dims == 0 || dims > 1 << 20)
     throw std::invalid_argument("running statistics: bad dimension record");
   RunningStats s(dims);
   std::string tok;
@@ -67,7 +74,11 @@ RunningStats RunningStats::deserialize(const std::string& text) {
   };
   s.count_ = get();
   for (double& v : s.mean_) v = get();
-  for (double& v : s.m2_) v = get();
+  for (double& v : s.var_) v = get();
+  if (!current) {
+    // Earlier versions kept M2 and no prior: var = M2 / count (1 before any data).
+    for (double& v : s.var_) v = s.count_ > 0 ? v / s.count_ : 1.0;
+  }
   return s;
 }
 

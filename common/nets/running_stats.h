@@ -1,8 +1,12 @@
 #pragma once
-// Running mean and variance of a vector quantity (per dimension), merged with the parallel
-// algorithm of Chan et al. (count, mean, M2), so statistics from batches combine exactly as
-// one pass over their union would. Used for the PPO state and value normalisers
-// (DESIGN.md §7); torch-free so tests and the actor can use it without libtorch.
+// Running mean and variance of a vector quantity (per dimension), updated exactly as
+// rl_games' RunningMeanStd (the normaliser the thesis trained with, §6.3.2) updates its
+// buffers: the prior is one pseudo-sample of mean 0 and variance 1 (count starts at 1),
+// and each batch of n rows contributes its mean m_b and its unbiased variance v_b:
+//   d = m_b - m,  n' = n + n_b,  m' = m + d n_b / n',
+//   v' = (v n + v_b n_b + d^2 n n_b / n') / n'.
+// Used for the PPO state and value normalisers (DESIGN.md §7); torch-free so tests and the
+// actor can use it without libtorch.
 
 #include <cstddef>
 #include <cstdint>
@@ -13,26 +17,27 @@ namespace navrl::nets {
 
 class RunningStats {
  public:
-  explicit RunningStats(std::size_t dims = 1) : mean_(dims, 0.0), m2_(dims, 0.0) {}
+  explicit RunningStats(std::size_t dims = 1) : mean_(dims, 0.0), var_(dims, 1.0) {}
 
-  // Adds n rows of x, each `stride` floats apart, using dims() values from `offset`.
+  // Adds n rows of x, each `stride` floats apart, using dims() values from `offset`. One
+  // row has no unbiased variance: it counts with variance 0 (torch would give NaN).
   void add(const float* x, std::size_t n, std::size_t stride, std::size_t offset = 0);
-  // Merges another set of statistics of the same dimension (throws std::invalid_argument).
-  void merge(const RunningStats& other);
+  // Adds a batch given by its size, per-dimension means and unbiased variances.
+  void add_moments(double n, const double* mean, const double* var);
 
   std::size_t dims() const { return mean_.size(); }
-  double count() const { return count_; }
+  double count() const { return count_; }  // rows added + the prior's 1
   double mean(std::size_t i) const { return mean_[i]; }
-  // Population variance; 1 before any data (an identity normaliser).
-  double var(std::size_t i) const { return count_ > 0 ? m2_[i] / count_ : 1.0; }
+  double var(std::size_t i) const { return var_[i]; }
 
-  // Bit-exact text round trip (hex floats), for checkpoints.
+  // Bit-exact text round trip (hex floats), for checkpoints. deserialize also reads the
+  // format of earlier versions (count, mean, M2 without a prior) and converts it.
   std::string serialize() const;
   static RunningStats deserialize(const std::string& text);
 
  private:
-  double count_ = 0;
-  std::vector<double> mean_, m2_;
+  double count_ = 1;
+  std::vector<double> mean_, var_;
 };
 
 }  // namespace navrl::nets

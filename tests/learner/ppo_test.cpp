@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -72,14 +73,44 @@ TEST(PpoLoss, HandMadeTensors) {
               1.0, 1e-6);
 }
 
-TEST(PpoLoss, GaussianKl) {
-  const torch::Tensor mu = torch::zeros({1, 3}), ls = torch::zeros({1, 3});
-  EXPECT_NEAR(nets::gaussian_kl(mu, ls, mu, ls).item<double>(), 0.0, 1e-7);
-  // Means 1 apart, unit sigmas: (0 + (1 + 1) / 2 - 0.5) = 0.5 per dim -> 1.5.
-  EXPECT_NEAR(nets::gaussian_kl(mu + 1, ls, mu, ls).item<double>(), 1.5, 1e-6);
-  // KL(p || q) with p: sigma e, q: sigma 1, same mean: log(1/e) + e^2 / 2 - 0.5 per dim.
-  const double per_dim = -1.0 + std::exp(2.0) / 2.0 - 0.5;
-  EXPECT_NEAR(nets::gaussian_kl(mu, ls + 1, mu, ls).item<double>(), 3 * per_dim, 1e-6);
+TEST(PpoLoss, GaussianKlAsRlGamesPolicyKl) {
+  const torch::Tensor mu = torch::zeros({1, 3}), sigma = torch::ones({1, 3});
+  // rl_games' guards make KL(p || p) = log(1 + 1e-5) + 1 / (2 (1 + 1e-5)) - 1/2
+  // = 9.99995e-6 - 4.99995e-6 = 5.0e-6 per dim, 1.5e-5 over three.
+  const double guard = std::log(1 + 1e-5) + 0.5 / (1 + 1e-5) - 0.5;
+  EXPECT_NEAR(nets::gaussian_kl(mu, sigma, mu, sigma).item<double>(), 3 * guard, 1e-7);  // fp32
+  // Means 1 apart, unit sigmas: log(1 + 1e-5) + (1 + 1) / (2 (1 + 1e-5)) - 1/2 per dim.
+  const double shifted = std::log(1 + 1e-5) + 1.0 / (1 + 1e-5) - 0.5;
+  EXPECT_NEAR(nets::gaussian_kl(mu + 1, sigma, mu, sigma).item<double>(), 3 * shifted, 1e-6);
+  // p: sigma e, q: sigma 1, same mean: log(1/e + 1e-5) + e^2 / (2 (1 + 1e-5)) - 1/2.
+  const double e = std::exp(1.0);
+  const double wide = std::log(1 / e + 1e-5) + e * e / (2 * (1 + 1e-5)) - 0.5;
+  EXPECT_NEAR(nets::gaussian_kl(mu, sigma * e, mu, sigma).item<double>(), 3 * wide, 1e-5);
+}
+
+TEST(ValueNormaliser, ValuesThenReturnsEachWithTheStatisticsAfterTheirOwnUpdate) {
+  // rl_games' prepare_dataset. Prior (n 1, m 0, v 1).
+  // Values {1, 3}: mean 2, unbiased var 2 -> n 3, m 4/3, v 23/9 (running_stats_test).
+  //   normalised: (1 - 4/3) / sqrt(23/9 + 1e-5) = -0.20851, (3 - 4/3) / ... = 1.04257
+  // Returns {5, 7}: mean 6, unbiased var 2; d = 14/3, n' = 5, m' = 4/3 + (14/3)(2/5) = 48/15 = 3.2,
+  //   v' = (23/9 * 3 + 2 * 2 + (196/9) * 3 * 2 / 5) / 5 = (23/3 + 4 + 392/15) / 5 = 7.56;
+  //   normalised: (5 - 3.2) / sqrt(7.56 + 1e-5) = 0.65465, (7 - 3.2) / ... = 1.38205
+  nets::RunningStats s(1);
+  const std::vector<float> v = update_and_normalize(s, {1.f, 3.f}, 5.0);
+  EXPECT_NEAR(v[0], (1 - 4.0 / 3) / std::sqrt(23.0 / 9 + 1e-5), 1e-6);
+  EXPECT_NEAR(v[1], (3 - 4.0 / 3) / std::sqrt(23.0 / 9 + 1e-5), 1e-6);
+  const std::vector<float> r = update_and_normalize(s, {5.f, 7.f}, 5.0);
+  EXPECT_NEAR(s.var(0), 7.56, 1e-12);
+  EXPECT_NEAR(r[0], (5 - 3.2) / std::sqrt(7.56 + 1e-5), 1e-6);
+  EXPECT_NEAR(r[1], (7 - 3.2) / std::sqrt(7.56 + 1e-5), 1e-6);
+  // A value far out is clipped to +-5 in normalised units: 1000 values of +-1, then a batch
+  // of 999 zeros and one 100 (mean 0.05, sd about 2.45: 100 is ~41 sd out).
+  nets::RunningStats wide(1);
+  std::vector<float> pm(1000), out(1000, 0.f);
+  for (std::size_t i = 0; i < pm.size(); ++i) pm[i] = i % 2 ? 1.f : -1.f;
+  update_and_normalize(wide, pm, 5.0);
+  out.back() = 100.f;
+  EXPECT_FLOAT_EQ(update_and_normalize(wide, out, 5.0).back(), 5.0f);
 }
 
 TEST(AdaptiveLr, RlGamesRule) {
@@ -153,8 +184,69 @@ TEST(PpoTrainer, CheckpointResumesBitExactly) {
   EXPECT_EQ(act(a.policy_blob(), probe.obs), act(b.policy_blob(), probe.obs));
 }
 
+// A trainer whose learning rate is 0: the policy stays the behaviour policy.
+PpoConfig frozen() {
+  PpoConfig cfg;
+  cfg.lr = 0;
+  cfg.lr_schedule = "fixed";
+  cfg.minibatch = 64;
+  cfg.mini_epochs = 3;
+  return cfg;
+}
+
+TEST(PpoTrainer, KlAfterTheFirstPassIsAgainstThePreviousPass) {
+  // The batch's behaviour policy (mu 0, sigma 1) differs from the network's. With lr 0
+  // the network never moves: rl_games' refreshed reference makes every later pass compare
+  // the policy with itself (only the guard terms remain, 1.5e-5), while the behaviour
+  // reference keeps measuring the first pass's distance.
+  PpoConfig cfg = frozen();
+  const PpoBatch batch = synthetic_batch(256, 4);
+  PpoTrainer rl_games(cfg, 7);
+  const PpoStats a = rl_games.update(batch);
+  const double guard = 3 * (std::log(1 + 1e-5) + 0.5 / (1 + 1e-5) - 0.5);
+  EXPECT_GT(a.kl_first_epoch, 1e-3);
+  EXPECT_NEAR(a.kl, guard, 1e-7);
+  cfg.kl_reference = "behaviour";
+  PpoTrainer behaviour(cfg, 7);
+  const PpoStats b = behaviour.update(batch);
+  EXPECT_DOUBLE_EQ(b.kl_first_epoch, a.kl_first_epoch);
+  // Against the behaviour policy the last pass still measures the whole distance (not the
+  // same number as the first pass: the state normaliser moved during that one).
+  EXPECT_GT(b.kl, 0.5 * b.kl_first_epoch);
+  EXPECT_GT(b.kl, 100 * a.kl);
+}
+
+TEST(PpoTrainer, StateStatisticsGrowMinibatchByMinibatchInTheFirstMiniEpochOnly) {
+  // rl_games runs its input normaliser in train mode during the first mini-epoch: four
+  // contiguous minibatches of 64 update it four times; the later mini-epochs do not, so
+  // the result is the prior merged with the four minibatches in order, and the raw states
+  // are clipped to +-5 before (thesis §6.3.2).
+  PpoConfig cfg = frozen();
+  const PpoBatch batch = synthetic_batch(256, 6);
+  PpoTrainer t(cfg, 1);
+  t.update(batch);
+  nets::RunningStats expected(13);
+  std::vector<float> clipped = batch.obs;
+  for (std::size_t r = 0; r < 256; ++r) {
+    for (int i = 0; i < 13; ++i) {
+      float& x = clipped[r * 77 + static_cast<std::size_t>(i)];
+      x = std::clamp(x, -5.f, 5.f);
+    }
+  }
+  for (int k = 0; k < 4; ++k) expected.add(clipped.data() + k * 64 * 77, 64, 77);
+  nets::PolicyNet net;
+  nets::load_module(*net, nets::kPolicyArchitecture, t.policy_blob());
+  for (int i = 0; i < 13; ++i) {
+    EXPECT_NEAR(net->obs_mean[i].item<double>(), expected.mean(static_cast<std::size_t>(i)), 1e-6);
+    EXPECT_NEAR(net->obs_std[i].item<double>(),
+                std::sqrt(expected.var(static_cast<std::size_t>(i)) + 1e-5), 1e-5);
+  }
+  EXPECT_EQ(net->obs_raw_clip[0].item<double>(), 5.0);
+}
+
 TEST(PpoTrainer, NormaliserStatisticsTravelWithThePolicy) {
   PpoConfig cfg;
+  cfg.obs_raw_clip = 1e6;  // the drawn states reach 1 +- 9: keep them unclipped here
   PpoTrainer t(cfg, 1);
   const PpoBatch batch = synthetic_batch(512, 5);
   t.update(batch);
