@@ -9,6 +9,7 @@ add_library(navrl_actors STATIC
     actor.cpp
     evaluator.cpp
     eval_command.cpp
+    check_layout_command.cpp
     commands.cpp)
 target_include_directories(navrl_actors PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(navrl_actors PUBLIC navrl_common opencv_core PRIVATE navrl_warnings

@@ -382,7 +382,12 @@ class Actor {
     std::cerr << "actor " << opt_.id << ": " << std::fixed << std::setprecision(0)
               << last_steps_per_s_ << " env-steps/s, " << env_steps_ << " steps, " << chunks_sent_
               << " chunks, " << episodes_ << " episodes, policy v" << policy_version_
-              << " encoder v" << encoder_version_ << ", level " << level_ << "\n";
+              << " encoder v" << encoder_version_ << ", level " << level_ << ", "
+              << pool_.worlds_generated() << " worlds (" << pool_.world_regenerations()
+              << " unsolvable draws regenerated, checks " << std::setprecision(1)
+              << static_cast<double>(pool_.world_check_ns()) * 1e-6 /
+                     std::max<std::uint64_t>(1, pool_.worlds_generated())
+              << " ms per world)\n";
   }
 
   Config cfg_;

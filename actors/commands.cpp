@@ -1,6 +1,7 @@
 #include "actors/commands.h"
 
 #include "actors/actor.h"
+#include "actors/check_layout_command.h"
 #include "actors/dataset_command.h"
 #include "actors/eval_command.h"
 #include "actors/sim_commands.h"
@@ -13,6 +14,7 @@ void register_commands(cli::CommandRegistry& registry) {
   register_dataset_command(registry);
   register_actor_command(registry);
   register_eval_command(registry);
+  register_check_layout_command(registry);
 }
 
 }  // namespace navrl::actors

@@ -23,8 +23,22 @@ EnvParams make_env_params(const SimConfig& s) {
   p.mount.p_BC = Eigen::Vector3d(s.camera_x_m, 0.0, s.camera_z_m);
   p.mount.pitch_rad = s.camera_pitch_rad;
   p.action_scale = sim::ActionScale{s.u_max_mps, s.w_max_mps, s.r_max_radps};
+  p.quad.body = sim::CollisionBody{s.body_length_m, s.body_width_m, s.body_height_m};
+  p.reward.d_collision_m = s.collision_margin_m;
   p.curriculum.spawn_z_min_m = s.spawn_z_min_m;
   p.curriculum.spawn_z_max_m = s.spawn_z_max_m;
+  // Obstacle heights: the level table, unless sim.obstacle_height forces one for all.
+  const auto levels = parse_level_obstacle_heights(s.level_obstacle_height);
+  if (!levels) {
+    throw config::ConfigError("config error: key 'sim.level_obstacle_height': value '" +
+                              s.level_obstacle_height + "' is not allowed");
+  }
+  for (int l = 0; l < sim::kNumLevels; ++l) {
+    const std::string& h =
+        s.obstacle_height == "auto" ? (*levels)[static_cast<std::size_t>(l)] : s.obstacle_height;
+    p.curriculum.obstacle_height[static_cast<std::size_t>(l)] = sim::obstacle_height_from_name(h);
+  }
+  p.world_check.resolution_m = s.world_check_resolution_m;
   p.normalize_position = s.normalize_position;
   p.state_action_noise_std = s.state_action_noise_std;
   p.depth_noise_std = s.depth_noise_std;
@@ -39,6 +53,9 @@ EnvParams make_env_params(const SimConfig& s) {
     } catch (const std::exception& e) {
       throw config::ConfigError("config error: key 'sim.layout': value '" + s.layout +
                                 "' cannot be used: " + e.what());
+    }
+    if (s.obstacle_height != "auto") {
+      p.layout.obstacle_height = sim::obstacle_height_from_name(s.obstacle_height);
     }
   }
   return p;
@@ -58,8 +75,20 @@ double Env::position_scale() const {
 
 void Env::reset(std::uint64_t seed) {
   rng_.seed(seed);
-  layout_ = params_.fixed_layout ? params_.layout
-                                 : sim::generate_level(params_.level, rng_, params_.curriculum);
+  if (params_.fixed_layout) {
+    layout_ = params_.layout;
+  } else if (params_.world_check.resolution_m > 0) {
+    const std::uint64_t t0 = steady_ns();
+    sim::GeneratedWorld w = sim::generate_solvable_level(params_.level, rng_, params_.curriculum,
+                                                         params_.quad.body, params_.world_check);
+    world_check_ns_ += steady_ns() - t0;
+    layout_ = std::move(w.layout);
+    world_regenerations_ += static_cast<std::uint64_t>(w.regenerations);
+    ++worlds_generated_;
+  } else {
+    layout_ = sim::generate_level(params_.level, rng_, params_.curriculum);
+    ++worlds_generated_;
+  }
   if (params_.fixed_layout && params_.layout_jitter_m > 0) {
     // Evaluation: the same world with a distribution of starts and goals (thesis figures
     // 7.8-7.19 show one), each drawn from the episode's seed.
@@ -119,14 +148,20 @@ const StepInfo& Env::step(const float* action3) {
   physics_ns_ += t1 - t0;
   render_ns_ += t2 - t1;
 
-  // d_obst from the clean image: noise models corrupt the observation, not the physics.
+  // d_obst and the clearance from the clean image: noise models corrupt the observation, not
+  // the physics.
   const double d_obst = sim::min_obstacle_distance(depth_.data(), params_.camera);
-  info_.reward = sim::compute_reward(body_, layout_.p_WG, d_obst, contact, params_.reward);
+  const double clearance =
+      sim::min_body_clearance(depth_.data(), params_.camera, params_.mount.p_BC,
+                              params_.mount.q_BC().toRotationMatrix(), params_.quad.body);
+  info_.reward =
+      sim::compute_reward(body_, layout_.p_WG, d_obst, clearance, contact, params_.reward);
   info_.d_obst_m = d_obst;
+  info_.clearance_m = clearance;
   info_.contact = contact;
   info_.step += 1;
   info_.goal_distance_m = (body_.p_WB - layout_.p_WG).norm();
-  const bool collision = contact || d_obst <= params_.reward.d_collision_m;
+  const bool collision = sim::is_collision(contact, clearance, params_.reward);
   const sim::Bounds bounds{layout_.size_x_m / 2, layout_.size_y_m / 2, 0.0, layout_.height_m};
   info_.end = sim::check_episode_end(collision, sim::out_of_bounds(body_.p_WB, bounds), info_.step,
                                      layout_.max_steps);

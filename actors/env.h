@@ -3,7 +3,8 @@
 // sim/task.h. Single-threaded and batch-agnostic (STYLE.md §8); actors/env_pool.h steps
 // many of them over preallocated buffers.
 //
-// Episode: reset(seed) draws a world (curriculum level or fixed layout) from the seed,
+// Episode: reset(seed) draws a world (curriculum level or fixed layout) from the seed, a
+// curriculum world redrawn until the solvability check passes (sim/solvability.h), and
 // places the drone at rest at the spawn; each step(action) scales the action (DESIGN.md §4),
 // runs 0.2 s of physics, renders depth and evaluates reward and episode end.
 
@@ -18,6 +19,7 @@
 #include "sim/layout.h"
 #include "sim/ode_world.h"
 #include "sim/quadrotor.h"
+#include "sim/solvability.h"
 #include "sim/task.h"
 
 namespace navrl::actors {
@@ -39,6 +41,8 @@ struct EnvParams {
   bool fixed_layout = false;   // true: every episode uses `layout` (spawn/goal as in the file)
   double layout_jitter_m = 0;  // fixed layouts: spawn/goal y, z moved per episode (seeded)
   sim::WorldLayout layout;
+  // Curriculum worlds must pass this check or are regenerated (resolution 0: no check).
+  sim::SolvabilityParams world_check;
 };
 
 // Throws config::ConfigError for a layout that cannot be loaded.
@@ -48,6 +52,7 @@ struct StepInfo {
   sim::RewardTerms reward;
   sim::EpisodeEnd end;
   double d_obst_m = 0;         // nearest obstacle seen by the camera [m]
+  double clearance_m = 0;      // nearest seen obstacle point to the collision body [m]
   bool contact = false;        // ODE contact during the step
   double goal_distance_m = 0;  // |p_WB - p_WG| after the step [m]
   int step = 0;                // steps taken in this episode
@@ -77,6 +82,11 @@ class Env {
   // Time spent in physics+control and in rendering since construction [ns].
   std::uint64_t physics_ns() const { return physics_ns_; }
   std::uint64_t render_ns() const { return render_ns_; }
+  // Curriculum worlds generated since construction, how many of the draws before them were
+  // thrown away as not provably solvable, and the time the checks took [ns].
+  std::uint64_t worlds_generated() const { return worlds_generated_; }
+  std::uint64_t world_regenerations() const { return world_regenerations_; }
+  std::uint64_t world_check_ns() const { return world_check_ns_; }
 
  private:
   void observe();
@@ -96,6 +106,9 @@ class Env {
   std::vector<Eigen::Vector3f> trajectory_;
   std::uint64_t physics_ns_ = 0;
   std::uint64_t render_ns_ = 0;
+  std::uint64_t worlds_generated_ = 0;
+  std::uint64_t world_regenerations_ = 0;
+  std::uint64_t world_check_ns_ = 0;
 };
 
 }  // namespace navrl::actors

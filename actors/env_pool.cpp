@@ -98,4 +98,22 @@ std::uint64_t EnvPool::render_ns() const {
   return t;
 }
 
+std::uint64_t EnvPool::worlds_generated() const {
+  std::uint64_t n = 0;
+  for (const auto& e : envs_) n += e->worlds_generated();
+  return n;
+}
+
+std::uint64_t EnvPool::world_regenerations() const {
+  std::uint64_t n = 0;
+  for (const auto& e : envs_) n += e->world_regenerations();
+  return n;
+}
+
+std::uint64_t EnvPool::world_check_ns() const {
+  std::uint64_t t = 0;
+  for (const auto& e : envs_) t += e->world_check_ns();
+  return t;
+}
+
 }  // namespace navrl::actors

@@ -58,6 +58,10 @@ class EnvPool {
 
   std::uint64_t physics_ns() const;
   std::uint64_t render_ns() const;
+  // Sums over the envs of Env's counters of the same names.
+  std::uint64_t worlds_generated() const;
+  std::uint64_t world_regenerations() const;
+  std::uint64_t world_check_ns() const;
 
  private:
   void reset_env(std::size_t i);

@@ -30,6 +30,8 @@ add_library(navrl_common STATIC
     sim/mesh.cpp
     sim/layout.cpp
     sim/scene.cpp
+    sim/occupancy.cpp
+    sim/solvability.cpp
     sim/ode_world.cpp
     sim/depth_camera.cpp
     nets/vae.cpp

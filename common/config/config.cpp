@@ -45,9 +45,17 @@ void SimConfig::describe(config::Fields& f) {
   using config::range;
   f.add("dynamics", dynamics, config::one_of({"rigid_body", "kinematic"}),
         "rigid_body (ODE + controller) or kinematic (thesis velocity override)");
-  f.add("u_max_mps", u_max_mps, range(0.1, 10), "forward velocity at action 1 [m/s]");
+  f.add("u_max_mps", u_max_mps, range(0.1, 10),
+        "forward velocity at action 1 [m/s] (1: the thesis' clipped actions, §6.2.1/§6.3.2)");
   f.add("w_max_mps", w_max_mps, range(0.1, 5), "vertical velocity at action 1 [m/s]");
   f.add("r_max_radps", r_max_radps, range(0.1, 5), "yaw rate at action 1 [rad/s]");
+  f.add("body_length_m", body_length_m, range(0.05, 3),
+        "collision box of the airframe along x_B, rotors included [m]");
+  f.add("body_width_m", body_width_m, range(0.05, 3), "collision box along y_B [m]");
+  f.add("body_height_m", body_height_m, range(0.02, 1), "collision box along z_B [m]");
+  f.add("collision_margin_m", collision_margin_m, range(0, 2),
+        "seen obstacle points this close to the collision box's surface end the episode as a "
+        "collision (thesis d_collision) [m]");
   f.add("physics_dt_s", physics_dt_s, range(0.001, 0.01), "physics and control period [s]");
   f.add("substeps", substeps, range(1, 200), "physics steps per RL step");
   f.add("camera_width", camera_width, range(16, 1920), "depth image width [px]");
@@ -72,6 +80,15 @@ void SimConfig::describe(config::Fields& f) {
         "within +-this of the file's [m]");
   f.add("spawn_z_min_m", spawn_z_min_m, range(0.2, 2.8), "lowest spawn/goal height [m]");
   f.add("spawn_z_max_m", spawn_z_max_m, range(0.2, 2.8), "highest spawn/goal height [m]");
+  f.add("obstacle_height", obstacle_height, config::one_of({"auto", "asset", "ceiling"}),
+        "asset (thesis-like heights), ceiling (every obstacle reaches the enclosure top) or "
+        "auto (the layout file's obstacle_height; level_obstacle_height for levels)");
+  f.add("level_obstacle_height", level_obstacle_height, config::any(),
+        "obstacle height of curriculum levels 0-7 under auto: asset or ceiling, one value "
+        "for all or 8 comma-separated");
+  f.add("world_check_resolution_m", world_check_resolution_m, range(0, 0.5),
+        "grid size of the 3-D solvability check each generated world must pass, else it is "
+        "regenerated (0: no check) [m]");
 }
 
 void VaeConfig::describe(config::Fields& f) {
@@ -215,6 +232,22 @@ bool valid_host_port(const std::string& s) {
 }
 }  // namespace
 
+std::optional<std::vector<std::string>> parse_level_obstacle_heights(const std::string& text) {
+  std::vector<std::string> values;
+  for (std::size_t at = 0; at <= text.size();) {
+    const std::size_t comma = std::min(text.find(',', at), text.size());
+    std::string item = text.substr(at, comma - at);
+    item.erase(0, item.find_first_not_of(' '));
+    item.erase(item.find_last_not_of(' ') + 1);
+    if (item != "asset" && item != "ceiling") return std::nullopt;
+    values.push_back(item);
+    at = comma + 1;
+  }
+  if (values.size() == 1) values.resize(8, values.front());
+  if (values.size() != 8) return std::nullopt;
+  return values;
+}
+
 void Config::validate() const {
   using config::ConfigError;
   if (!valid_run_id(run.run_id)) {
@@ -241,6 +274,17 @@ void Config::validate() const {
     throw ConfigError("config error: key 'sim.spawn_z_min_m': value '" +
                       std::to_string(sim.spawn_z_min_m) + "' is out of range; expected <= " +
                       "sim.spawn_z_max_m (" + std::to_string(sim.spawn_z_max_m) + ")");
+  }
+  if (!parse_level_obstacle_heights(sim.level_obstacle_height)) {
+    throw ConfigError("config error: key 'sim.level_obstacle_height': value '" +
+                      sim.level_obstacle_height +
+                      "' is not allowed; expected asset or ceiling, once or 8 times "
+                      "comma-separated (levels 0-7)");
+  }
+  if (sim.world_check_resolution_m > 0 && sim.world_check_resolution_m < 0.05) {
+    throw ConfigError("config error: key 'sim.world_check_resolution_m': value '" +
+                      std::to_string(sim.world_check_resolution_m) +
+                      "' is out of range; expected 0 (off) or a number in [0.05, 0.5]");
   }
   if (sim.camera_min_range_m >= sim.camera_max_range_m) {
     throw ConfigError("config error: key 'sim.camera_min_range_m': value '" +

@@ -4,6 +4,7 @@
 // later sections (sim, ppo, vae, ...) are added here by the issues that use them.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,9 +45,13 @@ struct DdsConfig {
 // change the camera resolution and env counts.
 struct SimConfig {
   std::string dynamics = "rigid_body";  // rigid_body | kinematic (thesis' velocity override)
-  double u_max_mps = 2.0;               // action 0 scale: body-x velocity
+  double u_max_mps = 1.0;               // action 0 scale: body-x velocity (thesis, ActionScale)
   double w_max_mps = 1.0;               // action 1 scale: vertical velocity
   double r_max_radps = 1.0;             // action 2 scale: yaw rate
+  double body_length_m = 0.50;          // collision box along x_B (sim/collision_body.h)
+  double body_width_m = 0.50;           // ... along y_B
+  double body_height_m = 0.15;          // ... along z_B
+  double collision_margin_m = 0.2;      // seen points this near the box: collision (table 5.1)
   double physics_dt_s = 0.01;           // controller and ODE period
   int substeps = 20;                    // physics steps per RL step (0.2 s)
   int camera_width = 128;               // fast preset; thesis 480
@@ -66,6 +71,14 @@ struct SimConfig {
   double layout_jitter_m = 0.0;          // fixed layouts: spawn/goal y, z drawn per episode
   double spawn_z_min_m = 1.0;            // spawn/goal heights (thesis §9.2.1)
   double spawn_z_max_m = 2.0;
+  // asset: obstacles at their asset height (thesis-like); ceiling: stretched up to the
+  // enclosure top so the way is around or through an opening. auto: what the layout file
+  // says (fixed layouts) or level_obstacle_height (curriculum levels).
+  std::string obstacle_height = "auto";
+  std::string level_obstacle_height = "ceiling";  // one value, or 8 comma-separated (levels 0-7)
+  // Curriculum worlds are regenerated until a conservative 3-D search at this grid size
+  // proves them solvable (sim/solvability.h); 0 turns the check off.
+  double world_check_resolution_m = 0.2;
 
   void describe(config::Fields& f);
 };
@@ -192,6 +205,10 @@ struct ConfigSources {
   std::vector<std::string> overrides;  // --set a.b.c=value (repeatable)
   std::string dds_profile;             // --dds-profile (wins over files and --set)
 };
+
+// sim.level_obstacle_height as 8 values (levels 0-7), each "asset" or "ceiling"; nullopt if
+// the text is not one such value or 8 comma-separated ones.
+std::optional<std::vector<std::string>> parse_level_obstacle_heights(const std::string& text);
 
 // Embedded defaults, the preset, FASTRTPS_DEFAULT_PROFILES_FILE, files, overrides;
 // validated.

@@ -224,7 +224,17 @@ std::string quoted_if_needed(const std::string& s) {
 
 }  // namespace
 
-TriangleMesh ObstacleSpec::mesh_W() const {
+const char* obstacle_height_name(ObstacleHeight h) {
+  return h == ObstacleHeight::kAsset ? "asset" : "ceiling";
+}
+
+ObstacleHeight obstacle_height_from_name(const std::string& name) {
+  if (name == "asset") return ObstacleHeight::kAsset;
+  if (name == "ceiling") return ObstacleHeight::kCeiling;
+  throw std::invalid_argument("unknown obstacle height '" + name + "'; allowed: asset, ceiling");
+}
+
+TriangleMesh ObstacleSpec::mesh_W(double min_top_m) const {
   TriangleMesh m_O;
   if (type == AssetType::kMesh) {
     if (!scale.allFinite() || (scale.array() <= 0.0).any()) {
@@ -236,7 +246,17 @@ TriangleMesh ObstacleSpec::mesh_W() const {
     m_O = make_asset_mesh(type, scale);
   }
   const Eigen::Matrix3f R_WO = yaw_rotation(yaw_rad).toRotationMatrix().cast<float>();
-  return m_O.transformed(R_WO, p_WO.cast<float>());
+  TriangleMesh m_W = m_O.transformed(R_WO, p_WO.cast<float>());
+  const double base_m = p_WO.z();
+  const double top_m = m_W.vertices.empty() ? base_m : m_W.bounds().max().z();
+  if (min_top_m > 0 && top_m > base_m && top_m < min_top_m) {
+    // Stretching about the base keeps the footprint and the ground contact; a shape that
+    // thins with height (pyramid, tree) still thins, only more slowly.
+    const float k = static_cast<float>((min_top_m - base_m) / (top_m - base_m));
+    const float z0 = static_cast<float>(base_m);
+    for (Eigen::Vector3f& v : m_W.vertices) v.z() = z0 + k * (v.z() - z0);
+  }
+  return m_W;
 }
 
 WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumParams& params) {
@@ -253,6 +273,7 @@ WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumPara
   l.size_y_m = spec.size_y_m;
   l.height_m = kHeight_m;
   l.max_steps = spec.max_steps;
+  l.obstacle_height = params.obstacle_height[static_cast<std::size_t>(level)];
   const double zmin = params.spawn_z_min_m, zmax = params.spawn_z_max_m;
 
   if (level == 0) {
@@ -317,7 +338,9 @@ WorldLayout load_layout(const std::string& path) {
   if (!root.IsMap()) {
     throw std::runtime_error("layout file '" + path + "': the top level must be a mapping");
   }
-  r.check_keys(root, "", {"name", "size", "height", "max_steps", "spawn", "goal", "obstacles"});
+  r.check_keys(
+      root, "",
+      {"name", "size", "height", "max_steps", "obstacle_height", "spawn", "goal", "obstacles"});
 
   WorldLayout l;
   l.level = -1;
@@ -327,6 +350,13 @@ WorldLayout load_layout(const std::string& path) {
   l.size_y_m = size[1];
   l.height_m = root["height"] ? r.number(root["height"], "height") : kHeight_m;
   l.max_steps = r.integer(r.required(root, "max_steps", ""), "max_steps");
+  if (const YAML::Node h = root["obstacle_height"]) {
+    try {
+      l.obstacle_height = obstacle_height_from_name(r.string(h, "obstacle_height"));
+    } catch (const std::invalid_argument& e) {
+      r.fail("obstacle_height", e.what(), &h);
+    }
+  }
 
   const YAML::Node spawn = r.required(root, "spawn", "");
   if (!spawn.IsMap()) r.fail("spawn", "expected a mapping {position: [x, y, z], yaw: rad}", &spawn);
@@ -394,6 +424,7 @@ void save_layout(const WorldLayout& layout, const std::string& path) {
   text += "size: [" + fmt(layout.size_x_m) + ", " + fmt(layout.size_y_m) + "]\n";
   text += "height: " + fmt(layout.height_m) + "\n";
   text += "max_steps: " + std::to_string(layout.max_steps) + "\n";
+  text += "obstacle_height: " + std::string(obstacle_height_name(layout.obstacle_height)) + "\n";
   text +=
       "spawn: {position: " + fmt(layout.p_WB_spawn) + ", yaw: " + fmt(layout.spawn_yaw_rad) + "}\n";
   text += "goal: " + fmt(layout.p_WG) + "\n";

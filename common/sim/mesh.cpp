@@ -2,10 +2,16 @@
 
 // Nominal sizes of the procedural assets (thesis figure 6.2), in frame O: footprint centred at
 // the origin, base on z = 0, z up. The thesis gives no dimensions (it rescaled URDF assets to
-// "fit nicely"), so these are chosen for a ~1 kg quadrotor (~0.5 m across) flying in a 3 m
-// high enclosure: every asset is large enough to fill a good part of the depth image and to
-// need a detour, and none is taller than 3 m at scale 1. "Width" runs along y_O and "depth"
-// along x_O, so at yaw 0 a flat asset stands across a corridor flown along +x.
+// "fit nicely"), so these are chosen for a ~1 kg quadrotor (0.5 m across, sim/collision_body.h)
+// flying in a 3 m high enclosure: every asset is large enough to fill a good part of the
+// depth image and to need a detour. The one height the thesis does give is the U-arch's: its
+// drone, spawned at ~1 m, "needed to ascend to about 3 m to pass above the simple-u" (§7.2.4),
+// with the episode ending above z = 3 m. So the arch is 3.0 m tall: to pass above it the
+// body's centre must be above 3.0 + 0.075 m, out of bounds, and the way is through its
+// opening or around it. The other assets keep the thesis' "most obstacles become thinner with
+// height" (§7.2.1). sim.obstacle_height=ceiling stretches every asset in z up to the
+// enclosure top (sim/scene.h). "Width" runs along y_O and "depth" along x_O, so at yaw 0 a
+// flat asset stands across a corridor flown along +x.
 //
 //   asset      bounds x [m]      bounds y [m]     z [m]      parts
 //   fence      [-0.04, 0.04]     [-1.0, 1.0]      [0, 1.6]   5 posts 0.08 x 0.08 x 1.6 at
@@ -16,10 +22,10 @@
 //                                                            r 0.70 z 0.6-1.7, r 0.55 z
 //                                                            1.3-2.3, r 0.40 z 1.9-2.8
 //                                                            (16-sided)
-//   u_arch     [-0.15, 0.15]     [-1.0, 1.0]      [0, 2.5]   two pillars 0.3 x 0.3 x 2.2,
+//   u_arch     [-0.15, 0.15]     [-1.0, 1.0]      [0, 3.0]   two pillars 0.3 x 0.3 x 2.7,
 //                                                            1.4 m apart (inner), top beam
-//                                                            0.3 x 2.0 x 0.3 on z 2.2-2.5;
-//                                                            the 1.4 x 2.2 m opening faces x
+//                                                            0.3 x 2.0 x 0.3 on z 2.7-3.0;
+//                                                            the 1.4 x 2.7 m opening faces x
 //   chair      [-0.45, 0.45]     [-0.45, 0.45]    [0, 1.7]   4 legs 0.08 x 0.08 x 0.85; seat
 //                                                            0.9 x 0.9 x 0.1 on z 0.85-0.95;
 //                                                            backrest 0.08 deep on the +x
@@ -65,8 +71,8 @@ constexpr std::array<ConeTier, 3> kPineTiers = {
     {{0.70f, 0.6f, 1.7f}, {0.55f, 1.3f, 2.3f}, {0.40f, 1.9f, 2.8f}}};
 constexpr int kRoundSegments = 16;  // multiple of 4, so the round bounds are exactly +-r
 // U-arch.
-constexpr float kArchPillar_m = 0.3f;  // pillar side and beam depth/height
-constexpr float kArchPillarHeight_m = 2.2f;
+constexpr float kArchPillar_m = 0.3f;        // pillar side and beam depth/height
+constexpr float kArchPillarHeight_m = 2.7f;  // + the 0.3 m beam: 3.0 m (§7.2.4, see above)
 constexpr float kArchInnerWidth_m = 1.4f;
 // Chair.
 constexpr float kChairHalf_m = 0.45f;  // half the 0.9 m square footprint

@@ -3,6 +3,7 @@
 #include <ode/ode.h>
 
 #include <mutex>
+#include <stdexcept>
 #include <vector>
 
 namespace navrl::sim {
@@ -55,7 +56,13 @@ OdeWorld::OdeWorld(const QuadrotorParams& quad, const ControllerGains& gains)
   dMassSetParameters(&m, quad_.mass_kg, 0, 0, 0, quad_.inertia_kgm2.x(), quad_.inertia_kgm2.y(),
                      quad_.inertia_kgm2.z(), 0, 0, 0);
   dBodySetMass(h_->body, &m);
-  h_->drone = dCreateSphere(h_->space, quad_.collision_radius_m);
+  // The airframe box of sim/collision_body.h, attached to the body so it yaws and tilts
+  // with it (ODE collides boxes with trimeshes).
+  const CollisionBody& b = quad_.body;
+  if (!(b.length_m > 0 && b.width_m > 0 && b.height_m > 0)) {
+    throw std::invalid_argument("OdeWorld: collision body dimensions must be positive");
+  }
+  h_->drone = dCreateBox(h_->space, b.length_m, b.width_m, b.height_m);
   dGeomSetBody(h_->drone, h_->body);
   reset_drone(Eigen::Vector3d(0, 0, 1.5), 0.0);
 }

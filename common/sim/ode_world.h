@@ -1,7 +1,8 @@
 #pragma once
-// One ODE world per env (DESIGN.md §4): the drone's rigid body with a sphere collision
-// geom, the static scene as a trimesh, and the RL step as `substeps` physics steps of the
-// controller + motor model (rigid_body) or the thesis' velocity override (kinematic).
+// One ODE world per env (DESIGN.md §4): the drone's rigid body with its box collision geom
+// (sim/collision_body.h), the static scene as a trimesh, and the RL step as `substeps`
+// physics steps of the controller + motor model (rigid_body) or the thesis' velocity
+// override (kinematic).
 // Single-threaded: Debian's ODE has no thread-local storage, so never step two OdeWorlds
 // from two threads at once. RAII over every ODE handle.
 

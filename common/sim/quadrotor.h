@@ -16,6 +16,7 @@
 
 #include <array>
 
+#include "sim/collision_body.h"
 #include "sim/frames.h"
 #include "sim/task.h"
 
@@ -30,7 +31,7 @@ struct QuadrotorParams {
   double motor_time_constant_s = 0.03;  // first-order lag of rotor thrust
   double torque_coefficient_m = 0.016;  // rotor drag torque [N m] per N of thrust (yaw)
   double linear_drag_ns_per_m = 0.10;   // isotropic linear drag [N / (m/s)]
-  double collision_radius_m = 0.15;     // sphere used for contacts
+  CollisionBody body;                   // box used for contacts (sim/collision_body.h)
   double gravity_mps2 = 9.81;
 
   double hover_rotor_thrust_n() const { return mass_kg * gravity_mps2 / 4.0; }
@@ -38,6 +39,8 @@ struct QuadrotorParams {
 
 // Controller gains and limits; defaults give a forward-velocity step 0 -> 1.5 m/s that
 // reaches 90% in ~0.7 s with a few percent overshoot (tests/common/sim/quadrotor_test.cpp).
+// The step is 1.5 times the action limit u_max = 1 m/s (ActionScale, sim/task.h), so the
+// commands a policy can give stay well inside the tested range.
 struct ControllerGains {
   Eigen::Vector3d k_velocity = Eigen::Vector3d(3.5, 3.5, 4.0);  // [1/s]
   Eigen::Vector3d k_attitude = Eigen::Vector3d(9.0, 9.0, 4.0);  // [1/s]

@@ -3,8 +3,10 @@
 namespace navrl::sim {
 
 TriangleMesh build_obstacle_mesh(const WorldLayout& layout) {
+  const double min_top_m =
+      layout.obstacle_height == ObstacleHeight::kCeiling ? layout.height_m : 0.0;
   TriangleMesh mesh;
-  for (const ObstacleSpec& o : layout.obstacles) mesh.append(o.mesh_W());
+  for (const ObstacleSpec& o : layout.obstacles) mesh.append(o.mesh_W(min_top_m));
   return mesh;
 }
 

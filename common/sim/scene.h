@@ -12,7 +12,8 @@ inline constexpr double kWallThicknessM = 0.2;
 inline constexpr double kWallExtraHeightM = 1.0;  // walls reach above the height bound
 
 TriangleMesh build_scene_mesh(const WorldLayout& layout);
-// The obstacles only (for top-down maps).
+// The obstacles only (top-down maps, the solvability search), at the layout's
+// obstacle_height: under kCeiling each reaches at least layout.height_m.
 TriangleMesh build_obstacle_mesh(const WorldLayout& layout);
 
 }  // namespace navrl::sim

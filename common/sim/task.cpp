@@ -43,8 +43,12 @@ std::array<float, kStateObsDim> build_state_observation(const BodyState& s,
   return obs;
 }
 
+bool is_collision(bool contact, double clearance_m, const RewardParams& params) {
+  return contact || clearance_m <= params.d_collision_m;  // eq. 5.7
+}
+
 RewardTerms compute_reward(const BodyState& s, const Eigen::Vector3d& p_WG, double d_obst_m,
-                           bool contact, const RewardParams& params) {
+                           double clearance_m, bool contact, const RewardParams& params) {
   const Eigen::Matrix3d R_WB = s.q_WB.normalized().toRotationMatrix();
   const Eigen::Vector3d v_B = R_WB.transpose() * s.v_WB_W;  // u, v, w of thesis eq. 4.3
   const double u = v_B.x();                                 // forward [m/s]
@@ -62,8 +66,7 @@ RewardTerms compute_reward(const BodyState& s, const Eigen::Vector3d& p_WG, doub
   t.p_vel = params.alpha_vert * w * w + params.alpha_back * u_back * u_back;  // eq. 5.5
   const double intrusion_m = std::max(0.0, params.d_eps_m - d_obst_m);        // eq. 5.6
   t.p_depth = params.mu_dist * intrusion_m * intrusion_m;                     // eq. 5.6
-  const bool collided = contact || d_obst_m <= params.d_collision_m;          // eq. 5.7
-  t.p_collision = collided ? params.k_collision : 0.0;                        // eq. 5.7
+  t.p_collision = is_collision(contact, clearance_m, params) ? params.k_collision : 0.0;
   // Eq. 5.8: the stay-still / upright / no-spin terms matter only near the goal, so they are
   // weighted by R_pos.
   t.total = t.r_pos + t.r_pos * (t.r_vel + t.r_up + t.r_spin) + t.p_vel + t.p_depth + t.p_collision;
@@ -110,6 +113,35 @@ double min_obstacle_distance(const float* depth, const CameraModel& cam) {
   double best_m = cam.max_range_m;  // nothing seen
   if (best_sq < kNoReturn) best_m = cam.max_range_m * std::sqrt(best_sq) / f;
   if (below_min_range) best_m = std::min(best_m, cam.min_range_m);
+  return best_m;
+}
+
+double min_body_clearance(const float* depth, const CameraModel& cam, const Eigen::Vector3d& p_BC,
+                          const Eigen::Matrix3d& R_BC, const CollisionBody& body) {
+  // A pixel of normalised value d back-projects to p_C = z (1, dx/f, dy/f) with z = d max_range
+  // (z-depth along x_C), i.e. p_B = p_BC + R_BC p_C. Its distance to the box is at least its
+  // range from the camera minus the camera's farthest distance to the box (triangle
+  // inequality), and the range is at least z: pixels with z - reach >= best cannot improve the
+  // minimum and skip the back-projection (almost all of them, away from obstacles).
+  const Eigen::Vector3d h = body.half_extents_m();
+  const double reach_m = (p_BC.cwiseAbs() + h).norm();  // camera to the farthest box corner
+  const double f = cam.focal_px();
+  const double cx = 0.5 * cam.width;
+  const double cy = 0.5 * cam.height;
+  double best_m = cam.max_range_m;  // nothing seen
+  for (int row = 0; row < cam.height; ++row) {
+    const double dy_f = (cy - (row + 0.5)) / f;
+    const float* line = depth + static_cast<std::ptrdiff_t>(row) * cam.width;
+    for (int col = 0; col < cam.width; ++col) {
+      const float d = line[col];
+      if (!(d < 1.0f)) continue;  // no return (or NaN: no data)
+      if (d <= 0.0f) return 0.0;  // nearer than the sensor's min range: treated as touching
+      const double z = static_cast<double>(d) * cam.max_range_m;
+      if (z - reach_m >= best_m) continue;
+      const Eigen::Vector3d p_C(z, z * (cx - (col + 0.5)) / f, z * dy_f);
+      best_m = std::min(best_m, body.distance_m(p_BC + R_BC * p_C));
+    }
+  }
   return best_m;
 }
 

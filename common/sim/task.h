@@ -1,12 +1,13 @@
 #pragma once
 // The navigation task as pure functions (STYLE.md §5): observation (thesis eq. 4.2/4.3),
-// reward (thesis eq. 5.1-5.8, table 5.1, with DESIGN.md §5's R_up), d_obst from depth, and
-// termination. None of them needs a world, a renderer or DDS.
+// reward (thesis eq. 5.1-5.8, table 5.1, with DESIGN.md §5's R_up), d_obst and the body's
+// clearance from depth, and termination. None of them needs a world, a renderer or DDS.
 
 #include <array>
 #include <cstdint>
 #include <vector>
 
+#include "sim/collision_body.h"
 #include "sim/frames.h"
 
 namespace navrl::sim {
@@ -37,8 +38,15 @@ struct RewardParams {
   double alpha_vert = -0.1;
   double alpha_back = -0.01;
   double mu_dist = -0.1;
-  double d_eps_m = 1.0;        // safety margin of P_depth [m]
-  double d_collision_m = 0.2;  // d_obst below this is a collision [m]
+  double d_eps_m = 1.0;  // safety margin of P_depth [m], on d_obst (from the camera)
+  // Collision margin [m] (thesis table 5.1's d_collision, §7.1: "an obstacle is < 0.2 m away
+  // from it"): a step whose seen obstacle points come this close to the collision body's
+  // surface is a collision (eq. 5.7). The thesis measured d_obst from the camera of a model
+  // whose contact geometry was its own; here ODE's contact of the real airframe box is the
+  // primary collision, and the margin is measured from that box's surface so that it means
+  // the same clearance whatever the camera mount (measured from the camera, 0.15 m behind the
+  // front face, it would be 5 cm of clearance ahead and none to the sides).
+  double d_collision_m = 0.2;
 };
 
 // Every term of eq. 5.8 for one step, for the step info / metrics.
@@ -50,14 +58,20 @@ struct RewardTerms {
   double r_spin = 0;       // eq. 5.4: K_spin / (1 + r^2), r = yaw rate (body z rate)
   double p_vel = 0;        // eq. 5.5: alpha_vert w^2 + alpha_back min(u, 0)^2 (body frame)
   double p_depth = 0;      // eq. 5.6: mu_dist max(0, d_eps - d_obst)^2
-  double p_collision = 0;  // eq. 5.7: K_collision if d_obst <= d_collision or contact
+  double p_collision = 0;  // eq. 5.7: K_collision if clearance <= d_collision or contact
   double total = 0;        // eq. 5.8: r_pos + r_pos (r_vel + r_up + r_spin) + penalties
 };
 
-// d_obst_m: distance to the nearest obstacle point seen by the camera [m] (use the camera's
-// max range when nothing is seen); contact: the physics reported a contact this step.
+// Eq. 5.7's collision: a contact of the body, or seen obstacle points within d_collision of
+// the body's surface.
+bool is_collision(bool contact, double clearance_m, const RewardParams& params);
+
+// d_obst_m: distance from the camera to the nearest obstacle point it sees [m] (the camera's
+// max range when nothing is seen), for P_depth; clearance_m: distance from the collision
+// body's surface to the nearest seen point (min_body_clearance); contact: the physics
+// reported a contact this step.
 RewardTerms compute_reward(const BodyState& s, const Eigen::Vector3d& p_WG, double d_obst_m,
-                           bool contact, const RewardParams& params);
+                           double clearance_m, bool contact, const RewardParams& params);
 
 // Pinhole model of the depth camera (frames.h, frame C): focal length from the horizontal
 // FOV, principal point at the image centre, square pixels.
@@ -80,6 +94,13 @@ struct CameraModel {
 // min_range_m.
 double min_obstacle_distance(const float* depth, const CameraModel& cam);
 
+// Nearest distance from the collision body's surface to the same point cloud [m]: every
+// pixel back-projected into B through the camera pose (p_BC, R_BC) and measured to the body
+// box (0 inside it). A 0 pixel (something nearer than the sensor's min range) counts as
+// touching, 0; returns max_range_m if every pixel is empty.
+double min_body_clearance(const float* depth, const CameraModel& cam, const Eigen::Vector3d& p_BC,
+                          const Eigen::Matrix3d& R_BC, const CollisionBody& body);
+
 enum class Outcome : std::uint8_t { kNone, kTimeout, kCollision, kOutOfBounds };
 
 struct Bounds {
@@ -101,9 +122,13 @@ struct EpisodeEnd {
 };
 EpisodeEnd check_episode_end(bool collision, bool out_of_bounds, int step, int max_steps);
 
-// The 3 actions in [-1, 1] (clipped here) scaled to commands (DESIGN.md §4).
+// The 3 actions in [-1, 1] (clipped here) scaled to commands (DESIGN.md §4). The limits are
+// the thesis': it wrote the clipped actions straight into the root-state velocity and yaw
+// rate (§6.2.1, "simply altering the quadrotor state ... to be the desired action velocity";
+// §6.3.2, actions "clipped if their values exceed 1"), so |u|, |w| <= 1 m/s and |r| <= 1
+// rad/s. sim.u_max_mps / w_max_mps / r_max_radps (config) default to the same values.
 struct ActionScale {
-  double u_max_mps = 1.5;    // body-x velocity
+  double u_max_mps = 1.0;    // body-x velocity
   double w_max_mps = 1.0;    // body-z velocity
   double r_max_radps = 1.0;  // yaw rate
 };

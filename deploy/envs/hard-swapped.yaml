@@ -7,6 +7,7 @@ name: hard-swapped
 size: [20, 10]   # X, Y [m]
 height: 3.0      # [m]
 max_steps: 160   # [steps of 0.2 s]
+obstacle_height: ceiling   # every obstacle reaches the 3 m top (sim/layout.h)
 spawn: {position: [-7, 0, 1.5], yaw: 0}
 goal: [7, 0, 1.5]
 obstacles:

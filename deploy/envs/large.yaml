@@ -6,6 +6,7 @@ name: large
 size: [30, 15]   # X, Y [m]
 height: 3.0      # [m]
 max_steps: 250   # [steps of 0.2 s]
+obstacle_height: ceiling   # every obstacle reaches the 3 m top (sim/layout.h)
 spawn: {position: [-12, 0, 1.5], yaw: 0}
 goal: [12, 0, 1.5]
 obstacles:

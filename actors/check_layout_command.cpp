@@ -1,0 +1,264 @@
+// `navrl check-layout`: the solvability search of sim/solvability.h on fixed layouts and on
+// the worlds the curriculum generator hands out, as a table and a JSON object keyed by
+// layout name. Exit code 1 if any world is unsolvable.
+#include "actors/check_layout_command.h"
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "actors/env.h"
+#include "actors/env_pool.h"
+#include "cli/app.h"
+#include "sim/solvability.h"
+#include "util/paths.h"
+#include "util/stop.h"
+
+namespace navrl::actors {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CheckOptions {
+  std::vector<std::string> layouts;  // empty: every shipped layout in sim.envs_dir
+  int worlds = 10;                   // per levelN entry
+  double resolution_m = 0.1;
+  std::string json;
+};
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string json_number(double v, int digits = 3) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(digits) << v;
+  return os.str();
+}
+
+// "levelN" with N in 0-7, else -1.
+int level_of(const std::string& name) {
+  if (name.size() == 6 && name.rfind("level", 0) == 0 && std::isdigit(name[5])) {
+    const int level = name[5] - '0';
+    if (level < sim::kNumLevels) return level;
+  }
+  return -1;
+}
+
+std::vector<std::string> shipped_layouts(const std::string& envs_dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(find_project_path(envs_dir), ec)) {
+    if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
+  }
+  if (ec || names.empty()) {
+    throw std::runtime_error("check-layout: no layouts in '" + envs_dir + "'");
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+struct Entry {
+  std::string name;
+  int obstacles = 0;
+  std::string obstacle_height;
+  sim::SolvabilityReport report;
+  // Curriculum worlds only.
+  int level = -1;
+  std::uint64_t seed = 0;
+  int regenerations = 0;
+};
+
+std::string entry_json(const Entry& e, double resolution_m) {
+  std::ostringstream js;
+  js << "{\"solvable\": " << (e.report.solvable ? "true" : "false") << ", \"shortest_path_m\": "
+     << (e.report.solvable ? json_number(e.report.shortest_path_m) : "null")
+     << ", \"straight_line_blocked\": " << (e.report.straight_line_blocked ? "true" : "false")
+     << ", \"reason\": " << json_string(e.report.reason) << ", \"obstacles\": " << e.obstacles
+     << ", \"obstacle_height\": " << json_string(e.obstacle_height)
+     << ", \"resolution_m\": " << json_number(resolution_m)
+     << ", \"grid_ms\": " << json_number(e.report.grid_ms, 1)
+     << ", \"search_ms\": " << json_number(e.report.search_ms, 1);
+  if (e.level >= 0) {
+    js << ", \"seed\": " << e.seed << ", \"regenerations\": " << e.regenerations;
+  }
+  js << "}";
+  return js.str();
+}
+
+void print_row(const Entry& e) {
+  std::cout << std::left << std::setw(22) << e.name << std::right << std::setw(5) << e.obstacles
+            << std::setw(9) << e.obstacle_height << std::setw(10)
+            << (e.report.solvable ? "yes" : "NO") << std::setw(11)
+            << (e.report.solvable ? json_number(e.report.shortest_path_m, 2) : "-") << std::setw(10)
+            << (e.report.straight_line_blocked ? "blocked" : "free") << std::setw(10)
+            << json_number(e.report.grid_ms + e.report.search_ms, 0);
+  if (!e.report.solvable) std::cout << "   " << e.report.reason;
+  std::cout << "\n";
+}
+
+int run_check_layout(const Config& cfg, const CheckOptions& o) {
+  const std::vector<std::string> names =
+      o.layouts.empty() ? shipped_layouts(cfg.sim.envs_dir) : o.layouts;
+  sim::SolvabilityParams check;
+  check.resolution_m = o.resolution_m;
+  std::cout << "collision body " << cfg.sim.body_length_m << " x " << cfg.sim.body_width_m << " x "
+            << cfg.sim.body_height_m << " m, grid " << o.resolution_m
+            << " m; sim.obstacle_height=" << cfg.sim.obstacle_height << "\n"
+            << std::left << std::setw(22) << "layout" << std::right << std::setw(5) << "obst"
+            << std::setw(9) << "height" << std::setw(10) << "solvable" << std::setw(11)
+            << "path [m]" << std::setw(10) << "straight" << std::setw(10) << "ms"
+            << "\n";
+  bool all_solvable = true;
+  std::ostringstream js;
+  js << "{";
+  bool first = true;
+  for (const std::string& name : names) {
+    if (stop_requested()) throw std::runtime_error("check-layout: interrupted");
+    SimConfig sim = cfg.sim;
+    const int level = level_of(name);
+    if (level >= 0) {
+      sim.layout.clear();
+      sim.level = level;
+    } else {
+      sim.layout = name;
+    }
+    const EnvParams params = make_env_params(sim);
+    const sim::CollisionBody& body = params.quad.body;
+    js << (first ? "\n" : ",\n") << "  " << json_string(name) << ": ";
+    first = false;
+    if (level < 0) {
+      Entry e;
+      e.name = params.layout.name;
+      e.obstacles = static_cast<int>(params.layout.obstacles.size());
+      e.obstacle_height = sim::obstacle_height_name(params.layout.obstacle_height);
+      e.report = sim::check_solvable(params.layout, body, check);
+      all_solvable &= e.report.solvable;
+      print_row(e);
+      js << entry_json(e, o.resolution_m);
+      continue;
+    }
+    // The worlds the curriculum generator hands out (Env::reset's own check at
+    // sim.world_check_resolution_m), each proven again by the fine search here; and as many
+    // raw draws without that check, to show how often the generator alone makes an
+    // unsolvable world.
+    sim::SolvabilityParams reset_check;
+    reset_check.resolution_m = cfg.sim.world_check_resolution_m;
+    int solvable = 0, raw_unsolvable = 0, regenerations = 0, blocked = 0;
+    double path_sum = 0, reset_ms = 0;
+    std::vector<std::string> worlds;
+    for (int k = 0; k < o.worlds; ++k) {
+      Entry e;
+      e.level = level;
+      e.seed =
+          mix_seed(static_cast<std::uint64_t>(cfg.run.seed), 0xC4EC, static_cast<std::uint64_t>(k));
+      e.name = name + "/" + std::to_string(k);
+      std::mt19937_64 rng(e.seed);
+      sim::WorldLayout w;
+      if (reset_check.resolution_m > 0) {
+        const auto t0 = std::chrono::steady_clock::now();
+        sim::GeneratedWorld g =
+            sim::generate_solvable_level(level, rng, params.curriculum, body, reset_check);
+        reset_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                        .count();
+        w = std::move(g.layout);
+        e.regenerations = g.regenerations;
+      } else {
+        w = sim::generate_level(level, rng, params.curriculum);
+      }
+      e.obstacles = static_cast<int>(w.obstacles.size());
+      e.obstacle_height = sim::obstacle_height_name(w.obstacle_height);
+      e.report = sim::check_solvable(w, body, check);
+      print_row(e);
+      solvable += e.report.solvable;
+      regenerations += e.regenerations;
+      blocked += e.report.straight_line_blocked;
+      if (e.report.solvable) path_sum += e.report.shortest_path_m;
+      worlds.push_back(entry_json(e, o.resolution_m));
+
+      std::mt19937_64 raw_rng(e.seed ^ 0x5A5A5A5A5A5A5A5AULL);
+      raw_unsolvable +=
+          !sim::check_solvable(sim::generate_level(level, raw_rng, params.curriculum), body, check)
+               .solvable;
+    }
+    all_solvable &= solvable == o.worlds;
+    const int draws = o.worlds + regenerations;
+    std::cout << name << ": " << solvable << "/" << o.worlds << " generated worlds solvable; the "
+              << "generator drew " << draws << " worlds and regenerated " << regenerations << " ("
+              << json_number(draws ? 100.0 * regenerations / draws : 0.0, 1)
+              << " %), its reset check took " << json_number(reset_ms / std::max(1, o.worlds), 1)
+              << " ms per world handed out; " << raw_unsolvable << "/" << o.worlds
+              << " raw draws (no reset check) are unsolvable at " << o.resolution_m << " m\n";
+    js << "{\"solvable\": " << (solvable == o.worlds ? "true" : "false")
+       << ", \"shortest_path_m\": " << json_number(solvable ? path_sum / solvable : NAN)
+       << ", \"straight_line_blocked\": " << (blocked == o.worlds ? "true" : "false")
+       << ", \"level\": " << level << ", \"worlds\": " << o.worlds
+       << ", \"solvable_worlds\": " << solvable << ", \"straight_line_blocked_worlds\": " << blocked
+       << ", \"draws\": " << draws << ", \"regenerations\": " << regenerations
+       << ", \"reset_check_resolution_m\": " << json_number(reset_check.resolution_m)
+       << ", \"reset_check_ms_per_world\": " << json_number(reset_ms / std::max(1, o.worlds), 2)
+       << ", \"raw_unsolvable_worlds\": " << raw_unsolvable << ", \"generated\": [";
+    for (std::size_t i = 0; i < worlds.size(); ++i) {
+      js << (i ? ",\n    " : "\n    ") << worlds[i];
+    }
+    js << "]}";
+  }
+  js << "\n}\n";
+  if (!o.json.empty()) {
+    std::ofstream out(o.json);
+    out << js.str();
+    out.close();
+    if (!out) throw std::runtime_error("check-layout: cannot write '" + o.json + "'");
+    std::cerr << "check-layout: wrote " << o.json << "\n";
+  }
+  std::cout << (all_solvable ? "every world is solvable\n" : "SOME WORLDS ARE NOT SOLVABLE\n");
+  return all_solvable ? 0 : 1;
+}
+
+}  // namespace
+
+void register_check_layout_command(cli::CommandRegistry& registry) {
+  auto o = std::make_shared<CheckOptions>();
+  CLI::App& cmd = registry.add(
+      nullptr, "check-layout",
+      "prove layouts solvable: a 3-D search for the drone's collision body from spawn to goal",
+      [o](const Config& cfg) { return run_check_layout(cfg, *o); });
+  cmd.add_option("--layouts", o->layouts,
+                 "layout names, levelN (random worlds of a level) or YAML files; default: every "
+                 "layout in sim.envs_dir")
+      ->delimiter(',');
+  cmd.add_option("--worlds", o->worlds, "worlds per levelN entry")->check(CLI::Range(1, 100000));
+  cmd.add_option("--resolution", o->resolution_m, "grid cell size [m]")
+      ->check(CLI::Range(0.02, 0.5));
+  cmd.add_option("--json", o->json, "write the results as a JSON object keyed by layout");
+  cmd.footer(
+      "A layout is solvable if the search finds a path on which the collision box "
+      "(sim.body_*_m), at any yaw, touches no obstacle, wall or the ground and stays below "
+      "the height bound; obstacles stand at sim.obstacle_height (auto: as the layout says). "
+      "shortest_path_m is the length of that path; straight_line_blocked says whether the "
+      "straight spawn-goal flight would touch an obstacle. Exit code 1 if any world is "
+      "unsolvable.");
+}
+
+}  // namespace navrl::actors
