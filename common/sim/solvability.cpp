@@ -54,31 +54,31 @@ bool segment_fits(const WorldLayout& l, const TriangleMesh& obstacles_W, const C
   return true;
 }
 
-// The free cell next to p (its own or one of the 26 around it) nearest to p that p can be
-// joined to by an exactly checked segment; -1 if none.
-int connect(const OccupancyGrid& g, const WorldLayout& l, const TriangleMesh& obstacles_W,
-            const CollisionBody& body, const Eigen::Vector3d& p) {
+// The free cells among the 8 whose centres surround p (the corners of the cell-sized cube
+// around it) that p can be joined to by an exactly checked segment, each with the length of
+// that segment.
+std::vector<std::pair<int, float>> connections(const OccupancyGrid& g, const WorldLayout& l,
+                                               const TriangleMesh& obstacles_W,
+                                               const CollisionBody& body,
+                                               const Eigen::Vector3d& p) {
+  std::vector<std::pair<int, float>> out;
   const std::optional<int> own = g.cell_of(p);
-  if (!own) return -1;
-  const Eigen::Vector3i c = g.cell(*own);
-  std::vector<std::pair<double, int>> candidates;
-  for (int dz = -1; dz <= 1; ++dz) {
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
-        if ((n.array() < 0).any() || n.x() >= g.nx() || n.y() >= g.ny() || n.z() >= g.nz()) {
-          continue;
-        }
-        const int i = g.index(n.x(), n.y(), n.z());
-        if (!g.blocked(i)) candidates.emplace_back((g.centre(i) - p).norm(), i);
-      }
+  if (!own) return out;
+  // The lower corner of the surrounding cube: the own cell, minus one along each axis where p
+  // lies in the lower half of its cell.
+  Eigen::Vector3i lo = g.cell(*own);
+  const Eigen::Vector3d offset = p - g.centre(*own);
+  for (int k = 0; k < 3; ++k) lo[k] -= offset[k] < 0 ? 1 : 0;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3i n =
+        lo + Eigen::Vector3i(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+    if ((n.array() < 0).any() || n.x() >= g.nx() || n.y() >= g.ny() || n.z() >= g.nz()) continue;
+    const int i = g.index(n.x(), n.y(), n.z());
+    if (!g.blocked(i) && segment_fits(l, obstacles_W, body, p, g.centre(i))) {
+      out.emplace_back(i, static_cast<float>((g.centre(i) - p).norm()));
     }
   }
-  std::sort(candidates.begin(), candidates.end());
-  for (const auto& [distance, i] : candidates) {
-    if (segment_fits(l, obstacles_W, body, p, g.centre(i))) return i;
-  }
-  return -1;
+  return out;
 }
 
 struct SearchResult {
@@ -92,13 +92,23 @@ struct SearchResult {
 // Euclidean distance, and ties go to the deeper cell: together they keep the expansions near
 // the path length in open worlds. Every boundary cell is blocked (sim/occupancy.cpp), so the
 // neighbours of a free cell are index offsets that never leave the grid.
-SearchResult astar(const OccupancyGrid& g, int start, int goal) {
+// Multi-source, multi-goal: `starts` are entered at their given cost (the leg from the spawn),
+// and the search ends at a virtual node (index n) reached from each of `goals` over its leg
+// to the goal point. The heuristic of a cell is the exact obstacle-free cost to the goal point
+// through the best goal cell, min over goal cells of (octile distance + leg): consistent,
+// because the octile distance is a metric of the grid's step costs, and computed once per
+// cell touched.
+SearchResult astar(const OccupancyGrid& g, const std::vector<std::pair<int, float>>& starts,
+                   const std::vector<std::pair<int, float>>& goals) {
   SearchResult r;
   const std::size_t n = g.size();
   constexpr float kInf = std::numeric_limits<float>::infinity();
-  std::vector<float> cost(n, kInf);
-  std::vector<int> parent(n, -1);
-  std::vector<std::uint8_t> closed(n, 0);
+  std::vector<float> cost(n + 1, kInf);
+  std::vector<int> parent(n + 1, -1);
+  std::vector<std::uint8_t> closed(n + 1, 0);
+  std::vector<float> goal_leg(n, -1.0f);  // >= 0: a goal cell, with its leg's length
+  for (const auto& [cell, leg] : goals) goal_leg[static_cast<std::size_t>(cell)] = leg;
+  const int virtual_goal = static_cast<int>(n);
   const float res = static_cast<float>(g.resolution_m());
   const float kS2 = std::sqrt(2.0f), kS3 = std::sqrt(3.0f);
   struct Step {
@@ -116,11 +126,23 @@ SearchResult astar(const OccupancyGrid& g, int start, int goal) {
       }
     }
   }
-  const Eigen::Vector3i goal_c = g.cell(goal);
-  auto heuristic = [&](int i) {
-    Eigen::Vector3i d = (g.cell(i) - goal_c).cwiseAbs();
+  std::vector<std::pair<Eigen::Vector3i, float>> goal_cells;
+  for (const auto& [cell, leg] : goals) goal_cells.emplace_back(g.cell(cell), leg);
+  auto octile = [&](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    Eigen::Vector3i d = (a - b).cwiseAbs();
     std::sort(d.data(), d.data() + 3);  // d0 <= d1 <= d2
     return res * (kS3 * d[0] + kS2 * (d[1] - d[0]) + (d[2] - d[1]));
+  };
+  std::vector<float> h_cache(n, -1.0f);
+  auto heuristic = [&](int i) {
+    if (i == virtual_goal) return 0.0f;
+    float& h = h_cache[static_cast<std::size_t>(i)];
+    if (h < 0) {
+      const Eigen::Vector3i c = g.cell(i);
+      h = kInf;
+      for (const auto& [gc, leg] : goal_cells) h = std::min(h, octile(c, gc) + leg);
+    }
+    return h;
   };
   struct Entry {
     float f, g;
@@ -129,16 +151,25 @@ SearchResult astar(const OccupancyGrid& g, int start, int goal) {
     bool operator<(const Entry& o) const { return f != o.f ? f > o.f : g < o.g; }
   };
   std::priority_queue<Entry> open;
-  cost[static_cast<std::size_t>(start)] = 0;
-  open.push({heuristic(start), 0.0f, start});
+  for (const auto& [cell, leg] : starts) {
+    if (leg < cost[static_cast<std::size_t>(cell)]) {
+      cost[static_cast<std::size_t>(cell)] = leg;
+      open.push({leg + heuristic(cell), leg, cell});
+    }
+  }
   while (!open.empty()) {
     const int i = open.top().cell;
     open.pop();
     if (closed[static_cast<std::size_t>(i)]) continue;  // a stale, longer entry
     closed[static_cast<std::size_t>(i)] = 1;
     ++r.expanded;
-    if (i == goal) break;
+    if (i == virtual_goal) break;
     const float ci = cost[static_cast<std::size_t>(i)];
+    if (const float leg = goal_leg[static_cast<std::size_t>(i)]; leg >= 0 && ci + leg < cost[n]) {
+      cost[n] = ci + leg;
+      parent[n] = i;
+      open.push({ci + leg, ci + leg, virtual_goal});
+    }
     for (const Step& s : steps) {
       const int j = i + s.offset;
       if (g.blocked(j) || closed[static_cast<std::size_t>(j)]) continue;
@@ -150,8 +181,8 @@ SearchResult astar(const OccupancyGrid& g, int start, int goal) {
       }
     }
   }
-  if (!closed[static_cast<std::size_t>(goal)]) return r;
-  for (int i = goal; i >= 0; i = parent[static_cast<std::size_t>(i)]) r.cells.push_back(i);
+  if (!closed[n]) return r;
+  for (int i = parent[n]; i >= 0; i = parent[static_cast<std::size_t>(i)]) r.cells.push_back(i);
   std::reverse(r.cells.begin(), r.cells.end());
   return r;
 }
@@ -170,6 +201,24 @@ std::vector<Eigen::Vector3d> shorten(const OccupancyGrid& g, const std::vector<i
   }
   if (cells.size() > 1) out.push_back(g.centre(cells.back()));
   return out;
+}
+
+// The spawn and the goal sit off the grid's centres: join each straight to the farthest
+// waypoint an exactly checked segment reaches, dropping the cell centres between.
+void pull_ends(const WorldLayout& l, const TriangleMesh& obstacles_W, const CollisionBody& body,
+               std::vector<Eigen::Vector3d>& path) {
+  for (std::size_t k = path.size() - 1; k >= 2; --k) {
+    if (segment_fits(l, obstacles_W, body, path.front(), path[k])) {
+      path.erase(path.begin() + 1, path.begin() + static_cast<long>(k));
+      break;
+    }
+  }
+  for (std::size_t k = 0; k + 2 < path.size(); ++k) {
+    if (segment_fits(l, obstacles_W, body, path[k], path.back())) {
+      path.erase(path.begin() + static_cast<long>(k) + 1, path.end() - 1);
+      break;
+    }
+  }
 }
 
 }  // namespace
@@ -217,13 +266,15 @@ SolvabilityReport check_solvable(const WorldLayout& layout, const CollisionBody&
                                 {"goal", layout.p_WG}}) {
     if (inside_solid(obstacles_W, p)) return finish(std::string(name) + " is inside an obstacle");
   }
-  const int start = connect(grid, layout, obstacles_W, body, layout.p_WB_spawn);
-  if (start < 0)
+  const auto starts = connections(grid, layout, obstacles_W, body, layout.p_WB_spawn);
+  if (starts.empty()) {
     return finish("the body does not fit at the spawn (an obstacle or wall is too close)");
-  const int goal = connect(grid, layout, obstacles_W, body, layout.p_WG);
-  if (goal < 0)
+  }
+  const auto goals = connections(grid, layout, obstacles_W, body, layout.p_WG);
+  if (goals.empty()) {
     return finish("the body does not fit at the goal (an obstacle or wall is too close)");
-  const SearchResult found = astar(grid, start, goal);
+  }
+  const SearchResult found = astar(grid, starts, goals);
   rep.expanded_cells = found.expanded;
   if (found.cells.empty()) return finish("no collision-free path from spawn to goal");
 
@@ -236,6 +287,7 @@ SolvabilityReport check_solvable(const WorldLayout& layout, const CollisionBody&
   rep.path_W.push_back(layout.p_WB_spawn);
   rep.path_W.insert(rep.path_W.end(), waypoints.begin(), waypoints.end());
   rep.path_W.push_back(layout.p_WG);
+  if (params.shorten) pull_ends(layout, obstacles_W, body, rep.path_W);
   rep.shortest_path_m = 0;
   for (std::size_t k = 1; k < rep.path_W.size(); ++k) {
     rep.shortest_path_m += (rep.path_W[k] - rep.path_W[k - 1]).norm();

@@ -149,6 +149,83 @@ INSTANTIATE_TEST_SUITE_P(
                                          sim::AssetType::kStone, sim::AssetType::kPyramid),
                        ::testing::Values("rigid_body", "kinematic")));
 
+// A fence across the corridor at x = 0 and the drone aimed at the middle of one of its
+// openings: the posts stand at y = -0.96, -0.48, 0, 0.48, 0.96 (0.08 m square), so the gap
+// between the middle two is y in [0.04, 0.44], 0.40 m wide, centred at 0.24; the two lower
+// rails leave z in [0.44, 0.91]. At asset height, so only the geometry of the fence matters.
+EnvParams fence_gap_params(const sim::CollisionBody& body, double margin_m) {
+  EnvParams p = params_for(0, "kinematic");  // exact, level flight along the command
+  p.quad.body = body;
+  p.reward.d_collision_m = margin_m;
+  p.fixed_layout = true;
+  p.layout.name = "fence";
+  p.layout.size_x_m = 16;
+  p.layout.size_y_m = 8;
+  p.layout.max_steps = 100;
+  p.layout.obstacle_height = sim::ObstacleHeight::kAsset;
+  sim::ObstacleSpec fence;
+  fence.type = sim::AssetType::kFence;
+  p.layout.obstacles = {fence};
+  p.layout.p_WB_spawn = Eigen::Vector3d(-3, 0.24, 0.675);
+  p.layout.p_WG = Eigen::Vector3d(3, 0.24, 0.675);
+  return p;
+}
+
+TEST(Env, TheFenceCannotBeFlownThrough) {
+  // The 0.5 m airframe box is wider than the 0.40 m gap: ODE contact stops it at the posts
+  // (margin 0, so the depth rule cannot be what ends it).
+  Env env(fence_gap_params(sim::CollisionBody{}, 0.0), device());
+  env.reset(0);
+  const float forward[3] = {1, 0, 0};
+  StepInfo info;
+  for (int t = 0; t < 60 && info.end.outcome == sim::Outcome::kNone; ++t) info = env.step(forward);
+  EXPECT_EQ(info.end.outcome, sim::Outcome::kCollision);
+  EXPECT_TRUE(info.contact);
+  // Stopped with its front face at the posts' front face (x = -0.04): centre near -0.29.
+  EXPECT_LT(env.body().p_WB.x(), -0.2);
+  // The same flight with a 0.3 m body (the old 0.15 m sphere's size) goes through to the goal
+  // side: the test would fail if the fence had openings the real airframe fits.
+  Env small(fence_gap_params(sim::CollisionBody{0.3, 0.3, 0.15}, 0.0), device());
+  small.reset(0);
+  info = StepInfo{};
+  for (int t = 0; t < 35 && info.end.outcome == sim::Outcome::kNone; ++t) {
+    info = small.step(forward);
+  }
+  EXPECT_EQ(info.end.outcome, sim::Outcome::kNone);
+  EXPECT_GT(small.body().p_WB.x(), 0.5);
+}
+
+TEST(Env, PostsSeenWithinTheMarginOfTheRotorsEndTheEpisodeBeforeContact) {
+  // With the 0.2 m collision margin (thesis d_collision, from the body surface), the posts
+  // ahead end the flight while the body is still clear of them.
+  Env env(fence_gap_params(sim::CollisionBody{}, 0.2), device());
+  env.reset(0);
+  const float forward[3] = {1, 0, 0};
+  StepInfo info;
+  for (int t = 0; t < 60 && info.end.outcome == sim::Outcome::kNone; ++t) info = env.step(forward);
+  EXPECT_EQ(info.end.outcome, sim::Outcome::kCollision);
+  EXPECT_FALSE(info.contact);
+  EXPECT_LE(info.clearance_m, 0.2);
+  EXPECT_GT(info.d_obst_m, info.clearance_m);  // measured from the camera inside the body
+}
+
+TEST(Env, CurriculumWorldsAreCountedWithTheirRegenerations) {
+  EnvParams p = params_for(3);
+  Env env(p, device());
+  for (std::uint64_t seed = 0; seed < 3; ++seed) env.reset(seed);
+  EXPECT_EQ(env.worlds_generated(), 3u);
+  EXPECT_GT(env.world_check_ns(), 0u);
+  // Level-5 obstacles 4-5x their size wall the 10 m wide world off often: the env redraws
+  // those (sim/solvability_test.cpp counts 6 in 10 such worlds).
+  p = params_for(5);
+  p.curriculum.scale_min = 4.0;
+  p.curriculum.scale_max = 5.0;
+  Env walled(p, device());
+  for (std::uint64_t seed = 0; seed < 10; ++seed) walled.reset(seed);
+  EXPECT_EQ(walled.worlds_generated(), 10u);
+  EXPECT_GT(walled.world_regenerations(), 0u);
+}
+
 TEST(EnvPool, RepeatsExactlyForTheSameSeedsAndAutoResets) {
   EnvPool a(params_for(3), 3, 11, 2);
   EnvPool b(params_for(3), 3, 11, 2);

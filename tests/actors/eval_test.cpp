@@ -43,7 +43,9 @@ TEST(Eval, StraightPolicyReachesAnOpenGoalAndHitsABlockingWall) {
     EXPECT_EQ(r.outcome, sim::Outcome::kTimeout) << "episode " << r.index;
     EXPECT_TRUE(r.goal_reached) << "episode " << r.index << " ended " << r.final_goal_distance_m
                                 << " m away";
-    EXPECT_GT(r.time_to_goal_s, 2.0);  // 10 m at <= 2 m/s
+    // Within 1 m of a goal 10 m away at u_max = 1 m/s (the controller overshoots by a few
+    // percent): more than 8 s.
+    EXPECT_GT(r.time_to_goal_s, 8.0);
     EXPECT_GT(r.path_length_m, 9.0);
   }
   const auto wall = run_episodes(sim_for(layout_file(true)), *straight, 0, 6, 7, 3);

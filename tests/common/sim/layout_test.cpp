@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -54,6 +53,7 @@ void expect_same_layout(const WorldLayout& a, const WorldLayout& b) {
   EXPECT_EQ(a.p_WB_spawn, b.p_WB_spawn);
   EXPECT_EQ(a.spawn_yaw_rad, b.spawn_yaw_rad);
   EXPECT_EQ(a.p_WG, b.p_WG);
+  EXPECT_EQ(a.obstacle_height, b.obstacle_height);
   ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
   for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
     SCOPED_TRACE("obstacle " + std::to_string(i));
@@ -86,110 +86,6 @@ std::string load_error(const std::string& path) {
     return e.what();
   }
   return "";
-}
-
-// Occupancy of the obstacles' ground footprints (every triangle projected onto z = 0, so an
-// obstacle blocks its whole outline at any height), grown by `inflate_m` together with the
-// walls. A path through it is a conservative proof that a drone of radius `inflate_m` can fly
-// from spawn to goal at some height, without flying over or through anything.
-struct FootprintGrid {
-  double x0_m = 0, y0_m = 0, res_m = 0.05;
-  int nx = 0, ny = 0;
-  std::vector<std::uint8_t> blocked;
-  int index(int ix, int iy) const { return iy * nx + ix; }
-  double cx(int ix) const { return x0_m + (ix + 0.5) * res_m; }
-  double cy(int iy) const { return y0_m + (iy + 0.5) * res_m; }
-  int cell_of(const Eigen::Vector3d& p) const {
-    const int ix = std::clamp(static_cast<int>(std::floor((p.x() - x0_m) / res_m)), 0, nx - 1);
-    const int iy = std::clamp(static_cast<int>(std::floor((p.y() - y0_m) / res_m)), 0, ny - 1);
-    return index(ix, iy);
-  }
-};
-
-double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return a.x() * b.y() - a.y() * b.x();
-}
-
-double segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
-                        const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (p - (a + t * ab)).norm();
-}
-
-// Distance from p to a projected triangle (0 inside); vertical faces project to segments.
-double triangle_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
-                         const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
-  if (std::abs(cross2(b - a, c - a)) > 1e-12) {
-    const double d1 = cross2(b - a, p - a), d2 = cross2(c - b, p - b), d3 = cross2(a - c, p - c);
-    const bool neg = d1 < 0 || d2 < 0 || d3<0, pos = d1> 0 || d2 > 0 || d3 > 0;
-    if (!(neg && pos)) return 0;
-  }
-  return std::min(
-      {segment_distance(p, a, b), segment_distance(p, b, c), segment_distance(p, c, a)});
-}
-
-FootprintGrid footprint_grid(const WorldLayout& l, double inflate_m) {
-  FootprintGrid g;
-  g.x0_m = -0.5 * l.size_x_m;
-  g.y0_m = -0.5 * l.size_y_m;
-  g.nx = static_cast<int>(std::lround(l.size_x_m / g.res_m));
-  g.ny = static_cast<int>(std::lround(l.size_y_m / g.res_m));
-  g.blocked.assign(static_cast<std::size_t>(g.nx) * g.ny, 0);
-  for (int iy = 0; iy < g.ny; ++iy) {
-    for (int ix = 0; ix < g.nx; ++ix) {
-      const bool near_wall = 0.5 * l.size_x_m - std::abs(g.cx(ix)) < inflate_m ||
-                             0.5 * l.size_y_m - std::abs(g.cy(iy)) < inflate_m;
-      if (near_wall) g.blocked[g.index(ix, iy)] = 1;
-    }
-  }
-  for (const ObstacleSpec& o : l.obstacles) {
-    const TriangleMesh m = o.mesh_W();
-    for (const Eigen::Vector3i& t : m.triangles) {
-      const Eigen::Vector2d a = m.vertices[t[0]].head<2>().cast<double>();
-      const Eigen::Vector2d b = m.vertices[t[1]].head<2>().cast<double>();
-      const Eigen::Vector2d c = m.vertices[t[2]].head<2>().cast<double>();
-      const Eigen::Vector2d lo = a.cwiseMin(b).cwiseMin(c).array() - inflate_m;
-      const Eigen::Vector2d hi = a.cwiseMax(b).cwiseMax(c).array() + inflate_m;
-      const int ix0 = std::max(0, static_cast<int>(std::floor((lo.x() - g.x0_m) / g.res_m)));
-      const int ix1 = std::min(g.nx - 1, static_cast<int>(std::floor((hi.x() - g.x0_m) / g.res_m)));
-      const int iy0 = std::max(0, static_cast<int>(std::floor((lo.y() - g.y0_m) / g.res_m)));
-      const int iy1 = std::min(g.ny - 1, static_cast<int>(std::floor((hi.y() - g.y0_m) / g.res_m)));
-      for (int iy = iy0; iy <= iy1; ++iy) {
-        for (int ix = ix0; ix <= ix1; ++ix) {
-          std::uint8_t& cell = g.blocked[g.index(ix, iy)];
-          if (!cell && triangle_distance({g.cx(ix), g.cy(iy)}, a, b, c) <= inflate_m) cell = 1;
-        }
-      }
-    }
-  }
-  return g;
-}
-
-// Breadth-first search over 4-connected free cells.
-bool has_free_path(const FootprintGrid& g, const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
-  const int start = g.cell_of(from), goal = g.cell_of(to);
-  if (g.blocked[start] || g.blocked[goal]) return false;
-  std::vector<std::uint8_t> seen(g.blocked.size(), 0);
-  std::deque<int> queue = {start};
-  seen[start] = 1;
-  while (!queue.empty()) {
-    const int c = queue.front();
-    queue.pop_front();
-    if (c == goal) return true;
-    const int ix = c % g.nx, iy = c / g.nx;
-    const int next[4][2] = {{ix + 1, iy}, {ix - 1, iy}, {ix, iy + 1}, {ix, iy - 1}};
-    for (const auto& n : next) {
-      if (n[0] < 0 || n[0] >= g.nx || n[1] < 0 || n[1] >= g.ny) continue;
-      const int k = g.index(n[0], n[1]);
-      if (!g.blocked[k] && !seen[k]) {
-        seen[k] = 1;
-        queue.push_back(k);
-      }
-    }
-  }
-  return false;
 }
 
 struct LevelRow {
@@ -305,6 +201,15 @@ TEST(GenerateLevel, LevelOutsideZeroToSevenIsRejected) {
   EXPECT_THROW(generate_level(8, rng), std::invalid_argument);
 }
 
+TEST(GenerateLevel, ObstacleHeightFollowsTheLevelTable) {
+  CurriculumParams p;
+  std::mt19937_64 rng(1);
+  EXPECT_EQ(generate_level(3, rng, p).obstacle_height, ObstacleHeight::kCeiling);  // default
+  p.obstacle_height[3] = ObstacleHeight::kAsset;
+  EXPECT_EQ(generate_level(3, rng, p).obstacle_height, ObstacleHeight::kAsset);
+  EXPECT_EQ(generate_level(4, rng, p).obstacle_height, ObstacleHeight::kCeiling);
+}
+
 TEST(GenerateLevel, InconsistentParamsAreRejected) {
   std::mt19937_64 rng(0);
   CurriculumParams p;
@@ -334,6 +239,30 @@ TEST(ObstacleSpec, MeshWYawsThenPlacesTheAsset) {
   EXPECT_LT((b.max() - Eigen::Vector3f(1 + r, 2 + r, 3)).norm(), 1e-5f);
 }
 
+TEST(ObstacleSpec, CeilingStretchesAboutTheBaseUpToTheTop) {
+  ObstacleSpec o;
+  o.type = AssetType::kPyramid;  // 1.6 m base, 2.0 m apex
+  o.p_WO = {1, 2, 0};
+  const Eigen::AlignedBox3f plain = o.mesh_W().bounds();
+  const Eigen::AlignedBox3f stretched = o.mesh_W(3.0).bounds();
+  EXPECT_FLOAT_EQ(plain.max().z(), 2.0f);
+  EXPECT_FLOAT_EQ(stretched.max().z(), 3.0f);  // apex at the 3 m top
+  EXPECT_FLOAT_EQ(stretched.min().z(), 0.0f);  // still on the ground
+  EXPECT_LT((stretched.min().head<2>() - plain.min().head<2>()).norm(), 1e-6f);  // same base
+  EXPECT_LT((stretched.max().head<2>() - plain.max().head<2>()).norm(), 1e-6f);
+  // Taller than the top already (a 3.6 m arch at scale 1.2): left as it is, not squashed.
+  o.type = AssetType::kUArch;
+  o.scale = Eigen::Vector3d::Constant(1.2);
+  EXPECT_FLOAT_EQ(o.mesh_W(3.0).bounds().max().z(), 3.6f);
+  // A floating mesh is stretched about its own base height p_WO.z.
+  o.type = AssetType::kChair;  // 1.7 m
+  o.scale = Eigen::Vector3d::Ones();
+  o.p_WO = {0, 0, 0.5};
+  const Eigen::AlignedBox3f lifted = o.mesh_W(3.0).bounds();
+  EXPECT_FLOAT_EQ(lifted.min().z(), 0.5f);
+  EXPECT_FLOAT_EQ(lifted.max().z(), 3.0f);
+}
+
 TEST(ObstacleSpec, MeshTypeLoadsTheObjFileScaled) {
   const fs::path dir = test_dir();
   ObstacleSpec o;
@@ -355,11 +284,9 @@ struct EvalEnv {
   double size_x_m, size_y_m;
   int max_steps;
 };
-const EvalEnv kEvalEnvs[] = {{"easy", 7, 20, 10, 160},
-                             {"medium", 9, 20, 10, 160},
-                             {"hard", 12, 20, 10, 160},
-                             {"hard-swapped", 12, 20, 10, 160},
-                             {"large", 25, 30, 15, 250}};
+const EvalEnv kEvalEnvs[] = {{"easy", 7, 20, 10, 160},   {"medium", 9, 20, 10, 160},
+                             {"hard", 12, 20, 10, 160},  {"hard-swapped", 12, 20, 10, 160},
+                             {"large", 25, 30, 15, 250}, {"wall-door", 5, 20, 10, 160}};
 
 TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
   for (const EvalEnv& env : kEvalEnvs) {
@@ -372,6 +299,8 @@ TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
     EXPECT_EQ(l.size_y_m, env.size_y_m);
     EXPECT_EQ(l.height_m, 3.0);
     EXPECT_EQ(l.max_steps, env.max_steps);
+    // The policy must go around (DESIGN.md §4): every shipped layout says so.
+    EXPECT_EQ(l.obstacle_height, ObstacleHeight::kCeiling);
     // Spawn 3 m from the -x wall facing +x, goal 3 m from the +x wall, both at 1.5 m.
     EXPECT_EQ(l.p_WB_spawn, Eigen::Vector3d(-0.5 * env.size_x_m + 3, 0, 1.5));
     EXPECT_EQ(l.spawn_yaw_rad, 0.0);
@@ -391,26 +320,14 @@ TEST(EvaluationLayouts, ObstacleCentresStayInTheMiddleBand) {
   }
 }
 
-TEST(EvaluationLayouts, ADroneOf30CmRadiusCanGoAroundEveryObstacle) {
-  for (const EvalEnv& env : kEvalEnvs) {
-    SCOPED_TRACE(env.name);
-    const WorldLayout l = load_named_layout(env.name, kEnvsDir);
-    EXPECT_TRUE(has_free_path(footprint_grid(l, 0.3), l.p_WB_spawn, l.p_WG));
+TEST(EvaluationLayouts, EveryShippedFileIsListedHere) {
+  // Solvability and the straight-line tests (solvability_test.cpp) run over this list.
+  std::set<std::string> files, listed;
+  for (const auto& e : fs::directory_iterator(kEnvsDir)) {
+    if (e.path().extension() == ".yaml") files.insert(e.path().stem().string());
   }
-}
-
-TEST(EvaluationLayouts, TheStraightLineToTheGoalIsBlocked) {
-  // Thesis §7.2.1: obstacles stand in the line of sight, so avoidance is always needed.
-  for (const EvalEnv& env : kEvalEnvs) {
-    SCOPED_TRACE(env.name);
-    const WorldLayout l = load_named_layout(env.name, kEnvsDir);
-    const FootprintGrid g = footprint_grid(l, 0.0);
-    bool blocked = false;
-    for (double t = 0; t <= 1.0; t += 0.001) {
-      blocked |= g.blocked[g.cell_of(l.p_WB_spawn + t * (l.p_WG - l.p_WB_spawn))] != 0;
-    }
-    EXPECT_TRUE(blocked);
-  }
+  for (const EvalEnv& env : kEvalEnvs) listed.insert(env.name);
+  EXPECT_EQ(files, listed);
 }
 
 TEST(EvaluationLayouts, HardSwappedIsHardWithChairAndStoneExchanged) {
@@ -521,6 +438,21 @@ std::string layout_text(const std::string& obstacle_line = "", const std::string
          "spawn: {position: [-7, 0, 1.5], yaw: 0}\ngoal: [7, 0, 1.5]\n" +
          extra_line + "obstacles:\n  - {type: stone, position: [-3, 1.0], yaw: 0.3}\n" +
          obstacle_line;
+}
+
+TEST(LayoutYaml, ObstacleHeightIsReadWrittenAndDefaultsToCeiling) {
+  const fs::path dir = test_dir();
+  EXPECT_EQ(load_layout(write_file(dir / "default.yaml", layout_text())).obstacle_height,
+            ObstacleHeight::kCeiling);
+  const WorldLayout asset =
+      load_layout(write_file(dir / "asset.yaml", layout_text("", "obstacle_height: asset\n")));
+  EXPECT_EQ(asset.obstacle_height, ObstacleHeight::kAsset);
+  save_layout(asset, (dir / "saved.yaml").string());
+  EXPECT_EQ(load_layout((dir / "saved.yaml").string()).obstacle_height, ObstacleHeight::kAsset);
+  const std::string what =
+      load_error(write_file(dir / "bad.yaml", layout_text("", "obstacle_height: roof\n")));
+  EXPECT_TRUE(contains(what, "'obstacle_height'")) << what;
+  EXPECT_TRUE(contains(what, "asset, ceiling")) << what;
 }
 
 TEST(LayoutYaml, UnknownKeysAreRejectedByName) {

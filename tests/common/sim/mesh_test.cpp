@@ -61,7 +61,7 @@ Eigen::AlignedBox3f nominal_bounds(AssetType type) {
     case AssetType::kPineTree:
       return {Eigen::Vector3f(-0.7f, -0.7f, 0.0f), Eigen::Vector3f(0.7f, 0.7f, 2.8f)};
     case AssetType::kUArch:
-      return {Eigen::Vector3f(-0.15f, -1.0f, 0.0f), Eigen::Vector3f(0.15f, 1.0f, 2.5f)};
+      return {Eigen::Vector3f(-0.15f, -1.0f, 0.0f), Eigen::Vector3f(0.15f, 1.0f, 3.0f)};
     case AssetType::kChair:
       return {Eigen::Vector3f(-0.45f, -0.45f, 0.0f), Eigen::Vector3f(0.45f, 0.45f, 1.7f)};
     case AssetType::kPyramid:
@@ -138,13 +138,21 @@ TEST(AssetMesh, StoneShapeIsTheSameOnEveryCall) {
 }
 
 TEST(AssetMesh, UArchLeavesAnOpeningADroneCanFlyThrough) {
-  // No triangle of the arch may enter the 1.4 m wide x 2.2 m high opening along x at |y| < 0.7
-  // and z < 2.2: check every vertex and every triangle centroid.
+  // No triangle of the arch may enter the 1.4 m wide x 2.7 m high opening along x at |y| < 0.7
+  // and z < 2.7: check every vertex and every triangle centroid.
   const TriangleMesh m = make_asset_mesh(AssetType::kUArch);
   for (const Eigen::Vector3i& t : m.triangles) {
     const Eigen::Vector3f c = (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3.0f;
-    EXPECT_FALSE(std::abs(c.y()) < 0.7f - 1e-4f && c.z() < 2.2f - 1e-4f) << c.transpose();
+    EXPECT_FALSE(std::abs(c.y()) < 0.7f - 1e-4f && c.z() < 2.7f - 1e-4f) << c.transpose();
   }
+}
+
+TEST(AssetMesh, UArchCannotBeOverflownBelowTheThreeMetreBound) {
+  // Thesis §7.2.4: passing above the simple-U needed about 3 m. At scale 1 its top is at
+  // 3.0 m, so the 0.15 m high body (centre 0.075 m above its bottom) would need its centre
+  // above 3.075 m, out of the z <= 3 m bounds.
+  const Eigen::AlignedBox3f b = make_asset_mesh(AssetType::kUArch).bounds();
+  EXPECT_GT(b.max().z() + 0.075f, 3.0f);
 }
 
 TEST(AssetMesh, ScaleStretchesEachAxisSeparately) {

@@ -33,7 +33,7 @@ Eigen::Quaterniond about(const Eigen::Vector3d& axis, double angle_rad) {
 TEST(Reward, IsEightAtTheGoalHoveringUpright) {
   // Thesis §5.1.1: R_max = K_pos + K_pos (K_vel + K_up + K_spin) = 2 + 2 (1 + 1 + 1) = 8.
   const Eigen::Vector3d p_WG(1.0, -2.0, 1.5);
-  const RewardTerms t = compute_reward(hovering_at(p_WG), p_WG, 10.0, false, RewardParams{});
+  const RewardTerms t = compute_reward(hovering_at(p_WG), p_WG, 10.0, 10.0, false, RewardParams{});
   EXPECT_EQ(t.r_pos, 2.0);
   EXPECT_EQ(t.r_vel, 1.0);
   EXPECT_EQ(t.r_up, 1.0);
@@ -56,7 +56,7 @@ TEST(Reward, EveryTermThreeMetresOutFlyingBackwardNearAnObstacle) {
   s.v_WB_W = Eigen::Vector3d(0.0, -0.5, 0.2);
   // Roll and pitch rates must not enter R_spin; only the body-z rate r = 0.5 does.
   s.w_WB_B = Eigen::Vector3d(0.3, -0.2, 0.5);
-  const RewardTerms t = compute_reward(s, p_WG, 0.6, false, RewardParams{});
+  const RewardTerms t = compute_reward(s, p_WG, 0.6, 0.45, false, RewardParams{});
 
   EXPECT_NEAR(t.r_pos, 0.5, kRewardTol);               // 2 / (1 + 3)
   const double r_vel = 1.0 / (1.0 + std::sqrt(0.29));  // |v| = sqrt(0.25 + 0.04)
@@ -66,7 +66,7 @@ TEST(Reward, EveryTermThreeMetresOutFlyingBackwardNearAnObstacle) {
   // -0.1 * 0.2^2 + (-0.01) * (-0.5)^2 = -0.004 - 0.0025.
   EXPECT_NEAR(t.p_vel, -0.0065, kRewardTol);
   EXPECT_NEAR(t.p_depth, -0.016, kRewardTol);  // -0.1 * (1.0 - 0.6)^2
-  EXPECT_EQ(t.p_collision, 0.0);               // 0.6 m > 0.2 m and no contact
+  EXPECT_EQ(t.p_collision, 0.0);               // clearance 0.45 m > 0.2 m, no contact
   // 0.5 + 0.5 (r_vel + 1 + 0.8) - 0.0065 - 0.016 = 1.70249 for r_vel = 0.649975.
   EXPECT_NEAR(t.total, 0.5 + 0.5 * (r_vel + 1.8) - 0.0225, kRewardTol);
 }
@@ -81,7 +81,7 @@ TEST(Reward, EveryTermUpsideDown) {
   s.p_WB = Eigen::Vector3d(0.0, 0.0, 2.0);  // |p| = 1
   s.v_WB_W = Eigen::Vector3d(1.0, 0.0, 0.4);
   // d_obst exactly at the margin d_eps = 1 m: max(0, 1 - 1) = 0, no depth penalty.
-  const RewardTerms t = compute_reward(s, p_WG, 1.0, false, RewardParams{});
+  const RewardTerms t = compute_reward(s, p_WG, 1.0, 0.85, false, RewardParams{});
 
   EXPECT_NEAR(t.r_pos, 1.0, kRewardTol);               // 2 / (1 + 1)
   const double r_vel = 1.0 / (1.0 + std::sqrt(1.16));  // |v| = sqrt(1 + 0.16)
@@ -102,7 +102,7 @@ TEST(Reward, EveryTermCollisionByContactWhileRolledSideways) {
   const Eigen::Vector3d p_WG(0.0, 0.0, 0.0);
   s.p_WB = Eigen::Vector3d(2.0, 3.0, 6.0);  // |p| = sqrt(4 + 9 + 36) = 7
   // Nothing in view (max range), but the force sensor fired: eq. 5.7's second case.
-  const RewardTerms t = compute_reward(s, p_WG, 10.0, true, RewardParams{});
+  const RewardTerms t = compute_reward(s, p_WG, 10.0, 10.0, true, RewardParams{});
 
   EXPECT_NEAR(t.r_pos, 0.25, kRewardTol);  // 2 / (1 + 7)
   EXPECT_NEAR(t.r_vel, 1.0, kRewardTol);   // still
@@ -115,21 +115,36 @@ TEST(Reward, EveryTermCollisionByContactWhileRolledSideways) {
   EXPECT_NEAR(t.total, -1.125, kRewardTol);
 }
 
-TEST(Reward, CollisionWhenObstacleAtOrCloserThan20cm) {
+TEST(Reward, CollisionWhenTheBodyClearanceIsAtOrBelow20cm) {
+  // Eq. 5.7 on the clearance of the collision body's surface; P_depth (eq. 5.6) stays on
+  // d_obst, the distance from the camera (here 0.35 m: the point is 0.15 m beyond the front
+  // face of a body whose camera sits 0.15 m behind it).
   const BodyState s = hovering_at(Eigen::Vector3d::Zero());
-  const RewardTerms at = compute_reward(s, Eigen::Vector3d::Zero(), 0.2, false, RewardParams{});
-  EXPECT_EQ(at.p_collision, -2.0);              // d_obst <= d_collision, eq. 5.7
-  EXPECT_NEAR(at.p_depth, -0.064, kRewardTol);  // -0.1 * (1 - 0.2)^2
-  EXPECT_NEAR(at.total, 8.0 - 2.064, kRewardTol);
+  const RewardTerms at =
+      compute_reward(s, Eigen::Vector3d::Zero(), 0.35, 0.2, false, RewardParams{});
+  EXPECT_EQ(at.p_collision, -2.0);                // clearance <= d_collision, eq. 5.7
+  EXPECT_NEAR(at.p_depth, -0.04225, kRewardTol);  // -0.1 * (1 - 0.35)^2
+  EXPECT_NEAR(at.total, 8.0 - 2.04225, kRewardTol);
   const RewardTerms beyond =
-      compute_reward(s, Eigen::Vector3d::Zero(), 0.21, false, RewardParams{});
+      compute_reward(s, Eigen::Vector3d::Zero(), 0.35, 0.21, false, RewardParams{});
   EXPECT_EQ(beyond.p_collision, 0.0);
-  EXPECT_NEAR(beyond.p_depth, -0.06241, kRewardTol);  // -0.1 * 0.79^2
+  EXPECT_NEAR(beyond.p_depth, -0.04225, kRewardTol);
+}
+
+TEST(Reward, APointBesideTheRotorsCollidesThoughFarFromTheCamera) {
+  // 0.3 m from the camera (beyond the thesis' 0.2 m from the camera) but 0.1 m from a rotor
+  // guard: the margin is a clearance of the airframe, so this is a collision.
+  const BodyState s = hovering_at(Eigen::Vector3d::Zero());
+  EXPECT_TRUE(is_collision(false, 0.1, RewardParams{}));
+  EXPECT_EQ(compute_reward(s, Eigen::Vector3d::Zero(), 0.3, 0.1, false, RewardParams{}).p_collision,
+            -2.0);
+  EXPECT_FALSE(is_collision(false, 0.3, RewardParams{}));
+  EXPECT_TRUE(is_collision(true, 10.0, RewardParams{}));  // contact alone
 }
 
 TEST(Reward, CollisionPenaltyCountsOnceWhenContactAndNear) {
   const BodyState s = hovering_at(Eigen::Vector3d::Zero());
-  const RewardTerms t = compute_reward(s, Eigen::Vector3d::Zero(), 0.1, true, RewardParams{});
+  const RewardTerms t = compute_reward(s, Eigen::Vector3d::Zero(), 0.1, 0.0, true, RewardParams{});
   EXPECT_EQ(t.p_collision, -2.0);
 }
 
@@ -137,7 +152,8 @@ TEST(Reward, ForwardAndSidewaysFlightAreNotPenalised) {
   // P_vel penalises only the blind directions: vertical and backward (eq. 5.5).
   BodyState s = hovering_at(Eigen::Vector3d::Zero());
   s.v_WB_W = Eigen::Vector3d(1.5, -0.7, 0.0);
-  const RewardTerms t = compute_reward(s, Eigen::Vector3d::Zero(), 10.0, false, RewardParams{});
+  const RewardTerms t =
+      compute_reward(s, Eigen::Vector3d::Zero(), 10.0, 10.0, false, RewardParams{});
   EXPECT_EQ(t.p_vel, 0.0);
 }
 
@@ -148,8 +164,8 @@ TEST(Reward, MaximumFollowsTheGains) {
   p.k_up = 2.0;
   p.k_spin = 0.25;
   // K_pos + K_pos (K_vel + K_up + K_spin) = 3 + 3 * 2.75.
-  const RewardTerms t =
-      compute_reward(hovering_at(Eigen::Vector3d::Zero()), Eigen::Vector3d::Zero(), 10.0, false, p);
+  const RewardTerms t = compute_reward(hovering_at(Eigen::Vector3d::Zero()),
+                                       Eigen::Vector3d::Zero(), 10.0, 10.0, false, p);
   EXPECT_EQ(t.total, 11.25);
 }
 
@@ -380,6 +396,88 @@ TEST(MinObstacleDistance, MatchesBruteForcePointCloudOnThesisResolution) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Clearance of the collision body (the depth rule of eq. 5.7, measured from the body)
+
+// The default body 0.50 x 0.50 x 0.15 m and the default mount p_BC = (0.10, 0, 0.03), level.
+const Eigen::Vector3d kP_BC(0.10, 0.0, 0.03);
+
+TEST(MinBodyClearance, EmptyImageReadsMaxRange) {
+  const CameraModel cam;
+  const std::vector<float> img = empty_image(cam);
+  EXPECT_EQ(
+      min_body_clearance(img.data(), cam, kP_BC, Eigen::Matrix3d::Identity(), CollisionBody{}),
+      10.0);
+}
+
+TEST(MinBodyClearance, OnAxisPointIsMeasuredFromTheFrontFace) {
+  // z = 1 m straight ahead of the camera: p_B = (1.10, 0, 0.03), inside the body's y and z
+  // extent, so the clearance is 1.10 - 0.25 (half the length) = 0.85 m; d_obst reads 1.0 m.
+  const CameraModel cam = odd_camera();
+  std::vector<float> img = empty_image(cam);
+  pixel(img, cam, 36, 64) = 0.1f;
+  const double c =
+      min_body_clearance(img.data(), cam, kP_BC, Eigen::Matrix3d::Identity(), CollisionBody{});
+  EXPECT_NEAR(c, 0.85, 1e-6);  // 0.1f = 0.1 + 1.5e-9
+  EXPECT_NEAR(min_obstacle_distance(img.data(), cam), 1.0, 1e-6);
+}
+
+TEST(MinBodyClearance, PointBesideTheRotorsIsNearTheBodyThoughFarFromTheCamera) {
+  // The left edge column of the odd camera looks 0.744 rad off the axis. At z = 0.22 m the
+  // point is p_C = (0.22, 0.22 * 64 / f, 0) with f = 64.5 / tan(0.75) = 69.24 px:
+  // (0.22, 0.2034, 0); in B (0.32, 0.2034, 0.03), just beyond the front face (x 0.25) and
+  // inside the width, so the clearance is 0.07 m while d_obst is |p_C| = 0.2996 m.
+  const CameraModel cam = odd_camera();
+  std::vector<float> img = empty_image(cam);
+  pixel(img, cam, 36, 0) = 0.022f;
+  const double f = 64.5 / std::tan(0.75);
+  const Eigen::Vector3d p_C(0.22, 0.22 * 64.0 / f, 0.0);
+  const double c =
+      min_body_clearance(img.data(), cam, kP_BC, Eigen::Matrix3d::Identity(), CollisionBody{});
+  EXPECT_NEAR(c, 0.10 + 0.22 - 0.25, 1e-6);
+  EXPECT_NEAR(min_obstacle_distance(img.data(), cam), p_C.norm(), 1e-6);
+  EXPECT_GT(min_obstacle_distance(img.data(), cam), 0.2);  // the thesis' camera rule misses it
+}
+
+TEST(MinBodyClearance, ZeroPixelCountsAsTouching) {
+  const CameraModel cam;
+  std::vector<float> img = empty_image(cam);
+  pixel(img, cam, 10, 20) = 0.5f;
+  pixel(img, cam, 40, 100) = 0.0f;
+  EXPECT_EQ(
+      min_body_clearance(img.data(), cam, kP_BC, Eigen::Matrix3d::Identity(), CollisionBody{}),
+      0.0);
+}
+
+TEST(MinBodyClearance, MatchesBruteForceForAPitchedMountAndAnOddBody) {
+  // Reference without the pruning: every pixel back-projected, rotated by R_BC (pitch 0.3 rad
+  // down), shifted by p_BC and measured to the box by clamping. Values in (0.005, 0.2), i.e.
+  // 5 cm to 2 m, so that many points lie near the body, with ~50% no-return pixels.
+  const CameraModel cam{160, 90, 1.5, 0.2, 10.0};
+  const CollisionBody body{0.6, 0.4, 0.2};
+  const Eigen::Matrix3d R_BC = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Vector3d p_BC(0.2, 0.05, -0.02);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<float> value(0.005f, 0.2f);
+  std::bernoulli_distribution no_return(0.5);
+  std::vector<float> img = empty_image(cam);
+  double reference = cam.max_range_m;
+  const Eigen::Vector3d h(0.3, 0.2, 0.1);
+  for (int row = 0; row < cam.height; ++row) {
+    for (int col = 0; col < cam.width; ++col) {
+      if (no_return(rng)) continue;
+      const float d = value(rng);
+      pixel(img, cam, row, col) = d;
+      const Eigen::Vector3d ray = cam.ray_C(row, col);
+      const Eigen::Vector3d p_B = p_BC + R_BC * (d * cam.max_range_m * ray / ray.x());
+      const Eigen::Vector3d nearest = p_B.cwiseMax(-h).cwiseMin(h);
+      reference = std::min(reference, (p_B - nearest).norm());
+    }
+  }
+  EXPECT_LT(reference, 0.3);  // the case exercises points near the body
+  EXPECT_NEAR(min_body_clearance(img.data(), cam, p_BC, R_BC, body), reference, 1e-9);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Bounds and episode end
 
 TEST(OutOfBounds, InsideAndOnTheBoundaryAreIn) {
@@ -445,10 +543,10 @@ TEST(EpisodeEnd, TimeoutAfterTheLastAllowedStep) {
 // Action scaling (DESIGN.md §4)
 
 TEST(ScaleAction, ClipsToUnitBoxThenScales) {
-  // Defaults u_max = 1.5 m/s, w_max = 1 m/s, r_max = 1 rad/s.
+  // Defaults u_max = 1 m/s, w_max = 1 m/s, r_max = 1 rad/s (the thesis' clipped actions).
   const float a[3] = {0.5f, -2.0f, 3.0f};
   const VelocityCommand c = scale_action(a, ActionScale{});
-  EXPECT_DOUBLE_EQ(c.u_mps, 0.75);
+  EXPECT_DOUBLE_EQ(c.u_mps, 0.5);
   EXPECT_DOUBLE_EQ(c.w_mps, -1.0);
   EXPECT_DOUBLE_EQ(c.r_radps, 1.0);
 }
