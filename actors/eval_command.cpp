@@ -26,6 +26,7 @@
 #include "cli/app.h"
 #include "nets/vae_inference.h"
 #include "plot/plot.h"
+#include "sim/solvability.h"
 #include "util/duration.h"
 #include "util/hash.h"
 #include "util/sections.h"
@@ -51,6 +52,7 @@ struct EvalOptions {
   std::vector<std::string> compare;
   std::string replay;
   bool straight = false;  // the scripted straight-to-goal policy instead of a checkpoint
+  bool baseline = true;   // also run the straight-to-goal baseline once per layout
 };
 
 struct WorkerOptions {
@@ -100,7 +102,9 @@ struct Loaded {
 Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoint) {
   Loaded l;
   if (o.straight) {
-    l.sim = cfg.sim;
+    // The scripted policy flies the checkpoint's worlds when one is given (the baseline
+    // beside a policy's results), else the configured ones.
+    l.sim = checkpoint.empty() ? cfg.sim : load_eval_policy(checkpoint).config.sim;
     return l;
   }
   if (checkpoint.empty()) {
@@ -192,6 +196,11 @@ struct Row {
   double space_per_obstacle = 0;  // m^2 per obstacle over (X - 12) * Y (thesis table 7.2)
   int episodes = 0, timeouts = 0, collisions = 0, out_of_bounds = 0, goal_reached = 0;
   double mean_time_to_goal_s = 0, mean_path_length_m = 0;
+  // How much of the success is navigation: the straight-to-goal baseline's goal-reached rate
+  // on the same episodes, and the shortest collision-free path of the collision body from the
+  // layout's nominal spawn to its goal (sim/solvability.h; NaN: not computed, levels).
+  double straight_goal_rate = std::nan("");
+  double shortest_path_m = std::nan("");
   double rate(int n) const { return episodes ? static_cast<double>(n) / episodes : 0.0; }
 };
 
@@ -235,7 +244,9 @@ const char* kHeader[] = {"layout",
                          "timeout rate [%]",
                          "goal reached [%]",
                          "mean time to goal [s]",
-                         "mean path length [m]"};
+                         "mean path length [m]",
+                         "straight baseline goal reached [%]",
+                         "shortest path [m]"};
 
 std::vector<std::string> cells(const Row& r) {
   auto f = [](double v, int digits) {
@@ -254,7 +265,9 @@ std::vector<std::string> cells(const Row& r) {
           f(100 * r.rate(r.timeouts), 1),
           f(100 * r.rate(r.goal_reached), 1),
           f(r.mean_time_to_goal_s, 2),
-          f(r.mean_path_length_m, 2)};
+          f(r.mean_path_length_m, 2),
+          f(100 * r.straight_goal_rate, 1),
+          f(r.shortest_path_m, 2)};
 }
 
 std::string markdown_table(const std::vector<Row>& rows) {
@@ -296,10 +309,29 @@ std::string json_of(const std::vector<Row>& rows) {
        << ", \"mean_path_length_m\": " << r.mean_path_length_m << ", \"mean_time_to_goal_s\": "
        << (std::isnan(r.mean_time_to_goal_s) ? std::string("null")
                                              : std::to_string(r.mean_time_to_goal_s))
+       << ", \"straight_goal_reached_rate\": "
+       << (std::isnan(r.straight_goal_rate) ? std::string("null")
+                                            : std::to_string(r.straight_goal_rate))
+       << ", \"shortest_path_m\": "
+       << (std::isnan(r.shortest_path_m) ? std::string("null") : std::to_string(r.shortest_path_m))
        << "}";
   }
   js << "\n}\n";
   return js.str();
+}
+
+// The shortest path of the collision body from the nominal spawn to the goal of a fixed layout
+// (levels draw a new world per episode: NaN).
+double shortest_path_of(const SimConfig& sim) {
+  const EnvParams params = make_env_params(sim);
+  if (!params.fixed_layout) return std::nan("");
+  const sim::SolvabilityReport r = sim::check_solvable(params.layout, params.quad.body);
+  if (!r.solvable) {
+    std::cerr << "eval: warning: layout '" << params.layout.name
+              << "' is not provably solvable: " << r.reason << "\n";
+    return std::nan("");
+  }
+  return r.shortest_path_m;
 }
 
 void write_text(const fs::path& path, const std::string& text) {
@@ -455,9 +487,28 @@ int run_eval(const Config& cfg, const EvalOptions& o) {
          << "- studies: nominal; state_noise = multiplicative N(1, 0.2) on states and actions "
             "(thesis §7.2.2); depth_noise = additive N(0, 0.05) on depth plus the state noise "
             "(§7.2.3)\n"
+         << "- beside every row: the scripted straight-to-goal baseline's goal-reached rate on "
+            "the same (nominal) episodes, and the shortest collision-free path of the collision "
+            "body from the layout's spawn to its goal (`navrl check-layout`): what a policy "
+            "gains over flying straight is the navigation\n"
          << "- command: `navrl eval"
          << (o.straight ? " --straight" : " --checkpoint " + o.checkpoint) << " --episodes "
          << o.episodes << " --seed " << o.seed << "`\n\n";
+  // The straight-to-goal baseline, once per layout on the nominal study's episodes.
+  std::map<std::string, double> straight_rate;
+  auto baseline = [&](const std::string& layout) {
+    if (!o.baseline) return std::nan("");
+    if (!straight_rate.count(layout)) {
+      EvalOptions so = o;
+      so.straight = true;
+      const std::string ck = o.straight ? std::string() : o.checkpoint;
+      const SimConfig sim = study_sim(l.sim, "nominal", layout, o.jitter);
+      const Row b =
+          summarize(layout, sim, evaluate(so, ck, "nominal", layout, dir / "tmp", workers));
+      straight_rate[layout] = b.rate(b.goal_reached);
+    }
+    return straight_rate[layout];
+  };
   std::string first_json;
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t total = o.studies.size() * o.layouts.size();
@@ -470,6 +521,11 @@ int run_eval(const Config& cfg, const EvalOptions& o) {
       const SimConfig sim = study_sim(l.sim, study, layout, o.jitter);
       const auto results = evaluate(o, o.checkpoint, study, layout, dir / "tmp", workers);
       rows.push_back(summarize(layout, sim, results));
+      if (o.straight && study == "nominal") {
+        straight_rate[layout] = rows.back().rate(rows.back().goal_reached);
+      }
+      rows.back().straight_goal_rate = baseline(layout);
+      rows.back().shortest_path_m = shortest_path_of(sim);
       draw(dir / study / (layout + "_topdown.png"), sim, results);
       ++done;
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -537,6 +593,8 @@ void register_eval_command(cli::CommandRegistry& registry) {
   cmd.add_option("--compare", o->compare, "two checkpoints on the same layouts and seeds")
       ->expected(2);
   cmd.add_option("--replay", o->replay, "LAYOUT:EPISODE: one episode as a picture strip");
+  cmd.add_flag("--no-baseline{false}", o->baseline,
+               "skip the straight-to-goal baseline run beside each layout");
 
   auto w = std::make_shared<WorkerOptions>();
   CLI::App& worker = registry.add(

@@ -85,6 +85,36 @@ for f in report.md nominal/table.md nominal/table.csv nominal/easy_topdown.png; 
     echo "FAIL eval output $f missing"; failures=$((failures + 1)); fi
 done
 check "eval json has layouts" 0 grep -q '"level1": {"episodes": 2' "$tmp/ev.json"
+# Beside every result: the straight baseline and the shortest path (fixed layouts only).
+check "eval json has the baseline" 0 grep -q '"straight_goal_reached_rate": 0' "$tmp/ev.json"
+check "eval json has the shortest path" 0 grep -qE '"shortest_path_m": 1[0-9]\.' "$tmp/ev.json"
+check "eval table has the columns" 0 grep -q "straight baseline goal reached" "$tmp/ev/nominal/table.md"
+
+# check-layout: the door layout and generated level-3 worlds are solvable (exit 0, JSON keyed
+# by layout); a fence wall without a door is not (exit 1, named).
+check "check-layout" 0 "$navrl" check-layout --layouts wall-door,level3 --worlds 2 \
+  --json "$tmp/cl.json"
+for key in '"wall-door": {"solvable": true' '"level3": {"solvable": true' \
+    '"straight_line_blocked": true' '"shortest_path_m": '; do
+  if grep -qF -- "$key" "$tmp/cl.json"; then passes=$((passes + 1)); else
+    echo "FAIL check-layout json lacks $key"; failures=$((failures + 1)); fi
+done
+cat > "$tmp/shut.yaml" <<'YAML'
+size: [20, 10]
+max_steps: 160
+spawn: {position: [-7, 0, 1.5]}
+goal: [7, 0, 1.5]
+obstacles:
+  - {type: fence, position: [0, -4]}
+  - {type: fence, position: [0, -2]}
+  - {type: fence, position: [0, 0]}
+  - {type: fence, position: [0, 2]}
+  - {type: fence, position: [0, 4]}
+YAML
+check "check-layout unsolvable" 1 "$navrl" check-layout --layouts "$tmp/shut.yaml"
+expect_output "unsolvable named" "no collision-free path"
+check "bad obstacle height" 2 "$navrl" check-layout --set sim.level_obstacle_height=asset,roof
+expect_output "bad obstacle height message" "sim.level_obstacle_height"
 
 check "no subcommand" 2 "$navrl"
 check "unknown subcommand" 2 "$navrl" frobnicate

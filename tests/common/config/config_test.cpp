@@ -136,6 +136,39 @@ TEST_F(ConfigTest, MalformedInputs) {
   expect_config_error([&] { load_config(from_files({top})); }, {"top level"});
 }
 
+TEST_F(ConfigTest, TaskFidelityDefaults) {
+  // Issue 13: one action limit (the thesis' clipped 1 m/s), the airframe box, the thesis'
+  // 0.2 m margin from its surface, obstacles up to the ceiling at every level.
+  const Config c = load_config({});
+  EXPECT_EQ(c.sim.u_max_mps, 1.0);
+  EXPECT_EQ(c.sim.body_length_m, 0.5);
+  EXPECT_EQ(c.sim.body_width_m, 0.5);
+  EXPECT_EQ(c.sim.body_height_m, 0.15);
+  EXPECT_EQ(c.sim.collision_margin_m, 0.2);
+  EXPECT_EQ(c.sim.obstacle_height, "auto");
+  EXPECT_EQ(*parse_level_obstacle_heights(c.sim.level_obstacle_height),
+            std::vector<std::string>(8, "ceiling"));
+}
+
+TEST_F(ConfigTest, LevelObstacleHeightsAreOneOrEightKnownValues) {
+  EXPECT_EQ(*parse_level_obstacle_heights("asset"), std::vector<std::string>(8, "asset"));
+  const auto mixed =
+      parse_level_obstacle_heights("asset, asset,asset,ceiling,ceiling,ceiling,ceiling,ceiling");
+  ASSERT_TRUE(mixed);
+  EXPECT_EQ((*mixed)[1], "asset");
+  EXPECT_EQ((*mixed)[3], "ceiling");
+  EXPECT_FALSE(parse_level_obstacle_heights("asset,ceiling"));  // neither 1 nor 8
+  EXPECT_FALSE(parse_level_obstacle_heights("roof"));
+  EXPECT_FALSE(parse_level_obstacle_heights(""));
+  expect_config_error([] { load_config(sets({"sim.level_obstacle_height=asset,roof"})); },
+                      {"'sim.level_obstacle_height'", "asset,roof", "8 times"});
+  expect_config_error([] { load_config(sets({"sim.obstacle_height=roof"})); },
+                      {"'sim.obstacle_height'", "auto, asset, ceiling"});
+  expect_config_error([] { load_config(sets({"sim.world_check_resolution_m=0.01"})); },
+                      {"'sim.world_check_resolution_m'", "0 (off)"});
+  EXPECT_EQ(load_config(sets({"sim.world_check_resolution_m=0"})).sim.world_check_resolution_m, 0);
+}
+
 TEST_F(ConfigTest, CrossFieldChecks) {
   expect_config_error([] { load_config(sets({"run.run_id=has space"})); }, {"'run.run_id'"});
   expect_config_error([] { load_config(sets({"dds.discovery=hostonly"})); }, {"host:port"});
