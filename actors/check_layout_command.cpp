@@ -28,7 +28,8 @@ namespace fs = std::filesystem;
 
 struct CheckOptions {
   std::vector<std::string> layouts;  // empty: every shipped layout in sim.envs_dir
-  int worlds = 10;                   // per levelN entry
+  int worlds = 10;                   // generated worlds per levelN entry, each fine-checked
+  int draws = 1000;                  // raw draws per levelN entry through the reset check
   double resolution_m = 0.1;
   std::string json;
 };
@@ -160,12 +161,12 @@ int run_check_layout(const Config& cfg, const CheckOptions& o) {
       continue;
     }
     // The worlds the curriculum generator hands out (Env::reset's own check at
-    // sim.world_check_resolution_m), each proven again by the fine search here; and as many
-    // raw draws without that check, to show how often the generator alone makes an
-    // unsolvable world.
+    // sim.world_check_resolution_m), each proven again by the fine search here; then raw
+    // draws through the reset check alone, to count how often the generator has to redraw and
+    // how many of those redraws the fine search also finds unsolvable.
     sim::SolvabilityParams reset_check;
     reset_check.resolution_m = cfg.sim.world_check_resolution_m;
-    int solvable = 0, raw_unsolvable = 0, regenerations = 0, blocked = 0;
+    int solvable = 0, regenerations = 0, blocked = 0;
     double path_sum = 0, reset_ms = 0;
     std::vector<std::string> worlds;
     for (int k = 0; k < o.worlds; ++k) {
@@ -196,20 +197,33 @@ int run_check_layout(const Config& cfg, const CheckOptions& o) {
       blocked += e.report.straight_line_blocked;
       if (e.report.solvable) path_sum += e.report.shortest_path_m;
       worlds.push_back(entry_json(e, o.resolution_m));
-
-      std::mt19937_64 raw_rng(e.seed ^ 0x5A5A5A5A5A5A5A5AULL);
-      raw_unsolvable +=
-          !sim::check_solvable(sim::generate_level(level, raw_rng, params.curriculum), body, check)
-               .solvable;
     }
     all_solvable &= solvable == o.worlds;
+    int rejected = 0, rejected_unsolvable = 0;
+    double draw_ms = 0;
+    if (reset_check.resolution_m > 0) {
+      for (int k = 0; k < o.draws && !stop_requested(); ++k) {
+        std::mt19937_64 rng(mix_seed(static_cast<std::uint64_t>(cfg.run.seed), 0xD4A3,
+                                     static_cast<std::uint64_t>(k)));
+        const sim::WorldLayout w = sim::generate_level(level, rng, params.curriculum);
+        const auto t0 = std::chrono::steady_clock::now();
+        const bool pass = sim::quick_solvable(w, body, reset_check);
+        draw_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                       .count();
+        if (!pass) {
+          ++rejected;
+          rejected_unsolvable += !sim::check_solvable(w, body, check).solvable;
+        }
+      }
+    }
     const int draws = o.worlds + regenerations;
-    std::cout << name << ": " << solvable << "/" << o.worlds << " generated worlds solvable; the "
-              << "generator drew " << draws << " worlds and regenerated " << regenerations << " ("
-              << json_number(draws ? 100.0 * regenerations / draws : 0.0, 1)
-              << " %), its reset check took " << json_number(reset_ms / std::max(1, o.worlds), 1)
-              << " ms per world handed out; " << raw_unsolvable << "/" << o.worlds
-              << " raw draws (no reset check) are unsolvable at " << o.resolution_m << " m\n";
+    std::cout << name << ": " << solvable << "/" << o.worlds << " generated worlds solvable ("
+              << regenerations << " regenerations while drawing them, "
+              << json_number(reset_ms / std::max(1, o.worlds), 1)
+              << " ms per world handed out); the reset check rejects " << rejected << " of "
+              << o.draws << " raw draws (" << json_number(draw_ms / std::max(1, o.draws), 2)
+              << " ms each), of which " << rejected_unsolvable << " are unsolvable at "
+              << o.resolution_m << " m too\n";
     js << "{\"solvable\": " << (solvable == o.worlds ? "true" : "false")
        << ", \"shortest_path_m\": " << json_number(solvable ? path_sum / solvable : NAN)
        << ", \"straight_line_blocked\": " << (blocked == o.worlds ? "true" : "false")
@@ -218,7 +232,10 @@ int run_check_layout(const Config& cfg, const CheckOptions& o) {
        << ", \"draws\": " << draws << ", \"regenerations\": " << regenerations
        << ", \"reset_check_resolution_m\": " << json_number(reset_check.resolution_m)
        << ", \"reset_check_ms_per_world\": " << json_number(reset_ms / std::max(1, o.worlds), 2)
-       << ", \"raw_unsolvable_worlds\": " << raw_unsolvable << ", \"generated\": [";
+       << ", \"raw_draws\": " << o.draws << ", \"rejected_draws\": " << rejected
+       << ", \"rejected_draws_unsolvable\": " << rejected_unsolvable
+       << ", \"reset_check_ms_per_draw\": " << json_number(draw_ms / std::max(1, o.draws), 3)
+       << ", \"generated\": [";
     for (std::size_t i = 0; i < worlds.size(); ++i) {
       js << (i ? ",\n    " : "\n    ") << worlds[i];
     }
@@ -248,7 +265,13 @@ void register_check_layout_command(cli::CommandRegistry& registry) {
                  "layout names, levelN (random worlds of a level) or YAML files; default: every "
                  "layout in sim.envs_dir")
       ->delimiter(',');
-  cmd.add_option("--worlds", o->worlds, "worlds per levelN entry")->check(CLI::Range(1, 100000));
+  cmd.add_option("--worlds", o->worlds,
+                 "generated worlds per levelN entry, each proven by the fine search")
+      ->check(CLI::Range(1, 100000));
+  cmd.add_option("--draws", o->draws,
+                 "raw draws per levelN entry through the generator's reset check alone (how "
+                 "often it regenerates)")
+      ->check(CLI::Range(0, 10000000));
   cmd.add_option("--resolution", o->resolution_m, "grid cell size [m]")
       ->check(CLI::Range(0.02, 0.5));
   cmd.add_option("--json", o->json, "write the results as a JSON object keyed by layout");

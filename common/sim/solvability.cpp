@@ -296,22 +296,26 @@ SolvabilityReport check_solvable(const WorldLayout& layout, const CollisionBody&
   return finish("");
 }
 
-GeneratedWorld generate_solvable_level(int level, std::mt19937_64& rng,
-                                       const CurriculumParams& params, const CollisionBody& body,
-                                       const SolvabilityParams& check, int max_attempts) {
+bool quick_solvable(const WorldLayout& layout, const CollisionBody& body,
+                    const SolvabilityParams& check) {
+  // The 2-D column search settles almost every ceiling-height world in ~1 ms; only the rest
+  // (a way over, under or through something) pay for the 3-D search.
+  if (column_path_exists(layout, build_obstacle_mesh(layout), body, check.resolution_m)) {
+    return true;
+  }
   SolvabilityParams fast = check;
   fast.shorten = false;
   fast.straight_line = false;
+  return check_solvable(layout, body, fast).solvable;
+}
+
+GeneratedWorld generate_solvable_level(int level, std::mt19937_64& rng,
+                                       const CurriculumParams& params, const CollisionBody& body,
+                                       const SolvabilityParams& check, int max_attempts) {
   GeneratedWorld w;
   for (int attempt = 0; attempt < max_attempts; ++attempt) {
     w.layout = generate_level(level, rng, params);
-    // The 2-D column search settles almost every ceiling-height world in ~1 ms; only the rest
-    // (a way over, under or through something) pay for the 3-D search.
-    const TriangleMesh obstacles_W = build_obstacle_mesh(w.layout);
-    if (column_path_exists(w.layout, obstacles_W, body, check.resolution_m) ||
-        check_solvable(w.layout, body, fast).solvable) {
-      return w;
-    }
+    if (quick_solvable(w.layout, body, check)) return w;
     ++w.regenerations;
   }
   throw std::runtime_error("generate_solvable_level: no solvable world of level " +

@@ -50,11 +50,17 @@ SolvabilityReport check_solvable(const WorldLayout& layout, const CollisionBody&
 bool straight_line_blocked(const WorldLayout& layout, const TriangleMesh& obstacles_W,
                            const CollisionBody& body);
 
-// Curriculum worlds proven solvable at `check.resolution_m`: draws generate_level(level, rng,
-// params) until column_path_exists (sim/occupancy.h) or, failing that, check_solvable (no
-// path shortening) proves one solvable; `regenerations` is how many were drawn and thrown
-// away. Deterministic in rng. Throws std::runtime_error naming the level
-// after max_attempts unsolvable draws (a configuration no world of the level can satisfy).
+// The check every generated world must pass (cheap enough for each env reset): the 2-D
+// column search (column_path_exists, sim/occupancy.h) or, failing that, check_solvable without
+// shortening or the straight-line test, both at check.resolution_m. True is a proof; false
+// may also reject a world only a finer grid would prove solvable.
+bool quick_solvable(const WorldLayout& layout, const CollisionBody& body,
+                    const SolvabilityParams& check);
+
+// Curriculum worlds that pass quick_solvable: draws generate_level(level, rng, params) until
+// one does; `regenerations` is how many were drawn and thrown away. Deterministic in rng. Throws
+// std::runtime_error naming the level after max_attempts unsolvable draws (a configuration no world
+// of the level can satisfy).
 struct GeneratedWorld {
   WorldLayout layout;
   int regenerations = 0;
