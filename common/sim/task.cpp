@@ -120,26 +120,35 @@ double min_body_clearance(const float* depth, const CameraModel& cam, const Eige
                           const Eigen::Matrix3d& R_BC, const CollisionBody& body) {
   // A pixel of normalised value d back-projects to p_C = z (1, dx/f, dy/f) with z = d max_range
   // (z-depth along x_C), i.e. p_B = p_BC + R_BC p_C. Its distance to the box is at least its
-  // range from the camera minus the camera's farthest distance to the box (triangle
-  // inequality), and the range is at least z: pixels with z - reach >= best cannot improve the
-  // minimum and skip the back-projection (almost all of them, away from obstacles).
+  // range from the camera minus the camera's farthest distance to the box, `reach` (triangle
+  // inequality), and the range is at least z: pixels with z >= best + reach cannot improve the
+  // minimum. That test runs on the raw float (d >= d_skip), so the far pixels, almost all of
+  // them, cost one comparison.
   const Eigen::Vector3d h = body.half_extents_m();
   const double reach_m = (p_BC.cwiseAbs() + h).norm();  // camera to the farthest box corner
   const double f = cam.focal_px();
   const double cx = 0.5 * cam.width;
   const double cy = 0.5 * cam.height;
   double best_m = cam.max_range_m;  // nothing seen
+  // Rounded up a little so that float rounding never skips a pixel that could win.
+  auto skip_above = [&](double best) {
+    return static_cast<float>((best + reach_m) / cam.max_range_m * (1.0 + 1e-6));
+  };
+  float d_skip = std::min(1.0f, skip_above(best_m));
   for (int row = 0; row < cam.height; ++row) {
     const double dy_f = (cy - (row + 0.5)) / f;
     const float* line = depth + static_cast<std::ptrdiff_t>(row) * cam.width;
     for (int col = 0; col < cam.width; ++col) {
       const float d = line[col];
-      if (!(d < 1.0f)) continue;  // no return (or NaN: no data)
-      if (d <= 0.0f) return 0.0;  // nearer than the sensor's min range: treated as touching
+      if (!(d < d_skip)) continue;  // too far to matter, no return (1.0), or NaN (no data)
+      if (d <= 0.0f) return 0.0;    // nearer than the sensor's min range: treated as touching
       const double z = static_cast<double>(d) * cam.max_range_m;
-      if (z - reach_m >= best_m) continue;
       const Eigen::Vector3d p_C(z, z * (cx - (col + 0.5)) / f, z * dy_f);
-      best_m = std::min(best_m, body.distance_m(p_BC + R_BC * p_C));
+      const double c = body.distance_m(p_BC + R_BC * p_C);
+      if (c < best_m) {
+        best_m = c;
+        d_skip = std::min(d_skip, skip_above(best_m));
+      }
     }
   }
   return best_m;
