@@ -51,8 +51,10 @@ struct EvalOptions {
   std::string json;
   std::vector<std::string> compare;
   std::string replay;
-  bool straight = false;  // the scripted straight-to-goal policy instead of a checkpoint
-  bool baseline = true;   // also run the straight-to-goal baseline once per layout
+  bool straight = false;        // the scripted straight-to-goal policy instead of a checkpoint
+  bool baseline = true;         // also run the straight-to-goal baseline once per layout
+  std::string obstacle_height;  // "" keeps the run's sim.obstacle_height; auto|asset|ceiling
+  std::string config_file;      // the parent's effective config, for the workers
 };
 
 struct WorkerOptions {
@@ -105,13 +107,16 @@ Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoi
     // The scripted policy flies the checkpoint's worlds when one is given (the baseline
     // beside a policy's results), else the configured ones.
     l.sim = checkpoint.empty() ? cfg.sim : load_eval_policy(checkpoint).config.sim;
-    return l;
+  } else {
+    if (checkpoint.empty()) {
+      throw std::runtime_error(
+          "eval: give --checkpoint RUN/checkpoints/latest.ckpt (or --straight)");
+    }
+    l.policy = load_eval_policy(checkpoint);
+    l.sim = l.policy.config.sim;
   }
-  if (checkpoint.empty()) {
-    throw std::runtime_error("eval: give --checkpoint RUN/checkpoints/latest.ckpt (or --straight)");
-  }
-  l.policy = load_eval_policy(checkpoint);
-  l.sim = l.policy.config.sim;
+  // Both obstacle-height variants of the same worlds, whatever the run was trained on.
+  if (!o.obstacle_height.empty()) l.sim.obstacle_height = o.obstacle_height;
   return l;
 }
 
@@ -138,6 +143,9 @@ std::vector<std::string> worker_args(const EvalOptions& o, const std::string& ch
   if (!checkpoint.empty()) a.insert(a.end(), {"--checkpoint", checkpoint});
   a.insert(a.end(), {"--seed", std::to_string(o.seed), "--jitter", std::to_string(o.jitter),
                      "--batch", std::to_string(o.batch)});
+  if (!o.obstacle_height.empty()) a.insert(a.end(), {"--obstacle-height", o.obstacle_height});
+  // The parent's --config/--set (the scripted policy's worlds come from them).
+  if (!o.config_file.empty()) a.insert(a.end(), {"--config", o.config_file});
   return a;
 }
 
@@ -465,10 +473,14 @@ int run_replay(const Config& cfg, const EvalOptions& o) {
   return 0;
 }
 
-int run_eval(const Config& cfg, const EvalOptions& o) {
+int run_eval(const Config& cfg, EvalOptions o) {
   const int workers = o.workers > 0
                           ? o.workers
                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  // Workers load this process' effective configuration, so --config and --set reach them.
+  fs::create_directories(fs::path(o.out_dir) / "tmp");
+  o.config_file = (fs::path(o.out_dir) / "tmp" / "config.yaml").string();
+  save_config(cfg, o.config_file);
   if (!o.replay.empty()) return run_replay(cfg, o);
   if (!o.compare.empty()) return run_compare(cfg, o, workers);
   const Loaded l = load(o, cfg, o.checkpoint);
@@ -569,6 +581,10 @@ void add_eval_options(CLI::App& cmd, EvalOptions& o) {
   cmd.add_option("--seed", o.seed, "root seed of the episodes")->check(CLI::Range(0.0, 9e15));
   cmd.add_option("--jitter", o.jitter, "spawn/goal jitter per episode [m]")
       ->check(CLI::Range(0.0, 10.0));
+  cmd.add_option("--obstacle-height", o.obstacle_height,
+                 "override sim.obstacle_height of the evaluated worlds (the run's or the "
+                 "checkpoint's): auto, asset or ceiling")
+      ->check(CLI::IsMember({"auto", "asset", "ceiling"}));
   cmd.add_option("--batch", o.batch, "envs per worker stepped together")
       ->check(CLI::Range(1, 1024));
 }
