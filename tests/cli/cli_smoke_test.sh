@@ -89,6 +89,17 @@ check "eval json has layouts" 0 grep -q '"level1": {"episodes": 2' "$tmp/ev.json
 check "eval json has the baseline" 0 grep -q '"straight_goal_reached_rate": 0' "$tmp/ev.json"
 check "eval json has the shortest path" 0 grep -qE '"shortest_path_m": 1[0-9]\.' "$tmp/ev.json"
 check "eval table has the columns" 0 grep -q "straight baseline goal reached" "$tmp/ev/nominal/table.md"
+# --set reaches the worker processes: at 0.1 m/s the 10 m of level 1 take 100 s, beyond its
+# 20 s episodes, so nothing reaches the goal that the defaults reach every time.
+check "eval set reaches workers" 0 "$navrl" eval --straight --episodes 2 --layouts level1 \
+  --workers 2 --no-baseline -o "$tmp/ev_slow" --json "$tmp/ev_slow.json" --set sim.u_max_mps=0.1
+check "eval slow never reaches" 0 grep -q '"goal_reached_rate": 0,' "$tmp/ev_slow.json"
+check "eval level1 reached" 0 grep -q '"level1": {[^}]*"goal_reached_rate": 1,' "$tmp/ev.json"
+# --obstacle-height picks the variant: the door layout's fences can be overflown at asset
+# height (14.0 m) but not at ceiling height (16.0 m, through the door).
+check "eval asset variant" 0 "$navrl" eval --straight --episodes 1 --layouts wall-door \
+  --no-baseline --obstacle-height asset -o "$tmp/ev_asset" --json "$tmp/ev_asset.json"
+check "asset shortest path" 0 grep -q '"shortest_path_m": 14\.0' "$tmp/ev_asset.json"
 
 # check-layout: the door layout and generated level-3 worlds are solvable (exit 0, JSON keyed
 # by layout); a fence wall without a door is not (exit 1, named).
