@@ -51,6 +51,8 @@ struct WorldLayout {
   std::vector<ObstacleSpec> obstacles;
 };
 
+inline constexpr int kNumLevels = 8;
+
 struct CurriculumParams {
   double spawn_z_min_m = 1.0;  // spawn and goal heights (thesis §9.2.1's fix)
   double spawn_z_max_m = 2.0;
@@ -61,13 +63,11 @@ struct CurriculumParams {
   double scale_max = 1.2;
   // Per level 0-7 (sim.level_obstacle_height): ceiling everywhere by default, so a policy
   // must learn to go around.
-  std::array<ObstacleHeight, 8> obstacle_height = {
+  std::array<ObstacleHeight, kNumLevels> obstacle_height = {
       ObstacleHeight::kCeiling, ObstacleHeight::kCeiling, ObstacleHeight::kCeiling,
       ObstacleHeight::kCeiling, ObstacleHeight::kCeiling, ObstacleHeight::kCeiling,
       ObstacleHeight::kCeiling, ObstacleHeight::kCeiling};
 };
-
-inline constexpr int kNumLevels = 8;
 
 // One random world of curriculum `level` (0-7):
 //   level obstacles size   spawn / goal                      max_steps
