@@ -272,7 +272,9 @@ void register_check_layout_command(cli::CommandRegistry& registry) {
                  "raw draws per levelN entry through the generator's reset check alone (how "
                  "often it regenerates)")
       ->check(CLI::Range(0, 10000000));
-  cmd.add_option("--resolution", o->resolution_m, "grid cell size [m]")
+  cmd.add_option("--resolution", o->resolution_m,
+                 "grid cell size [m]; every size gives a sound proof, coarser ones call more "
+                 "narrow passages unsolvable")
       ->check(CLI::Range(0.02, 0.5));
   cmd.add_option("--json", o->json, "write the results as a JSON object keyed by layout");
   cmd.footer(
