@@ -27,6 +27,7 @@
 #include "cli/app.h"
 #include "nets/vae_inference.h"
 #include "plot/plot.h"
+#include "sim/solvability.h"
 #include "util/duration.h"
 #include "util/hash.h"
 #include "util/json.h"
@@ -52,7 +53,10 @@ struct EvalOptions {
   std::string json;
   std::vector<std::string> compare;
   std::string replay;
-  bool straight = false;  // the scripted straight-to-goal policy instead of a checkpoint
+  bool straight = false;        // the scripted straight-to-goal policy instead of a checkpoint
+  bool baseline = true;         // also run the straight-to-goal baseline once per layout
+  std::string obstacle_height;  // "" keeps the run's sim.obstacle_height; auto|asset|ceiling
+  std::string config_file;      // the parent's effective config, for the workers
 };
 
 struct WorkerOptions {
@@ -125,14 +129,19 @@ struct Loaded {
 Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoint) {
   Loaded l;
   if (o.straight) {
-    l.sim = cfg.sim;
-    return l;
+    // The scripted policy flies the checkpoint's worlds when one is given (the baseline
+    // beside a policy's results), else the configured ones.
+    l.sim = checkpoint.empty() ? cfg.sim : load_eval_policy(checkpoint).config.sim;
+  } else {
+    if (checkpoint.empty()) {
+      throw std::runtime_error(
+          "eval: give --checkpoint RUN/checkpoints/latest.ckpt (or --straight)");
+    }
+    l.policy = load_eval_policy(checkpoint);
+    l.sim = l.policy.config.sim;
   }
-  if (checkpoint.empty()) {
-    throw std::runtime_error("eval: give --checkpoint RUN/checkpoints/latest.ckpt (or --straight)");
-  }
-  l.policy = load_eval_policy(checkpoint);
-  l.sim = l.policy.config.sim;
+  // Both obstacle-height variants of the same worlds, whatever the run was trained on.
+  if (!o.obstacle_height.empty()) l.sim.obstacle_height = o.obstacle_height;
   return l;
 }
 
@@ -159,6 +168,9 @@ std::vector<std::string> worker_args(const EvalOptions& o, const std::string& ch
   if (!checkpoint.empty()) a.insert(a.end(), {"--checkpoint", checkpoint});
   a.insert(a.end(), {"--seed", std::to_string(o.seed), "--jitter", std::to_string(o.jitter),
                      "--batch", std::to_string(o.batch)});
+  if (!o.obstacle_height.empty()) a.insert(a.end(), {"--obstacle-height", o.obstacle_height});
+  // The parent's --config/--set (the scripted policy's worlds come from them).
+  if (!o.config_file.empty()) a.insert(a.end(), {"--config", o.config_file});
   return a;
 }
 
@@ -219,6 +231,11 @@ struct Row {
   double space_per_obstacle = 0;  // m^2 per obstacle over (X - 12) * Y (thesis table 7.2)
   int episodes = 0, timeouts = 0, collisions = 0, out_of_bounds = 0, goal_reached = 0;
   double mean_time_to_goal_s = 0, mean_path_length_m = 0;
+  // How much of the success is navigation: the straight-to-goal baseline's goal-reached rate
+  // on the same episodes, and the shortest collision-free path of the collision body from the
+  // layout's nominal spawn to its goal (sim/solvability.h; NaN: not computed, levels).
+  double straight_goal_rate = std::nan("");
+  double shortest_path_m = std::nan("");
   double rate(int n) const { return episodes ? static_cast<double>(n) / episodes : 0.0; }
 };
 
@@ -262,7 +279,9 @@ const char* kHeader[] = {"layout",
                          "timeout rate [%]",
                          "goal reached [%]",
                          "mean time to goal [s]",
-                         "mean path length [m]"};
+                         "mean path length [m]",
+                         "straight baseline goal reached [%]",
+                         "shortest path [m]"};
 
 std::vector<std::string> cells(const Row& r) {
   auto f = [](double v, int digits) {
@@ -281,7 +300,9 @@ std::vector<std::string> cells(const Row& r) {
           f(100 * r.rate(r.timeouts), 1),
           f(100 * r.rate(r.goal_reached), 1),
           f(r.mean_time_to_goal_s, 2),
-          f(r.mean_path_length_m, 2)};
+          f(r.mean_path_length_m, 2),
+          f(100 * r.straight_goal_rate, 1),
+          f(r.shortest_path_m, 2)};
 }
 
 std::string markdown_table(const std::vector<Row>& rows) {
@@ -323,10 +344,26 @@ std::string json_of(const std::vector<Row>& rows) {
         .add("collision_rate", r.rate(r.collisions))
         .add("obstacles", r.obstacles)
         .add("mean_path_length_m", r.mean_path_length_m)
-        .add("mean_time_to_goal_s", r.mean_time_to_goal_s);  // null when none reached it
+        .add("mean_time_to_goal_s", r.mean_time_to_goal_s)  // null when none reached it
+        .add("straight_goal_reached_rate", r.straight_goal_rate)
+        .add("shortest_path_m", r.shortest_path_m);  // null for levelN and unprovable layouts
     all.add(r.layout, std::move(j));
   }
   return all.text();
+}
+
+// The shortest path of the collision body from the nominal spawn to the goal of a fixed layout
+// (levels draw a new world per episode: NaN).
+double shortest_path_of(const SimConfig& sim) {
+  const EnvParams params = make_env_params(sim);
+  if (!params.fixed_layout) return std::nan("");
+  const sim::SolvabilityReport r = sim::check_solvable(params.layout, params.quad.body);
+  if (!r.solvable) {
+    std::cerr << "eval: warning: layout '" << params.layout.name
+              << "' is not provably solvable: " << r.reason << "\n";
+    return std::nan("");
+  }
+  return r.shortest_path_m;
 }
 
 void write_text(const fs::path& path, const std::string& text) {
@@ -452,18 +489,22 @@ int run_replay(const Config& cfg, const EvalOptions& o) {
       break;
     }
   }
-  const fs::path path =
-      fs::path(o.out_dir) / ("replay_" + file_name(layout, {layout}) + "_" + std::to_string(index) + ".png");
+  const fs::path path = fs::path(o.out_dir) / ("replay_" + file_name(layout, {layout}) + "_" +
+                                               std::to_string(index) + ".png");
   plot::write_png(path.string(), plot::grid(rows, labels));
   std::cout << "eval: episode " << index << " on " << layout << " ended by " << outcome
             << "; strip (depth | VAE reconstruction | top-down) in " << path.string() << "\n";
   return 0;
 }
 
-int run_eval(const Config& cfg, const EvalOptions& o) {
+int run_eval(const Config& cfg, EvalOptions o) {
   const int workers = o.workers > 0
                           ? o.workers
                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  // Workers load this process' effective configuration, so --config and --set reach them.
+  fs::create_directories(fs::path(o.out_dir) / "tmp");
+  o.config_file = (fs::path(o.out_dir) / "tmp" / "config.yaml").string();
+  save_config(cfg, o.config_file);
   if (!o.replay.empty()) return run_replay(cfg, o);
   if (!o.compare.empty()) return run_compare(cfg, o, workers);
   const Loaded l = load(o, cfg, o.checkpoint);
@@ -482,9 +523,28 @@ int run_eval(const Config& cfg, const EvalOptions& o) {
          << "- studies: nominal; state_noise = multiplicative N(1, 0.2) on states and actions "
             "(thesis §7.2.2); depth_noise = additive N(0, 0.05) on depth plus the state noise "
             "(§7.2.3)\n"
+         << "- beside every row: the scripted straight-to-goal baseline's goal-reached rate on "
+            "the same (nominal) episodes, and the shortest collision-free path of the collision "
+            "body from the layout's spawn to its goal (`navrl check-layout`): what a policy "
+            "gains over flying straight is the navigation\n"
          << "- command: `navrl eval"
          << (o.straight ? " --straight" : " --checkpoint " + o.checkpoint) << " --episodes "
          << o.episodes << " --seed " << o.seed << "`\n\n";
+  // The straight-to-goal baseline, once per layout on the nominal study's episodes.
+  std::map<std::string, double> straight_rate;
+  auto baseline = [&](const std::string& layout) {
+    if (!o.baseline) return std::nan("");
+    if (!straight_rate.count(layout)) {
+      EvalOptions so = o;
+      so.straight = true;
+      const std::string ck = o.straight ? std::string() : o.checkpoint;
+      const SimConfig sim = study_sim(l.sim, "nominal", layout, o.jitter);
+      const Row b =
+          summarize(layout, sim, evaluate(so, ck, "nominal", layout, dir / "tmp", workers));
+      straight_rate[layout] = b.rate(b.goal_reached);
+    }
+    return straight_rate[layout];
+  };
   std::string first_json;
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t total = o.studies.size() * o.layouts.size();
@@ -497,6 +557,11 @@ int run_eval(const Config& cfg, const EvalOptions& o) {
       const SimConfig sim = study_sim(l.sim, study, layout, o.jitter);
       const auto results = evaluate(o, o.checkpoint, study, layout, dir / "tmp", workers);
       rows.push_back(summarize(layout, sim, results));
+      if (o.straight && study == "nominal") {
+        straight_rate[layout] = rows.back().rate(rows.back().goal_reached);
+      }
+      rows.back().straight_goal_rate = baseline(layout);
+      rows.back().shortest_path_m = shortest_path_of(sim);
       draw(dir / study / (file_name(layout, o.layouts) + "_topdown.png"), sim, results);
       ++done;
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -540,6 +605,10 @@ void add_eval_options(CLI::App& cmd, EvalOptions& o) {
   cmd.add_option("--seed", o.seed, "root seed of the episodes")->check(CLI::Range(0.0, 9e15));
   cmd.add_option("--jitter", o.jitter, "spawn/goal jitter per episode [m]")
       ->check(CLI::Range(0.0, 10.0));
+  cmd.add_option("--obstacle-height", o.obstacle_height,
+                 "override sim.obstacle_height of the evaluated worlds (the run's or the "
+                 "checkpoint's): auto, asset or ceiling")
+      ->check(CLI::IsMember({"auto", "asset", "ceiling"}));
   cmd.add_option("--batch", o.batch, "envs per worker stepped together")
       ->check(CLI::Range(1, 1024));
 }
@@ -564,6 +633,8 @@ void register_eval_command(cli::CommandRegistry& registry) {
   cmd.add_option("--compare", o->compare, "two checkpoints on the same layouts and seeds")
       ->expected(2);
   cmd.add_option("--replay", o->replay, "LAYOUT:EPISODE: one episode as a picture strip");
+  cmd.add_flag("--no-baseline{false}", o->baseline,
+               "skip the straight-to-goal baseline run beside each layout");
 
   auto w = std::make_shared<WorkerOptions>();
   CLI::App& worker = registry.add(

@@ -68,6 +68,11 @@ JsonObject& JsonObject::add(const std::string& key, JsonObject value) {
   return *this;
 }
 
+JsonObject& JsonObject::add(const std::string& key, std::vector<JsonObject> array) {
+  entries_.emplace_back(key, std::make_shared<const std::vector<JsonObject>>(std::move(array)));
+  return *this;
+}
+
 void JsonObject::write_to(std::string& out, int indent) const {
   if (entries_.empty()) {
     out += "{}";
@@ -78,10 +83,19 @@ void JsonObject::write_to(std::string& out, int indent) const {
   for (std::size_t i = 0; i < entries_.size(); ++i) {
     out += i ? ",\n" : "\n";
     out += pad + json_quote(entries_[i].first) + ": ";
-    if (const auto* lit = std::get_if<Literal>(&entries_[i].second)) {
+    const Value& v = entries_[i].second;
+    if (const auto* lit = std::get_if<Literal>(&v)) {
       out += lit->text;
+    } else if (const auto* obj = std::get_if<std::shared_ptr<const JsonObject>>(&v)) {
+      (*obj)->write_to(out, indent + 2);
     } else {
-      std::get<std::shared_ptr<const JsonObject>>(entries_[i].second)->write_to(out, indent + 2);
+      const auto& items = *std::get<std::shared_ptr<const std::vector<JsonObject>>>(v);
+      out += "[";
+      for (std::size_t k = 0; k < items.size(); ++k) {
+        out += (k ? ",\n" : "\n") + pad + "  ";
+        items[k].write_to(out, indent + 4);
+      }
+      out += items.empty() ? "]" : "\n" + pad + "]";
     }
   }
   out += "\n" + std::string(static_cast<std::size_t>(indent), ' ') + "}";

@@ -1,7 +1,7 @@
 #pragma once
-// navrl's one JSON writer: an object of numbers, strings, booleans and nested objects, in
-// insertion order. Benchmarks (--json), summaries, evaluation results and log info use it,
-// so scripts and CI read every file the same way.
+// navrl's one JSON writer: an object of numbers, strings, booleans, nested objects and
+// arrays of objects, in insertion order. Benchmarks (--json), summaries, evaluation results and log
+// info use it, so scripts and CI read every file the same way.
 
 #include <memory>
 #include <string>
@@ -25,6 +25,7 @@ class JsonObject {
     return add(key, std::string(value));
   }
   JsonObject& add(const std::string& key, JsonObject value);
+  JsonObject& add(const std::string& key, std::vector<JsonObject> array);
 
   bool empty() const { return entries_.empty(); }
   std::string text() const;  // pretty-printed, two spaces per level, trailing newline
@@ -35,7 +36,8 @@ class JsonObject {
   struct Literal {
     std::string text;  // already JSON: a number, true/false/null or a quoted string
   };
-  using Value = std::variant<Literal, std::shared_ptr<const JsonObject>>;
+  using Value = std::variant<Literal, std::shared_ptr<const JsonObject>,
+                             std::shared_ptr<const std::vector<JsonObject>>>;
   void write_to(std::string& out, int indent) const;
   std::vector<std::pair<std::string, Value>> entries_;
 };

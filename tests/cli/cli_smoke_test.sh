@@ -24,6 +24,10 @@ check() {  # check NAME EXPECTED_EXIT COMMAND... ; output in $tmp/out
   fi
 }
 
+json_holds() {  # json_holds FILE PYTHON_EXPR ; the expression sees the parsed file as r
+  python3 -c "import json, sys; r = json.load(open(sys.argv[1])); sys.exit(0 if ($2) else 1)" "$1"
+}
+
 expect_output() {  # expect_output NAME TEXT
   if ! grep -qF -- "$2" "$tmp/out"; then
     echo "FAIL $1: output lacks '$2'"
@@ -84,16 +88,54 @@ for f in report.md nominal/table.md nominal/table.csv nominal/easy_topdown.png; 
   if [ -s "$tmp/ev/$f" ]; then passes=$((passes + 1)); else
     echo "FAIL eval output $f missing"; failures=$((failures + 1)); fi
 done
-check "eval json has layouts" 0 python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert r['level1']['episodes'] == 2 and r['easy']['episodes'] == 2" "$tmp/ev.json"
+check "eval json has layouts" 0 json_holds "$tmp/ev.json" "r['level1']['episodes'] == 2 and r['easy']['episodes'] == 2"
+# Beside every result: the straight baseline and the shortest path (fixed layouts only).
+check "eval json has the baseline" 0 json_holds "$tmp/ev.json" "r['easy']['straight_goal_reached_rate'] >= 0"
+check "eval json has the shortest path" 0 json_holds "$tmp/ev.json" "10 <= r['easy']['shortest_path_m'] < 20"
+check "eval table has the columns" 0 grep -q "straight baseline goal reached" "$tmp/ev/nominal/table.md"
+# --set reaches the worker processes: at 0.1 m/s the 10 m of level 1 take 100 s, beyond its
+# 20 s episodes, so nothing reaches the goal that the defaults reach every time.
+check "eval set reaches workers" 0 "$navrl" eval --straight --episodes 2 --layouts level1 \
+  --workers 2 --no-baseline -o "$tmp/ev_slow" --json "$tmp/ev_slow.json" --set sim.u_max_mps=0.1
+check "eval slow never reaches" 0 json_holds "$tmp/ev_slow.json" "r['level1']['goal_reached_rate'] == 0"
+check "eval level1 reached" 0 json_holds "$tmp/ev.json" "r['level1']['goal_reached_rate'] == 1"
+# --obstacle-height picks the variant: the door layout's fences can be overflown at asset
+# height (14.0 m) but not at ceiling height (16.0 m, through the door).
+check "eval asset variant" 0 "$navrl" eval --straight --episodes 1 --layouts wall-door \
+  --no-baseline --obstacle-height asset -o "$tmp/ev_asset" --json "$tmp/ev_asset.json"
+check "asset shortest path" 0 json_holds "$tmp/ev_asset.json" "14.0 <= r['wall-door']['shortest_path_m'] < 14.1"
 # Any layout path works, absolute or relative: output files are named by the file's stem.
 mkdir -p "$tmp/lay"
 cp "$src/deploy/envs/easy.yaml" "$tmp/lay/mine.yaml"
 check "eval absolute layout path" 0 "$navrl" eval --straight --episodes 1 --layouts "$tmp/lay/mine.yaml" \
-  --workers 1 -o "$tmp/ev_abs"
+  --no-baseline --workers 1 -o "$tmp/ev_abs"
 check "eval absolute layout output" 0 test -s "$tmp/ev_abs/nominal/mine_topdown.png"
 check "eval relative layout path" 0 bash -c "cd '$tmp' && '$navrl' eval --straight --episodes 1 \
-  --layouts lay/mine.yaml --workers 1 -o ev_rel"
+  --layouts lay/mine.yaml --no-baseline --workers 1 -o ev_rel"
 check "eval relative layout output" 0 test -s "$tmp/ev_rel/nominal/mine_topdown.png"
+
+# check-layout: the door layout and generated level-3 worlds are solvable (exit 0, JSON keyed
+# by layout); a fence wall without a door is not (exit 1, named).
+check "check-layout" 0 "$navrl" check-layout --layouts wall-door,level3 --worlds 2 \
+  --json "$tmp/cl.json"
+check "check-layout json" 0 json_holds "$tmp/cl.json" \
+  "r['wall-door']['solvable'] is True and r['level3']['solvable'] is True and r['wall-door']['straight_line_blocked'] is True and r['wall-door']['shortest_path_m'] > 14"
+cat > "$tmp/shut.yaml" <<'YAML'
+size: [20, 10]
+max_steps: 160
+spawn: {position: [-7, 0, 1.5]}
+goal: [7, 0, 1.5]
+obstacles:
+  - {type: fence, position: [0, -4]}
+  - {type: fence, position: [0, -2]}
+  - {type: fence, position: [0, 0]}
+  - {type: fence, position: [0, 2]}
+  - {type: fence, position: [0, 4]}
+YAML
+check "check-layout unsolvable" 1 "$navrl" check-layout --layouts "$tmp/shut.yaml"
+expect_output "unsolvable named" "no collision-free path"
+check "bad obstacle height" 2 "$navrl" check-layout --set sim.level_obstacle_height=asset,roof
+expect_output "bad obstacle height message" "sim.level_obstacle_height"
 
 check "no subcommand" 2 "$navrl"
 check "unknown subcommand" 2 "$navrl" frobnicate

@@ -29,6 +29,26 @@ TEST(Json, WritesNumbersStringsBooleansAndNestedObjectsInOrder) {
             "}\n");
 }
 
+TEST(Json, ArraysOfObjects) {
+  JsonObject a, b;
+  a.add("k", 1);
+  b.add("k", 2);
+  JsonObject j;
+  j.add("items", std::vector<JsonObject>{a, b}).add("none", std::vector<JsonObject>{});
+  EXPECT_EQ(j.text(),
+            "{\n"
+            "  \"items\": [\n"
+            "    {\n"
+            "      \"k\": 1\n"
+            "    },\n"
+            "    {\n"
+            "      \"k\": 2\n"
+            "    }\n"
+            "  ],\n"
+            "  \"none\": []\n"
+            "}\n");
+}
+
 TEST(Json, ControlCharactersAreEscaped) {
   EXPECT_EQ(json_quote(std::string("a\x01"
                                    "b\tc")),
