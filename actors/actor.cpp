@@ -19,6 +19,7 @@
 #include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
 #include "nets/policy_inference.h"
+#include "sim/layout.h"
 #include "sim/observation_layout.h"
 #include "util/clock.h"
 #include "util/cpu_affinity.h"
@@ -126,6 +127,15 @@ class Actor {
       if (c.run_id() != cfg_.run.run_id || c.sequence_number() <= control_seq_) continue;
       if (c.target_actor() >= 0 && static_cast<std::uint32_t>(c.target_actor()) != opt_.id)
         continue;
+      if (c.curriculum_level() >= static_cast<std::uint32_t>(sim::kNumLevels) ||
+          !(c.review_fraction() >= 0.f && c.review_fraction() <= 1.f)) {
+        ++controls_rejected_;
+        std::cerr << "actor " << opt_.id << ": ignored a control with level "
+                  << c.curriculum_level() << " and review fraction " << c.review_fraction()
+                  << " (expected a level 0-" << sim::kNumLevels - 1
+                  << " and a fraction in [0, 1])\n";
+        continue;
+      }
       control_seq_ = c.sequence_number();
       have_control_ = true;
       last_heard_ = Clock::now();
@@ -136,6 +146,10 @@ class Actor {
         level_ = static_cast<int>(c.curriculum_level());
         pool_.set_level(level_);  // new episodes start at the new level
         std::cerr << "actor " << opt_.id << ": curriculum level " << level_ << "\n";
+      }
+      if (c.review_fraction() != review_fraction_) {
+        review_fraction_ = c.review_fraction();
+        pool_.set_review_fraction(review_fraction_);
       }
     }
     msg::Weights w;
@@ -380,6 +394,8 @@ class Actor {
   std::mt19937_64 rng_;
   int B_ = 0;
   int level_ = 0;
+  float review_fraction_ = 0.f;
+  std::uint64_t controls_rejected_ = 0;  // malformed control samples ignored
   std::string hostname_;
   std::vector<float> obs_, latent_, mean_, value_, actions_;
   msg::ExperienceChunk chunk_;

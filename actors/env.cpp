@@ -75,18 +75,25 @@ double Env::position_scale() const {
 
 void Env::reset(std::uint64_t seed) {
   rng_.seed(seed);
+  int level = params_.level;
+  if (!params_.fixed_layout && params_.review_fraction > 0 && level > 0) {
+    // Drawn only when reviewing is on, so runs without it keep their random streams.
+    if (std::uniform_real_distribution<double>(0, 1)(rng_) < params_.review_fraction) {
+      level = std::uniform_int_distribution<int>(0, level - 1)(rng_);
+    }
+  }
   if (params_.fixed_layout) {
     layout_ = params_.layout;
   } else if (params_.world_check.resolution_m > 0) {
     const std::uint64_t t0 = steady_ns();
-    sim::GeneratedWorld w = sim::generate_solvable_level(params_.level, rng_, params_.curriculum,
+    sim::GeneratedWorld w = sim::generate_solvable_level(level, rng_, params_.curriculum,
                                                          params_.quad.body, params_.world_check);
     world_check_ns_ += steady_ns() - t0;
     layout_ = std::move(w.layout);
     world_regenerations_ += static_cast<std::uint64_t>(w.regenerations);
     ++worlds_generated_;
   } else {
-    layout_ = sim::generate_level(params_.level, rng_, params_.curriculum);
+    layout_ = sim::generate_level(level, rng_, params_.curriculum);
     ++worlds_generated_;
   }
   if (params_.fixed_layout && params_.layout_jitter_m > 0) {

@@ -39,6 +39,9 @@ struct EnvParams {
   double state_action_noise_std = 0.0;
   double depth_noise_std = 0.0;
   int level = 0;
+  // Curriculum review (mixed-level sampling): this fraction of resets draws a level below
+  // `level`, uniformly, so earlier skills keep being practised.
+  double review_fraction = 0.0;
   bool fixed_layout = false;   // true: every episode uses `layout` (spawn/goal as in the file)
   double layout_jitter_m = 0;  // fixed layouts: spawn/goal y, z moved per episode (seeded)
   sim::WorldLayout layout;
@@ -67,6 +70,7 @@ class Env {
   const StepInfo& step(const float* action3);
   // Changes the curriculum level used by the next reset (no effect for fixed layouts).
   void set_level(int level) { params_.level = level; }
+  void set_review_fraction(double f) { params_.review_fraction = f; }
 
   const std::array<float, kStateDim>& state_obs() const { return state_obs_; }
   const std::vector<float>& depth() const { return depth_; }

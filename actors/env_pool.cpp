@@ -59,6 +59,10 @@ void EnvPool::set_level(int level) {
   for (auto& e : envs_) e->set_level(level);
 }
 
+void EnvPool::set_review_fraction(double fraction) {
+  for (auto& e : envs_) e->set_review_fraction(fraction);
+}
+
 void EnvPool::step(const float* actions) {
   finished_.clear();
   for (std::size_t i = 0; i < envs_.size(); ++i) {

@@ -43,6 +43,7 @@ class EnvPool {
   // actions: [B][3] row-major.
   void step(const float* actions);
   void set_level(int level);
+  void set_review_fraction(double fraction);  // EnvParams::review_fraction
 
   int num_envs() const { return static_cast<int>(envs_.size()); }
   int image_width() const { return width_; }

@@ -10,6 +10,7 @@
 #include "config/config_io.h"
 #include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
+#include "nets/policy_file.h"
 #include "nets/policy_inference.h"
 #include "nets/vae_inference.h"
 #include "sim/observation_layout.h"
@@ -21,9 +22,8 @@ EvalPolicy load_eval_policy(const std::string& path) {
   EvalPolicy p;
   p.path = path;
   try {
-    const Sections s = unpack_sections(read_file(path), path);
-    const Sections ppo = unpack_sections(section(s, "ppo", path), path + " (ppo)");
-    p.policy = section(ppo, "policy", path + " (ppo)");
+    nets::PolicyFile f = nets::read_policy_file(path);
+    p.policy = std::move(f.policy);
     const std::string arch = nets::blob_architecture(p.policy);
     if (arch != nets::kPolicyArchitecture) {
       throw std::runtime_error("its policy is for architecture '" + arch + "', expected '" +
@@ -31,8 +31,8 @@ EvalPolicy load_eval_policy(const std::string& path) {
     }
     config::Fields fields;
     p.config.describe(fields);
-    config::apply_yaml_text(to_text(section(s, "config", path)), path + " (config)", fields);
-    p.vae_model = nets::vae_model_blob(section(s, "vae", path));
+    config::apply_yaml_text(f.config_yaml, path + " (config)", fields);
+    p.vae_model = std::move(f.vae_model);
     p.encoder =
         nets::encoder_blob_of(p.vae_model, p.config.sim.camera_height, p.config.sim.camera_width);
   } catch (const std::exception& e) {

@@ -40,6 +40,7 @@ add_library(navrl_common STATIC
     nets/policy.cpp
     nets/policy_inference.cpp
     nets/vae_inference.cpp
+    nets/policy_file.cpp
     nets/running_stats.cpp
     nets/net_blob.cpp
     nets/depth_filter.cpp

@@ -18,6 +18,7 @@ add_library(navrl_learner STATIC
     vae_finetune.cpp
     training_state.cpp
     experience_intake.cpp
+    validation.cpp
     learner.cpp
     learner_command.cpp
     log_feed.cpp

@@ -27,7 +27,10 @@ std::string counters_text(const LearnerCounters& c) {
       {"frames_seen", static_cast<double>(c.frames_seen)},
       {"reservoir_count", static_cast<double>(c.reservoir_count)},
       {"reservoir_range_mm", static_cast<double>(c.reservoir_range_mm)},
-      {"vae_round_pending", c.vae_round_pending ? 1.0 : 0.0}};
+      {"vae_round_pending", c.vae_round_pending ? 1.0 : 0.0},
+      {"policy_encoder_version", static_cast<double>(c.policy_encoder_version)},
+      {"best_validation", c.best_validation},
+      {"best_validation_iteration", static_cast<double>(c.best_validation_iteration)}};
   for (const auto& [level, at] : c.passed) {
     m["passed_" + std::to_string(level) + "_wall_s"] = at.wall_s;
     m["passed_" + std::to_string(level) + "_env_steps"] = at.env_steps;
@@ -69,6 +72,15 @@ LearnerCounters parse_counters(const std::string& text, const std::string& what)
   c.reservoir_count = static_cast<std::size_t>(get("reservoir_count"));
   c.reservoir_range_mm = static_cast<std::uint16_t>(get("reservoir_range_mm"));
   c.vae_round_pending = get("vae_round_pending") != 0;
+  // Added later: checkpoints before them lack these counters.
+  auto get_or = [&](const std::string& key, double fallback) {
+    const auto it = m.find(key);
+    return it == m.end() ? fallback : it->second;
+  };
+  c.policy_encoder_version = static_cast<std::uint64_t>(
+      get_or("policy_encoder_version", static_cast<double>(c.encoder_version)));
+  c.best_validation = get_or("best_validation", -1);
+  c.best_validation_iteration = static_cast<std::uint64_t>(get_or("best_validation_iteration", 0));
   for (int level = 0; level <= kMaxLevel; ++level) {
     const std::string p = "passed_" + std::to_string(level);
     if (m.count(p + "_wall_s")) c.passed[level] = {get(p + "_wall_s"), get(p + "_env_steps")};
@@ -79,15 +91,17 @@ LearnerCounters parse_counters(const std::string& text, const std::string& what)
 }  // namespace
 
 std::vector<std::uint8_t> encode_checkpoint(const LearnerCheckpoint& c) {
-  return pack_sections({{"ppo", c.ppo},
-                        {"vae", c.vae},
-                        {"counters", to_bytes(counters_text(c.counters))},
-                        {"rng", to_bytes(c.rng)},
-                        {"torch_rng", c.torch_rng},
-                        {"reservoir", c.reservoir},
-                        {"episode_window", to_bytes(c.episode_window)},
-                        {"curriculum", to_bytes(c.curriculum)},
-                        {"config", to_bytes(c.config_yaml)}});
+  Sections s = {{"ppo", c.ppo},
+                {"vae", c.vae},
+                {"counters", to_bytes(counters_text(c.counters))},
+                {"rng", to_bytes(c.rng)},
+                {"torch_rng", c.torch_rng},
+                {"reservoir", c.reservoir},
+                {"episode_window", to_bytes(c.episode_window)},
+                {"curriculum", to_bytes(c.curriculum)},
+                {"config", to_bytes(c.config_yaml)}};
+  if (!c.policy_vae.empty()) s["policy_vae"] = c.policy_vae;
+  return pack_sections(s);
 }
 
 LearnerCheckpoint decode_checkpoint(const std::vector<std::uint8_t>& bytes,
@@ -96,6 +110,7 @@ LearnerCheckpoint decode_checkpoint(const std::vector<std::uint8_t>& bytes,
   LearnerCheckpoint c;
   c.ppo = section(s, "ppo", what);
   c.vae = section(s, "vae", what);
+  if (const auto it = s.find("policy_vae"); it != s.end()) c.policy_vae = it->second;
   c.counters = parse_counters(to_text(section(s, "counters", what)), what);
   c.rng = to_text(section(s, "rng", what));
   c.torch_rng = section(s, "torch_rng", what);

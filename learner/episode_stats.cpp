@@ -37,8 +37,9 @@ std::string EpisodeWindow::serialize() const {
   std::ostringstream os;
   os << std::hexfloat << records_.size() << '\n';
   for (const EpisodeRecord& r : records_) {
-    os << r.level << ' ' << static_cast<int>(messages::to_message(r.outcome)) << ' ' << r.goal_reached << ' '
-       << r.episode_return << ' ' << r.length_steps << ' ' << r.final_goal_distance_m << '\n';
+    os << r.level << ' ' << static_cast<int>(messages::to_message(r.outcome)) << ' '
+       << r.goal_reached << ' ' << r.episode_return << ' ' << r.length_steps << ' '
+       << r.final_goal_distance_m << '\n';
   }
   return os.str();
 }
@@ -86,6 +87,16 @@ bool Curriculum::passed() const { return window_.full() && success_rate() >= thr
 bool Curriculum::promote() {
   if (level_ >= max_level_) return false;
   set_level(level_ + 1);
+  return true;
+}
+
+bool Curriculum::failing(double threshold) const {
+  return threshold > 0 && window_.full() && success_rate() < threshold;
+}
+
+bool Curriculum::demote() {
+  if (level_ <= 0) return false;
+  set_level(level_ - 1);
   return true;
 }
 

@@ -58,6 +58,10 @@ class Curriculum {
   bool passed() const;
   // Moves to the next level (if below max_level) and starts a new window; false at the top.
   bool promote();
+  // True once the window is full and the success rate is below `threshold` (> 0).
+  bool failing(double threshold) const;
+  // Moves to the level below (if above 0) and starts a new window; false at level 0.
+  bool demote();
   void set_level(int level);
   std::string serialize() const;  // level and window
   void restore(const std::string& text);

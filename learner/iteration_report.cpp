@@ -104,10 +104,16 @@ std::map<std::string, double> metrics_row(const IterationReport& r) {
                                        {"dropped_episode_ends", d(r.dropped_episode_ends)},
                                        {"dropped_depth_frames", d(r.dropped_depth_frames)},
                                        {"mean_policy_lag", r.mean_policy_lag},
-                                       {"depth_frames", d(r.depth_frames)}};
+                                       {"depth_frames", d(r.depth_frames)},
+                                       {"demotions", d(r.demotions)}};
   if (r.vae) {
     row["vae_loss"] = r.vae->total;
     row["vae_anchor"] = r.vae->anchor;
+  }
+  if (r.validation) {
+    row["val_goal_reached"] = r.validation->score;
+    row["val_iteration"] = d(r.validation->iteration);
+    row["val_best"] = r.validation->best ? 1 : 0;
   }
   return row;
 }
@@ -149,6 +155,10 @@ void write_summary(const std::string& path, const RunSummary& s) {
   j.add("dropped_chunks", static_cast<double>(dropped_total(r)));
   j.add("dropped_episode_ends", static_cast<double>(r.dropped_episode_ends));
   j.add("dropped_depth_frames", static_cast<double>(r.dropped_depth_frames));
+  if (s.best_validation >= 0) {
+    j.add("best_validation_goal_reached", s.best_validation);
+    j.add("best_validation_iteration", static_cast<double>(s.best_validation_iteration));
+  }
   for (const auto& [level, at] : s.passed) {
     j.add("level" + std::to_string(level) + "_passed_wall_s", at.wall_s);
     j.add("level" + std::to_string(level) + "_passed_env_steps", at.env_steps);

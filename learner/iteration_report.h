@@ -13,6 +13,7 @@
 #include "learner/episode_stats.h"
 #include "learner/ppo.h"
 #include "learner/vae_trainer.h"
+#include "learner/validation.h"
 
 namespace navrl::learner {
 
@@ -23,7 +24,7 @@ struct IterationReport {
   int level = 0;
   double level_success_rate = 0;  // the promotion metric over the level's window
   std::size_t level_episodes = 0;
-  OutcomeRates outcomes;          // over the last learner.episode_window episodes
+  OutcomeRates outcomes;  // over the last learner.episode_window episodes
   PpoStats ppo;
   std::size_t batch_steps = 0, chunks = 0;
   double env_steps_per_s = 0, iteration_s = 0;
@@ -31,10 +32,12 @@ struct IterationReport {
   std::map<std::string, std::uint64_t> dropped_chunks;  // by gate reason, since the start
   std::uint64_t dropped_episode_ends = 0, dropped_depth_frames = 0;
   double mean_policy_lag = 0;
-  std::size_t depth_frames = 0;  // in the reservoir
-  std::optional<VaeLossValues> vae;  // a fine-tuning round finished in this iteration
+  std::size_t depth_frames = 0;                // in the reservoir
+  std::optional<VaeLossValues> vae;            // a fine-tuning round finished in this iteration
+  std::optional<ValidationResult> validation;  // a validation round finished
   std::uint64_t vae_rounds = 0;
-  double time_left_s = -1;  // of the train.max_minutes budget; < 0 without one
+  std::uint64_t demotions = 0;  // curriculum demotions so far (learner.demote_threshold)
+  double time_left_s = -1;      // of the train.max_minutes budget; < 0 without one
 };
 
 // The metrics.csv columns, in order.
@@ -47,6 +50,8 @@ std::string status_line(const IterationReport& r);
 struct RunSummary {
   IterationReport last;  // the state at the end of the run
   std::map<int, LevelPassed> passed;
+  double best_validation = -1;  // score of checkpoints/best.ckpt (-1: none)
+  std::uint64_t best_validation_iteration = 0;
   bool from_log = false;
   std::uint64_t log_compared = 0, log_matched = 0, log_first_divergence = 0;
 };

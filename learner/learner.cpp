@@ -24,6 +24,7 @@
 #include "learner/log_feed.h"
 #include "learner/metrics.h"
 #include "learner/training_state.h"
+#include "learner/validation.h"
 #include "util/duration.h"
 #include "util/paths.h"
 #include "util/stop.h"
@@ -55,13 +56,15 @@ class Learner {
         io_(participant_),
         out_(io_, cfg.run.run_id),
         state_(cfg_),
-        intake_(cfg_, io_, feed_.get(), state_) {}
+        intake_(cfg_, io_, feed_.get(), state_),
+        validator_(cfg_, dir_) {}
 
   int run() {
     fs::create_directories(dir_ / "checkpoints");
     save_config(cfg_, (dir_ / "config.yaml").string());
     if (opt_.resume) {
       resume();
+      validator_.restore(state_.best_validation(), state_.best_validation_iteration());
     } else {
       state_.load_vae();
     }
@@ -184,7 +187,10 @@ class Learner {
     for (const msg::ExperienceChunk& c : it.chunks) append_chunk(c, cfg_.ppo, batch_);
 
     // --- 3. update ---
-    const PpoStats stats = state_.update(batch_);
+    std::uint64_t encoder = 0;
+    for (const msg::ExperienceChunk& c : it.chunks)
+      encoder = std::max(encoder, c.encoder_version());
+    const PpoStats stats = state_.update(batch_, encoder);
 
     // --- 4. maybe fine-tune the VAE: async mode trains in the background while PPO goes
     // on (the round's CPU time would otherwise stall the learner and turn the actors'
@@ -210,6 +216,14 @@ class Learner {
     // runs at the level decided here.
     if (promoted || sync()) broadcast_control(msg::RUN);
     broadcast_policy();
+    // --- validation, in a child process: the new policy if a round is due, and the result
+    // of one that finished.
+    if (!feed_ && validator_.due(state_.iteration())) {
+      validator_.start(state_.iteration(), state_.policy_file(wall_s()));
+    }
+    const std::optional<ValidationResult> validation = validator_.poll();
+    if (validation)
+      state_.set_best_validation(validator_.best_score(), validator_.best_iteration());
 
     // --- 6. metrics ---
     IterationReport r = report();
@@ -221,6 +235,7 @@ class Learner {
         static_cast<double>(state_.env_steps() - steps_at_start) / std::max(r.iteration_s, 1e-9);
     r.mean_policy_lag = it.mean_policy_lag;
     r.vae = vae;
+    r.validation = validation;
     metrics_->add(metrics_row(r));
     std::cerr << status_line(r) << "\n";
     if (state_.iteration() % 10 == 0) metrics_->plot((dir_ / "plots" / "training.png").string());
@@ -256,12 +271,14 @@ class Learner {
   }
 
   void broadcast_encoder() {
+    state_.record_published_encoder();
     out_.weights(msg::ENCODER, state_.encoder_version(), state_.encoder_architecture(),
                  state_.encoder_blob());
   }
 
   void broadcast_control(msg::ControlCommand command) {
-    out_.control(command, {state_.level(), sync_chunks(), state_.policy_version()});
+    out_.control(command, {state_.level(), sync_chunks(), state_.policy_version(),
+                           static_cast<float>(cfg_.learner.review_fraction)});
   }
 
   std::uint32_t sync_chunks() const {
@@ -312,6 +329,8 @@ class Learner {
     RunSummary s;
     s.last = report();
     s.passed = state_.progress().passed();
+    s.best_validation = state_.best_validation();
+    s.best_validation_iteration = state_.best_validation_iteration();
     if (feed_) {
       s.from_log = true;
       s.log_compared = feed_->compared();
@@ -345,6 +364,7 @@ class Learner {
   Broadcaster out_;
   TrainingState state_;
   ExperienceIntake intake_;  // watches io_'s readers and feeds state_: destroyed first
+  Validator validator_;
   std::unique_ptr<MetricsLog> metrics_;
   PpoBatch batch_;
   Clock::time_point start_ = Clock::now();

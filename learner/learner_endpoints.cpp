@@ -55,6 +55,7 @@ void Broadcaster::control(msg::ControlCommand command, const ControlState& state
   c.target_actor(-1);
   c.sync_chunks(state.sync_chunks);
   c.policy_version(state.policy_version);
+  c.review_fraction(state.review_fraction);
   sent_sync_chunks_ = c.sync_chunks();
   write_checked(io_.control, c, "control");
 }

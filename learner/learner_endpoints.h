@@ -32,8 +32,9 @@ struct LearnerEndpoints {
 // What a control sample says besides its command.
 struct ControlState {
   int curriculum_level = 0;
-  std::uint32_t sync_chunks = 0;    // sync: chunks each actor sends per policy version
+  std::uint32_t sync_chunks = 0;     // sync: chunks each actor sends per policy version
   std::uint64_t policy_version = 0;  // sync actors act with this version's weights only
+  float review_fraction = 0.f;       // episodes from a random lower level (mixed sampling)
 };
 
 // Publishes the learner's weights and control on `io` for `run_id`.

@@ -9,13 +9,25 @@
 namespace navrl::learner {
 
 bool RunProgress::after_update(Curriculum& curriculum, double wall_s, std::uint64_t env_steps) {
+  if (curriculum.failing(learner_.demote_threshold)) {
+    // Aerial Gym's rule (up above 0.7, down below 0.6): a level the policy keeps failing is
+    // left for the one below until that passes again.
+    const double rate = curriculum.success_rate();
+    const int from = curriculum.level();
+    if (!curriculum.demote()) return false;
+    ++demotions_;
+    log_ << "learner: demoted from level " << from << " to " << curriculum.level() << " ("
+         << learner_.promote_metric << " rate " << std::fixed << std::setprecision(3) << rate
+         << " < learner.demote_threshold " << learner_.demote_threshold << ")\n";
+    return true;
+  }
   if (!curriculum.passed()) return false;
   const int level = curriculum.level();
   if (passed_.try_emplace(level, LevelPassed{wall_s, static_cast<double>(env_steps)}).second) {
     log_ << "learner: level " << level << " passed (" << learner_.promote_metric << " rate "
          << std::fixed << std::setprecision(3) << curriculum.success_rate() << " over "
-         << curriculum.episodes_at_level() << " episodes) after " << format_duration(wall_s)
-         << ", " << env_steps << " env steps\n";
+         << curriculum.episodes_at_level() << " episodes) after " << format_duration(wall_s) << ", "
+         << env_steps << " env steps\n";
   }
   if (train_.until_level >= 0 && level >= train_.until_level) {
     curriculum_stop_ = "level " + std::to_string(level) + " passed its promotion threshold";

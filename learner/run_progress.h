@@ -1,7 +1,8 @@
 #pragma once
 // A run's progress rules, decided after each update: when a curriculum level has passed
 // (learner.promote_*; the time and env steps of each pass are kept for summary.json and
-// checkpoints), when to promote, and when the run stops (train.*: until_level,
+// checkpoints), when to promote, when to demote (learner.demote_threshold), and when the
+// run stops (train.*: until_level,
 // until_success, max_iterations, the max_minutes budget). DDS- and torch-free.
 
 #include <cstdint>
@@ -32,6 +33,7 @@ class RunProgress {
   double time_left_s(double session_s) const;
 
   const std::map<int, LevelPassed>& passed() const { return passed_; }
+  std::uint64_t demotions() const { return demotions_; }
   void restore(std::map<int, LevelPassed> passed) { passed_ = std::move(passed); }
 
  private:
@@ -40,6 +42,7 @@ class RunProgress {
   std::ostream& log_;
   std::map<int, LevelPassed> passed_;
   std::string curriculum_stop_;
+  std::uint64_t demotions_ = 0;
 };
 
 }  // namespace navrl::learner

@@ -7,10 +7,13 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -20,6 +23,7 @@
 #include "cli/app.h"
 #include "learner/learner.h"
 #include "util/cpu_affinity.h"
+#include "util/json.h"
 #include "util/stop.h"
 #include "util/subprocess.h"
 
@@ -35,6 +39,7 @@ struct TrainOptions {
   int actors = -1;
   bool resume = false;
   bool record = false;
+  std::vector<std::int64_t> seeds;  // several runs, one per seed, and their summary
 };
 
 std::vector<int> parse_cores(const std::string& list) {
@@ -208,13 +213,84 @@ int run_train(Config cfg, const TrainOptions& o) {
   return *learner_code;
 }
 
+// --seeds: one run per seed in <run-dir>/seed-<S> (run id <run_id>-s<S>), then the median
+// and range over the seeds of the wall clock and env steps at which each level passed, as
+// seeds.md and seeds.json in <run-dir>.
+int run_train_seeds(Config cfg, TrainOptions o) {
+  const fs::path base(o.run_dir.empty() ? cfg.run.run_dir : o.run_dir);
+  const std::string run_id = cfg.run.run_id;
+  std::vector<fs::path> runs;
+  int code = 0;
+  for (const std::int64_t seed : o.seeds) {
+    if (stop_requested()) break;
+    Config c = cfg;
+    c.run.seed = seed;
+    c.run.run_id = run_id + "-s" + std::to_string(seed);
+    TrainOptions one = o;
+    one.seeds.clear();
+    one.run_dir = (base / ("seed-" + std::to_string(seed))).string();
+    std::cerr << "train: seed " << seed << " (" << runs.size() + 1 << "/" << o.seeds.size()
+              << ") into " << one.run_dir << "\n";
+    code = std::max(code, run_train(c, one));
+    runs.push_back(one.run_dir);
+  }
+  JsonObject all;
+  std::ostringstream md;
+  md << "# navrl train over " << runs.size() << " seeds\n\n"
+     << "Wall clock and env steps at which each curriculum level passed its promotion rule ("
+     << cfg.learner.promote_metric << " >= " << cfg.learner.promote_threshold << " over "
+     << cfg.learner.promote_window << " episodes), median [min, max] over the seeds that "
+     << "passed it.\n\n| level | passed | wall clock [min] | env steps [M] "
+        "|\n|---|---:|---:|---:|\n";
+  auto stats = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    return std::array<double, 3>{median, v.front(), v.back()};
+  };
+  for (int level = 0; level <= 7; ++level) {
+    std::vector<double> wall, steps;
+    for (const fs::path& r : runs) {
+      const std::string summary = (r / "summary.json").string();
+      const std::string key = "level" + std::to_string(level) + "_passed_";
+      const auto w = read_json_number(summary, {key + "wall_s"});
+      const auto e = read_json_number(summary, {key + "env_steps"});
+      if (w && e) {
+        wall.push_back(*w / 60);
+        steps.push_back(*e / 1e6);
+      }
+    }
+    JsonObject j;
+    j.add("runs", static_cast<int>(runs.size())).add("passed", static_cast<int>(wall.size()));
+    md << "| " << level << " | " << wall.size() << "/" << runs.size() << " | ";
+    if (!wall.empty()) {
+      const auto ws = stats(wall), es = stats(steps);
+      j.add("wall_min_median", ws[0]).add("wall_min_min", ws[1]).add("wall_min_max", ws[2]);
+      j.add("env_steps_m_median", es[0])
+          .add("env_steps_m_min", es[1])
+          .add("env_steps_m_max", es[2]);
+      md << std::fixed << std::setprecision(1) << ws[0] << " [" << ws[1] << ", " << ws[2] << "] | "
+         << std::setprecision(2) << es[0] << " [" << es[1] << ", " << es[2] << "] |\n";
+    } else {
+      md << "- | - |\n";
+    }
+    all.add("level" + std::to_string(level), std::move(j));
+  }
+  all.write((base / "seeds.json").string());
+  std::ofstream((base / "seeds.md").string()) << md.str();
+  std::cout << md.str() << "train: seeds summary in " << (base / "seeds.md").string() << "\n";
+  return code;
+}
+
 }  // namespace
 
 void register_train_command(cli::CommandRegistry& registry) {
   auto o = std::make_shared<TrainOptions>();
   CLI::App& cmd = registry.add(
       nullptr, "train", "the main job: a learner and N actor processes on this machine, supervised",
-      [o](const Config& cfg) { return run_train(cfg, *o); });
+      [o](const Config& cfg) {
+        return o->seeds.empty() ? run_train(cfg, *o) : run_train_seeds(cfg, *o);
+      });
   cmd.add_option("--run-dir", o->run_dir, "where the run's outputs go (run.run_dir)");
   cmd.add_option("--max-minutes", o->max_minutes, "wall-clock budget (train.max_minutes, 0: none)")
       ->check(CLI::Range(0.0, 1e7));
@@ -224,6 +300,11 @@ void register_train_command(cli::CommandRegistry& registry) {
   cmd.add_option("--actors", o->actors, "actor processes (train.actors, 0: one per free core)")
       ->check(CLI::Range(0, 1024));
   cmd.add_flag("--resume", o->resume, "continue the run in --run-dir from its checkpoint");
+  cmd.add_option("--seeds", o->seeds,
+                 "one run per seed (comma-separated) into <run-dir>/seed-<S>, then seeds.md: "
+                 "median and range of when each level passed")
+      ->delimiter(',')
+      ->check(CLI::Range(static_cast<std::int64_t>(0), static_cast<std::int64_t>(9e15)));
   cmd.add_flag(
       "--record", o->record,
       "record the run's DDS topics to <run-dir>/experience.db3 (navrl replay, learner --from-log)");

@@ -19,6 +19,16 @@ VaeConfig finetune_config(const Config& cfg) {
   return v;
 }
 
+// The VAE of the encoder the policy was trained with, or (before any update, or if that
+// encoder is no longer kept) the current one.
+std::vector<std::uint8_t> trained_vae(
+    const std::map<std::uint64_t, std::vector<std::uint8_t>>& kept, std::uint64_t version,
+    const VaeTrainer& vae) {
+  const auto it = kept.find(version);
+  return it != kept.end() ? it->second : vae.model_blob();
+}
+
+
 }  // namespace
 
 TrainingState::TrainingState(const Config& cfg)
@@ -69,6 +79,10 @@ void TrainingState::restore(const std::string& path) {
   finetune_.set_rounds(n.vae_rounds);
   reservoir_.restore(n.reservoir_count, n.frames_seen, n.reservoir_range_mm, c.reservoir, path);
   vae_round_pending_ = n.vae_round_pending;
+  policy_encoder_version_ = n.policy_encoder_version;
+  best_validation_ = n.best_validation;
+  best_validation_iteration_ = n.best_validation_iteration;
+  if (!c.policy_vae.empty()) vae_by_encoder_[policy_encoder_version_] = c.policy_vae;
   progress_.restore(n.passed);
   std::istringstream rng(c.rng);
   if (!(rng >> rng_)) throw std::runtime_error(path + ": the learner RNG state is malformed");
@@ -88,11 +102,15 @@ void TrainingState::save(const std::string& path, double wall_s, bool vae_round_
   n.reservoir_count = reservoir_.size();
   n.reservoir_range_mm = reservoir_.range_mm();
   n.vae_round_pending = vae_round_pending;
+  n.policy_encoder_version = policy_encoder_version_;
+  n.best_validation = best_validation_;
+  n.best_validation_iteration = best_validation_iteration_;
   n.level = curriculum_.level();
   n.wall_s = wall_s;
   n.passed = progress_.passed();
   c.ppo = ppo_.checkpoint();
   c.vae = vae_.checkpoint();
+  c.policy_vae = trained_vae(vae_by_encoder_, policy_encoder_version_, vae_);
   std::ostringstream rng;
   rng << rng_;
   c.rng = rng.str();
@@ -127,12 +145,33 @@ void TrainingState::add_frame(const msg::DepthFrame& f) {
   reservoir_.add(f.depth_mm().data(), f.max_range_mm(), rng_);
 }
 
-PpoStats TrainingState::update(const PpoBatch& batch) {
+PpoStats TrainingState::update(const PpoBatch& batch, std::uint64_t encoder_version) {
   env_steps_ += batch.size();
   const PpoStats s = ppo_.update(batch);
   ++iteration_;
   ++policy_version_;
+  policy_encoder_version_ = encoder_version;
   return s;
+}
+
+void TrainingState::record_published_encoder() {
+  vae_by_encoder_[encoder_version_] = vae_.model_blob();
+  // Chunks of an older encoder than the previous one are dropped (learner/experience.h).
+  while (vae_by_encoder_.size() > 2) vae_by_encoder_.erase(vae_by_encoder_.begin());
+}
+
+nets::PolicyFile TrainingState::policy_file(double wall_s) const {
+  nets::PolicyFile p;
+  p.policy = ppo_.policy_blob();
+  p.vae_model = trained_vae(vae_by_encoder_, policy_encoder_version_, vae_);
+  p.config_yaml = to_yaml(cfg_);
+  p.counters = {{"iteration", static_cast<double>(iteration_)},
+                {"policy_version", static_cast<double>(policy_version_)},
+                {"encoder_version", static_cast<double>(policy_encoder_version_)},
+                {"env_steps", static_cast<double>(env_steps_)},
+                {"level", static_cast<double>(curriculum_.level())},
+                {"wall_s", wall_s}};
+  return p;
 }
 
 std::optional<VaeLossValues> TrainingState::finish_vae_round(bool wait) {
@@ -161,6 +200,7 @@ void TrainingState::fill(IterationReport& r) const {
   r.outcomes = window_.rates();
   r.depth_frames = reservoir_.size();
   r.vae_rounds = finetune_.rounds();
+  r.demotions = progress_.demotions();
 }
 
 }  // namespace navrl::learner

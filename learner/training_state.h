@@ -6,6 +6,7 @@
 // publishes the weights it produces.
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <random>
@@ -21,6 +22,7 @@
 #include "learner/run_progress.h"
 #include "learner/vae_finetune.h"
 #include "learner/vae_trainer.h"
+#include "nets/policy_file.h"
 
 namespace navrl::learner {
 
@@ -42,8 +44,14 @@ class TrainingState {
   void apply_episode(const msg::EpisodeEnd& e);
   void add_frame(const msg::DepthFrame& f);
 
-  // One PPO update on `batch`: a new policy version.
-  PpoStats update(const PpoBatch& batch);
+  // One PPO update on `batch`, whose chunks' newest encoder version is `encoder_version`:
+  // a new policy version, trained with that encoder.
+  PpoStats update(const PpoBatch& batch, std::uint64_t encoder_version);
+  // The encoder now published: its VAE is kept (with the one before it) so the policy can
+  // be saved with the VAE it was trained with.
+  void record_published_encoder();
+  // The policy with its VAE and the run's configuration (nets/policy_file.h).
+  nets::PolicyFile policy_file(double wall_s) const;
   // VAE fine-tuning (vae_finetune.h): due after this iteration? start a round; a finished
   // round (or, with wait, once it has) makes a new encoder version.
   bool vae_round_due() const { return finetune_.due(iteration_, reservoir_); }
@@ -64,6 +72,13 @@ class TrainingState {
   int level() const { return curriculum_.level(); }
   void set_level(int level) { curriculum_.set_level(level); }
   double wall_offset_s() const { return wall_offset_s_; }
+  // The best validation score so far (learner/validation.h), checkpointed with the rest.
+  void set_best_validation(double score, std::uint64_t iteration) {
+    best_validation_ = score;
+    best_validation_iteration_ = iteration;
+  }
+  double best_validation() const { return best_validation_; }
+  std::uint64_t best_validation_iteration() const { return best_validation_iteration_; }
 
   std::vector<std::uint8_t> policy_blob() const { return ppo_.policy_blob(); }
   std::vector<std::uint8_t> encoder_blob() const { return vae_.encoder_blob(); }
@@ -86,7 +101,11 @@ class TrainingState {
   std::uint64_t iteration_ = 0, policy_version_ = 0, encoder_version_ = 0;
   std::uint64_t env_steps_ = 0, episodes_ = 0;
   bool vae_round_pending_ = false;
-  double wall_offset_s_ = 0;  // run time before this process (resumed runs)
+  double wall_offset_s_ = 0;                  // run time before this process (resumed runs)
+  std::uint64_t policy_encoder_version_ = 0;  // the encoder the last update's chunks used
+  double best_validation_ = -1;
+  std::uint64_t best_validation_iteration_ = 0;
+  std::map<std::uint64_t, std::vector<std::uint8_t>> vae_by_encoder_;  // model blobs
 };
 
 }  // namespace navrl::learner

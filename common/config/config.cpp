@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "config/config_io.h"
 
@@ -178,6 +179,12 @@ void LearnerConfig::describe(config::Fields& f) {
   f.add("promote_threshold", promote_threshold, range(0, 1), "promotion success rate");
   f.add("promote_window", promote_window, range(1, 1000000),
         "episodes at the current level the promotion rate is measured over");
+  f.add("demote_threshold", demote_threshold, range(0, 1),
+        "go back a level when the promotion metric over a full window at the level falls "
+        "below this (0: never demote)");
+  f.add("review_fraction", review_fraction, range(0, 1),
+        "fraction of episodes the actors draw from a random level below the current one "
+        "(mixed-level sampling; 0: all at the current level)");
   f.add("max_level", max_level, range(0, 7), "highest curriculum level");
   f.add("vae_every", vae_every, range(0, 1000000),
         "fine-tune the VAE every this many iterations (0: never)");
@@ -195,6 +202,15 @@ void LearnerConfig::describe(config::Fields& f) {
   f.add("sync_timeout_s", sync_timeout_s, range(0.1, 3600),
         "sync: update without a missing actor's chunk after this [s]");
   f.add("threads", threads, range(1, 1024), "libtorch intra-op threads");
+  f.add("validate_every", validate_every, range(0, 1 << 24),
+        "validate the policy every this many iterations (0: never) [iterations]");
+  f.add("validate_episodes", validate_episodes, range(1, 100000), "validation episodes per level");
+  f.add("validate_levels", validate_levels, config::any(),
+        "comma-separated curriculum levels of the validation worlds, e.g. 5,7");
+  f.add("validate_seed", validate_seed, range(0, 9.0e15),
+        "seed of the validation worlds (keep it apart from run.seed and from test seeds)");
+  f.add("validate_nice", validate_nice, range(0, 19),
+        "priority of the validation process below the actors' (nice)");
 }
 
 void TrainConfig::describe(config::Fields& f) {
@@ -245,6 +261,21 @@ bool valid_host_port(const std::string& s) {
 }
 }  // namespace
 
+std::optional<std::vector<int>> parse_levels(const std::string& text) {
+  std::vector<int> levels;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    item.erase(0, item.find_first_not_of(' '));
+    item.erase(item.find_last_not_of(' ') + 1);
+    if (item.size() != 1 || item[0] < '0' || item[0] > '7') return std::nullopt;
+    const int level = item[0] - '0';
+    if (std::find(levels.begin(), levels.end(), level) != levels.end()) return std::nullopt;
+    levels.push_back(level);
+  }
+  if (levels.empty()) return std::nullopt;
+  return levels;
+}
+
 std::optional<std::vector<std::string>> parse_level_obstacle_heights(const std::string& text) {
   std::vector<std::string> values;
   for (std::size_t at = 0; at <= text.size();) {
@@ -287,6 +318,11 @@ void Config::validate() const {
     throw ConfigError("config error: key 'sim.spawn_z_min_m': value '" +
                       std::to_string(sim.spawn_z_min_m) + "' is out of range; expected <= " +
                       "sim.spawn_z_max_m (" + std::to_string(sim.spawn_z_max_m) + ")");
+  }
+  if (!parse_levels(learner.validate_levels)) {
+    throw ConfigError("config error: key 'learner.validate_levels': value '" +
+                      learner.validate_levels +
+                      "' is not allowed; expected comma-separated levels 0-7, each once");
   }
   if (!parse_level_obstacle_heights(sim.level_obstacle_height)) {
     throw ConfigError("config error: key 'sim.level_obstacle_height': value '" +

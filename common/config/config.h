@@ -156,6 +156,8 @@ struct LearnerConfig {
   std::string promote_metric = "goal_reached";  // goal_reached | timeout
   double promote_threshold = 0.95;              // promote when the rate at the level passes this
   int promote_window = 300;                     // ... over this many episodes at the level
+  double demote_threshold = 0.0;  // back a level when the rate over the window is below (0: never)
+  double review_fraction = 0.0;   // episodes drawn from a level below the current one
   int max_level = 7;
   int vae_every = 50;  // fine-tune the VAE every K iterations (0: never)
   int vae_steps = 4;   // Adam steps per fine-tuning round
@@ -168,6 +170,14 @@ struct LearnerConfig {
   double wait_log_s = 10.0;      // "waiting for experience" reminder period [s]
   double sync_timeout_s = 30.0;  // sync: give up on a missing actor's chunk after this
   int threads = 1;               // libtorch intra-op threads
+  // Validation (learner/validation.h): every validate_every iterations the policy flies
+  // validate_episodes episodes in random worlds of each of validate_levels, drawn from
+  // validate_seed (held back: never a training seed); the best becomes checkpoints/best.ckpt.
+  int validate_every = 100;    // [iterations] (0: never)
+  int validate_episodes = 64;  // per level
+  std::string validate_levels = "5,7";
+  std::int64_t validate_seed = 1000003;
+  int validate_nice = 5;  // the validation process' priority below the actors'
 
   void describe(config::Fields& f);
 };
@@ -213,6 +223,8 @@ struct ConfigSources {
 // sim.level_obstacle_height as 8 values (levels 0-7), each "asset" or "ceiling"; nullopt if
 // the text is not one such value or 8 comma-separated ones.
 std::optional<std::vector<std::string>> parse_level_obstacle_heights(const std::string& text);
+// "5,7" -> {5, 7}: comma-separated curriculum levels 0-7, each once; nullopt otherwise.
+std::optional<std::vector<int>> parse_levels(const std::string& text);
 
 // Embedded defaults, the preset, FASTRTPS_DEFAULT_PROFILES_FILE, files, overrides;
 // validated.

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <yaml-cpp/yaml.h>
+
 namespace navrl {
 
 std::string json_quote(const std::string& s) {
@@ -113,6 +115,22 @@ void JsonObject::write(const std::string& path) const {
   std::ofstream out(p);
   out << text();
   if (!out) throw std::runtime_error("cannot write JSON to '" + path + "'");
+}
+
+std::optional<double> read_json_number(const std::string& path,
+                                       const std::vector<std::string>& keys) {
+  // JSON is YAML (1.2 flow style): the configuration's parser reads it.
+  try {
+    YAML::Node n = YAML::LoadFile(path);
+    for (const std::string& k : keys) {
+      if (!n.IsMap() || !n[k]) return std::nullopt;
+      n = n[k];
+    }
+    if (!n.IsScalar() || n.Scalar() == "null") return std::nullopt;
+    return n.as<double>();
+  } catch (const YAML::Exception&) {
+    return std::nullopt;
+  }
 }
 
 }  // namespace navrl

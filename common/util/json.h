@@ -4,6 +4,7 @@
 // info use it, so scripts and CI read every file the same way.
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <variant>
@@ -44,5 +45,11 @@ class JsonObject {
 
 // `s` as a JSON string literal, quotes included.
 std::string json_quote(const std::string& s);
+
+// The number at keys[0].keys[1]... of the JSON file at `path` (what another navrl process
+// wrote with JsonObject); nullopt if the file, a key or a number is missing (null counts
+// as missing).
+std::optional<double> read_json_number(const std::string& path,
+                                       const std::vector<std::string>& keys);
 
 }  // namespace navrl

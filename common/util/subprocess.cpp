@@ -77,6 +77,9 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const SpawnOpti
       if (devnull >= 0) dup2(devnull, STDERR_FILENO);
     }
     if (options.pin_cpu >= 0) try_pin_to_core(options.pin_cpu);
+    if (options.nice > 0 && nice(options.nice) == -1) {
+      // Running at the normal priority is the only consequence; nothing to report from here.
+    }
     execve(args[0], args.data(), env.data());
     _exit(127);
   }

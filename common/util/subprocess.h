@@ -18,6 +18,7 @@ struct SpawnOptions {
   std::vector<std::string> extra_env;  // "NAME=value" added to the environment
   int pin_cpu = -1;                    // >= 0: pin the child to that core
   std::string log_file;                // non-empty: the child's stdout and stderr append here
+  int nice = 0;                        // > 0: the child runs at this lower priority
 };
 
 class ChildProcess {

@@ -1,0 +1,93 @@
+#include "learner/validation.h"
+
+#include <iomanip>
+#include <iostream>
+
+#include "cli/app.h"
+#include "util/json.h"
+#include "util/sections.h"
+
+namespace navrl::learner {
+
+namespace fs = std::filesystem;
+
+Validator::Validator(const Config& cfg, fs::path run_dir)
+    : dir_(run_dir / "validation"),
+      best_path_(run_dir / "checkpoints" / "best.ckpt"),
+      every_(cfg.learner.validate_every),
+      episodes_(cfg.learner.validate_episodes),
+      nice_(cfg.learner.validate_nice),
+      levels_(parse_levels(cfg.learner.validate_levels).value_or(std::vector<int>{})),
+      seed_(cfg.learner.validate_seed) {}
+
+Validator::~Validator() = default;  // ChildProcess terminates a running child
+
+bool Validator::due(std::uint64_t iteration) const {
+  return enabled() && !child_ && iteration > 0 &&
+         iteration % static_cast<std::uint64_t>(every_) == 0;
+}
+
+void Validator::start(std::uint64_t iteration, const nets::PolicyFile& candidate) {
+  fs::create_directories(dir_);
+  write_file_atomic((dir_ / "candidate.ckpt").string(), nets::encode_policy_file(candidate));
+  std::string layouts;
+  for (const int l : levels_) layouts += (layouts.empty() ? "level" : ",level") + std::to_string(l);
+  const std::string json = (dir_ / ("it" + std::to_string(iteration) + ".json")).string();
+  SpawnOptions o;
+  o.log_file = (dir_ / "eval.log").string();
+  o.nice = nice_;
+  child_ = std::make_unique<ChildProcess>(
+      std::vector<std::string>{cli::self_executable(), "eval", "--checkpoint",
+                               (dir_ / "candidate.ckpt").string(), "--layouts", layouts,
+                               "--episodes", std::to_string(episodes_), "--seed",
+                               std::to_string(seed_), "--workers", "1", "--no-baseline", "-o",
+                               (dir_ / "round").string(), "--json", json},
+      o);
+  running_iteration_ = iteration;
+  started_ = std::chrono::steady_clock::now();
+}
+
+std::optional<ValidationResult> Validator::poll() {
+  if (!child_) return std::nullopt;
+  const std::optional<int> code = child_->wait(std::chrono::milliseconds(0));
+  if (!code) return std::nullopt;
+  child_.reset();
+  const std::string json = (dir_ / ("it" + std::to_string(running_iteration_) + ".json")).string();
+  if (*code != 0) {
+    std::cerr << "learner: validation of iteration " << running_iteration_ << " failed (exit "
+              << *code << "); see " << (dir_ / "eval.log").string() << "\n";
+    return std::nullopt;
+  }
+  ValidationResult r;
+  r.iteration = running_iteration_;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  for (const int l : levels_) {
+    const std::optional<double> rate =
+        read_json_number(json, {"level" + std::to_string(l), "goal_reached_rate"});
+    if (!rate) {
+      std::cerr << "learner: validation of iteration " << running_iteration_ << ": " << json
+                << " has no goal_reached_rate for level" << l << "\n";
+      return std::nullopt;
+    }
+    r.level_rates.push_back(*rate);
+    r.score += *rate / static_cast<double>(levels_.size());
+  }
+  if (r.score > best_score_) {
+    best_score_ = r.score;
+    best_iteration_ = r.iteration;
+    fs::copy_file(dir_ / "candidate.ckpt", best_path_.string() + ".tmp",
+                  fs::copy_options::overwrite_existing);
+    fs::rename(best_path_.string() + ".tmp", best_path_);
+    r.best = true;
+  }
+  std::cerr << std::fixed << std::setprecision(3) << "learner: validation of iteration "
+            << r.iteration << ": goal reached " << r.score << " (";
+  for (std::size_t i = 0; i < levels_.size(); ++i) {
+    std::cerr << (i ? ", " : "") << "level " << levels_[i] << " " << r.level_rates[i];
+  }
+  std::cerr << "; " << episodes_ << " episodes each, " << std::setprecision(0) << r.seconds << " s)"
+            << (r.best ? ", the best so far: checkpoints/best.ckpt" : "") << "\n";
+  return r;
+}
+
+}  // namespace navrl::learner

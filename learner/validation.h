@@ -1,0 +1,69 @@
+#pragma once
+// Validation during training (thesis §7.1 picked its best model by iteration, here by a
+// held-out score): every learner.validate_every iterations the current policy, with the VAE
+// it was trained with, flies learner.validate_episodes episodes in random worlds of each of
+// learner.validate_levels, drawn from learner.validate_seed (never a training seed),
+// deterministically (policy mean, mu latent), in a `navrl eval` child process at a lower
+// priority, so neither actors nor learner wait for it. The score is the mean goal-reached
+// rate over those levels; it goes to metrics.csv, and the best policy so far is
+// checkpoints/best.ckpt (a policy file, nets/policy_file.h). One round runs at a time.
+//
+// Files: <run>/validation/candidate.ckpt (the policy being validated), it<N>.json (eval's
+// results, keyed by levelN), eval.log, round/ (eval's report of the last round).
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config/config.h"
+#include "nets/policy_file.h"
+#include "util/subprocess.h"
+
+namespace navrl::learner {
+
+struct ValidationResult {
+  std::uint64_t iteration = 0;  // of the validated policy
+  double score = 0;             // mean goal-reached rate over the levels
+  std::vector<double> level_rates;
+  bool best = false;  // it became checkpoints/best.ckpt
+  double seconds = 0;
+};
+
+class Validator {
+ public:
+  Validator(const Config& cfg, std::filesystem::path run_dir);
+  ~Validator();  // stops a running round
+
+  bool enabled() const { return every_ > 0; }
+  // A round is due after this iteration (and none is running).
+  bool due(std::uint64_t iteration) const;
+  // Writes the candidate and starts the child. Throws std::runtime_error if it cannot.
+  void start(std::uint64_t iteration, const nets::PolicyFile& candidate);
+  // A finished round's result (once), else nullopt. A round whose child failed is reported
+  // on stderr and yields no result.
+  std::optional<ValidationResult> poll();
+
+  double best_score() const { return best_score_; }
+  std::uint64_t best_iteration() const { return best_iteration_; }
+  void restore(double best_score, std::uint64_t best_iteration) {
+    best_score_ = best_score;
+    best_iteration_ = best_iteration;
+  }
+
+ private:
+  std::filesystem::path dir_, best_path_;
+  int every_, episodes_, nice_;
+  std::vector<int> levels_;
+  std::int64_t seed_;
+  std::unique_ptr<ChildProcess> child_;
+  std::uint64_t running_iteration_ = 0;
+  std::chrono::steady_clock::time_point started_;
+  double best_score_ = -1;
+  std::uint64_t best_iteration_ = 0;
+};
+
+}  // namespace navrl::learner
