@@ -173,7 +173,7 @@ struct LearnerConfig {
   // Validation (learner/validation.h): every validate_every iterations the policy flies
   // validate_episodes episodes in random worlds of each of validate_levels, drawn from
   // validate_seed (held back: never a training seed); the best becomes checkpoints/best.ckpt.
-  int validate_every = 100;    // [iterations] (0: never)
+  int validate_every = 200;    // [iterations] (0: never)
   int validate_episodes = 64;  // per level
   std::string validate_levels = "5,7";
   std::int64_t validate_seed = 1000003;
