@@ -41,6 +41,13 @@ std::string write_config(const std::string& dir, const std::string& run_id, cons
   return path;
 }
 
+// The learning test's run and margins (calibrated in ShortSyncRunLearnsToReachTheGoal).
+constexpr int kLearnSteps = 512;
+constexpr int kLearnIterations = 80;
+constexpr std::size_t kLearnEarlyRow = 5;
+constexpr double kLearnGoalGain = 0.3;
+constexpr double kLearnReturnGain = 50.0;
+
 std::unique_ptr<ChildProcess> start(const std::vector<std::string>& args, const std::string& log) {
   std::vector<std::string> argv{NAVRL_BINARY};
   argv.insert(argv.end(), args.begin(), args.end());
@@ -186,6 +193,44 @@ TEST(Training, ActorKilledAndRestartedWhileBadChunksAreDropped) {
             std::string::npos);
   EXPECT_EQ(c.get(last, "dropped_episode_ends"), "1");
   EXPECT_TRUE(fs::exists(dir + "/run/checkpoints/latest.ckpt"));
+}
+
+// Learning, not only running: a short sync run at level 0 (no obstacles, spawn and goal
+// within 6 m) must raise the goal-reached rate and the mean return of its last 100 episodes
+// by margins that a policy left at its initialisation, or one pushed the wrong way by a
+// broken gradient sign, does not reach. Measured with this config (seed 5, 80 iterations of
+// 512 steps, ~90 s on the 2-core Xeon): goal reached 0 -> 0.41, return 89 -> 270; with
+// ppo.lr 1e-8: 0 -> 0.01, 104 -> 101; with the loss negated: 0 -> 0, 47 -> 20.
+TEST(Training, ShortSyncRunLearnsToReachTheGoal) {
+  const std::string dir = tmp_dir("learns");
+  const std::string path = dir + "/learn_config.yaml";
+  std::ofstream(path)
+      << "run: {run_id: learns-" << getpid() << ", run_dir: " << dir << "/run, seed: 5}\n"
+      << "sim: {level: 0}\n"
+      << "ppo: {mode: sync, steps_per_iteration: " << kLearnSteps
+      << ", minibatch: 128, mini_epochs: 8}\n"
+      << "actor: {num_envs: 16, depth_every: 0, heartbeat_ms: 200}\n"
+      << "learner: {vae_every: 0, checkpoint_every: 0, validate_every: 0, episode_window: 100,\n"
+      << "          promote_threshold: 1.0}\n"
+      << "train: {max_minutes: 6, max_iterations: " << kLearnIterations << "}\n";
+  const LogsOnFailure logs{{dir + "/learner.log", dir + "/actor.log"}};
+  auto learner = start({"learner", "--config", path}, dir + "/learner.log");
+  auto actor = start({"actor", "--config", path, "--id", "0"}, dir + "/actor.log");
+  ASSERT_EQ(learner->wait(420s).value_or(-1), 0);
+  EXPECT_EQ(actor->wait(30s).value_or(-1), 0);
+  const Csv c = read_csv(dir + "/run/metrics.csv");
+  ASSERT_EQ(c.rows.size(), static_cast<std::size_t>(kLearnIterations));
+  // Rates over the last 100 episodes: at the start (the initial policy's episodes) and at
+  // the end.
+  const std::size_t early = kLearnEarlyRow, late = c.rows.size() - 1;
+  const double goal_early = std::stod(c.get(early, "goal_reached_rate"));
+  const double goal_late = std::stod(c.get(late, "goal_reached_rate"));
+  const double return_early = std::stod(c.get(early, "mean_return"));
+  const double return_late = std::stod(c.get(late, "mean_return"));
+  std::cerr << "learning: goal reached " << goal_early << " -> " << goal_late << ", return "
+            << return_early << " -> " << return_late << "\n";
+  EXPECT_GE(goal_late, goal_early + kLearnGoalGain);
+  EXPECT_GE(return_late, return_early + kLearnReturnGain);
 }
 
 TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
