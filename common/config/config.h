@@ -154,10 +154,12 @@ struct LearnerConfig {
                     // "" = the committed reference for the preset (deploy/models/)
   int episode_window = 1000;                    // episode-end rates over this many episodes
   std::string promote_metric = "goal_reached";  // goal_reached | timeout
-  double promote_threshold = 0.95;              // promote when the rate at the level passes this
+  double promote_threshold = 0.85;              // promote when the rate at the level passes this
   int promote_window = 300;                     // ... over this many episodes at the level
-  double demote_threshold = 0.0;  // back a level when the rate over the window is below (0: never)
-  double review_fraction = 0.0;   // episodes drawn from a level below the current one
+  // Aerial Gym moves up above 0.7 and down below 0.6; at a fixed 0.95 a level could hold a
+  // run for most of its budget (README, Training).
+  double demote_threshold = 0.6;  // back a level when the rate over the window is below (0: never)
+  double review_fraction = 0.2;   // episodes drawn from a level below the current one
   int max_level = 7;
   int vae_every = 50;  // fine-tune the VAE every K iterations (0: never)
   int vae_steps = 4;   // Adam steps per fine-tuning round
