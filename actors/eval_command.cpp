@@ -225,8 +225,34 @@ std::vector<EpisodeResult> evaluate(const EvalOptions& o, const std::string& che
   return all;
 }
 
+// Wilson score interval (95 %) of k successes in n.
+std::pair<double, double> wilson(int k, int n) {
+  if (n == 0) return {0, 0};
+  const double z = 1.96, p = static_cast<double>(k) / n;
+  const double d = 1 + z * z / n, c = (p + z * z / (2 * n)) / d;
+  const double h = z * std::sqrt(p * (1 - p) / n + z * z / (4.0 * n * n)) / d;
+  return {std::max(0.0, c - h), std::min(1.0, c + h)};
+}
+
+// The thesis' timeout rate ("success") for a layout and study (tables 7.3-7.5, figures
+// 7.17 and 7.19; large: the policy trained on levels 6-7), or NaN where it reports none.
+double thesis_timeout_rate(const std::string& study, const std::string& layout) {
+  static const std::map<std::string, std::map<std::string, double>> table = {
+      {"nominal",
+       {{"easy", 0.979}, {"medium", 0.965}, {"hard", 0.770}, {"hard-swapped", 0.986},
+        {"large", 0.857}}},
+      {"state_noise",
+       {{"easy", 0.987}, {"medium", 0.959}, {"hard", 0.754}, {"hard-swapped", 0.798}}},
+      {"depth_noise", {{"hard-swapped", 0.310}}}};
+  const auto st = table.find(study);
+  if (st == table.end()) return std::nan("");
+  const auto it = st->second.find(layout);
+  return it == st->second.end() ? std::nan("") : it->second;
+}
+
 struct Row {
   std::string layout;
+  double thesis_timeout_rate = std::nan("");
   int obstacles = 0;
   double space_per_obstacle = 0;  // m^2 per obstacle over (X - 12) * Y (thesis table 7.2)
   int episodes = 0, timeouts = 0, collisions = 0, out_of_bounds = 0, goal_reached = 0;
@@ -276,8 +302,9 @@ const char* kHeader[] = {"layout",
                          "timeouts",
                          "collisions",
                          "out of bounds",
-                         "timeout rate [%]",
-                         "goal reached [%]",
+                         "timeout rate [%] (95 % CI)",
+                         "thesis timeout rate [%]",
+                         "goal reached [%] (95 % CI)",
                          "mean time to goal [s]",
                          "mean path length [m]",
                          "straight baseline goal reached [%]",
@@ -290,6 +317,11 @@ std::vector<std::string> cells(const Row& r) {
     os << std::fixed << std::setprecision(digits) << v;
     return os.str();
   };
+  auto with_ci = [&](int k, int n) {  // "97.9 [96.8, 98.6]" in percent
+    const auto [lo, hi] = wilson(k, n);
+    return f(100.0 * (n ? static_cast<double>(k) / n : 0.0), 1) + " [" + f(100 * lo, 1) + ", " +
+           f(100 * hi, 1) + "]";
+  };
   return {r.layout,
           std::to_string(r.obstacles),
           r.obstacles ? f(r.space_per_obstacle, 2) : "-",
@@ -297,8 +329,9 @@ std::vector<std::string> cells(const Row& r) {
           std::to_string(r.timeouts),
           std::to_string(r.collisions),
           std::to_string(r.out_of_bounds),
-          f(100 * r.rate(r.timeouts), 1),
-          f(100 * r.rate(r.goal_reached), 1),
+          with_ci(r.timeouts, r.episodes),
+          f(100 * r.thesis_timeout_rate, 1),
+          with_ci(r.goal_reached, r.episodes),
           f(r.mean_time_to_goal_s, 2),
           f(r.mean_path_length_m, 2),
           f(100 * r.straight_goal_rate, 1),
@@ -321,12 +354,16 @@ std::string markdown_table(const std::vector<Row>& rows) {
 }
 
 void write_csv(const fs::path& path, const std::vector<Row>& rows) {
+  // RFC 4180: a cell with a comma (the intervals) is quoted.
+  auto cell = [](const std::string& c) {
+    return c.find(',') == std::string::npos ? c : "\"" + c + "\"";
+  };
   std::ofstream csv(path);
-  for (std::size_t i = 0; i < std::size(kHeader); ++i) csv << (i ? "," : "") << kHeader[i];
+  for (std::size_t i = 0; i < std::size(kHeader); ++i) csv << (i ? "," : "") << cell(kHeader[i]);
   csv << "\n";
   for (const Row& r : rows) {
     const auto c = cells(r);
-    for (std::size_t i = 0; i < c.size(); ++i) csv << (i ? "," : "") << c[i];
+    for (std::size_t i = 0; i < c.size(); ++i) csv << (i ? "," : "") << cell(c[i]);
     csv << "\n";
   }
 }
@@ -340,7 +377,12 @@ std::string json_of(const std::vector<Row>& rows) {
         .add("collisions", r.collisions)
         .add("out_of_bounds", r.out_of_bounds)
         .add("timeout_rate", r.rate(r.timeouts))
+        .add("timeout_rate_ci95_low", wilson(r.timeouts, r.episodes).first)
+        .add("timeout_rate_ci95_high", wilson(r.timeouts, r.episodes).second)
+        .add("thesis_timeout_rate", r.thesis_timeout_rate)
         .add("goal_reached_rate", r.rate(r.goal_reached))
+        .add("goal_reached_rate_ci95_low", wilson(r.goal_reached, r.episodes).first)
+        .add("goal_reached_rate_ci95_high", wilson(r.goal_reached, r.episodes).second)
         .add("collision_rate", r.rate(r.collisions))
         .add("obstacles", r.obstacles)
         .add("mean_path_length_m", r.mean_path_length_m)
@@ -385,14 +427,6 @@ void draw(const fs::path& path, const SimConfig& sim, const std::vector<EpisodeR
   plot::write_png(path.string(), draw_topdown(w, 40.0, t));
 }
 
-// Wilson score interval (95 %) of k successes in n.
-std::pair<double, double> wilson(int k, int n) {
-  if (n == 0) return {0, 0};
-  const double z = 1.96, p = static_cast<double>(k) / n;
-  const double d = 1 + z * z / n, c = (p + z * z / (2 * n)) / d;
-  const double h = z * std::sqrt(p * (1 - p) / n + z * z / (4.0 * n * n)) / d;
-  return {std::max(0.0, c - h), std::min(1.0, c + h)};
-}
 
 int run_compare(const Config& cfg, const EvalOptions& o, int workers) {
   const fs::path dir(o.out_dir);
@@ -557,6 +591,7 @@ int run_eval(const Config& cfg, EvalOptions o) {
       const SimConfig sim = study_sim(l.sim, study, layout, o.jitter);
       const auto results = evaluate(o, o.checkpoint, study, layout, dir / "tmp", workers);
       rows.push_back(summarize(layout, sim, results));
+      rows.back().thesis_timeout_rate = thesis_timeout_rate(study, layout);
       if (o.straight && study == "nominal") {
         straight_rate[layout] = rows.back().rate(rows.back().goal_reached);
       }
