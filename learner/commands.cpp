@@ -12,6 +12,7 @@ void register_commands(cli::CommandRegistry& registry) {
   register_vae_train_command(registry);
   register_bench_nets(registry);
   register_learner_command(registry);
+  register_policy_file_command(registry);
   register_train_command(registry);
 }
 

@@ -65,6 +65,8 @@ class Learner {
     if (opt_.resume) {
       resume();
       validator_.restore(state_.best_validation(), state_.best_validation_iteration());
+    } else if (!cfg_.learner.init_from.empty()) {
+      state_.init_from(cfg_.learner.init_from);
     } else {
       state_.load_vae();
     }

@@ -8,7 +8,9 @@
 #include "learner/log_feed.h"
 #include "learner/vae_trainer.h"
 #include "log/recorder.h"
+#include "nets/policy_file.h"
 #include "util/cpu_affinity.h"
+#include "util/sections.h"
 
 namespace navrl::learner {
 
@@ -80,6 +82,31 @@ void register_learner_command(cli::CommandRegistry& registry) {
   cmd.add_option("--from-log", o->from_log,
                  "train on an experience log (navrl record) instead of actors, in recorded "
                  "order; compares the policy with the recorded weights");
+}
+
+void register_policy_file_command(cli::CommandRegistry& registry) {
+  struct Options {
+    std::string input, output;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App& cmd = registry.add(
+      nullptr, "policy-file",
+      "a checkpoint's policy file: the policy with its PPO trainer state, the VAE it was "
+      "trained with, config and counters, without the depth reservoir (what deploy/models/ "
+      "commits; navrl eval --checkpoint and train --init-from read it)",
+      [o](const Config&) {
+        nets::PolicyFile p = nets::read_policy_file(o->input);
+        write_file_atomic(o->output, nets::encode_policy_file(p));
+        std::cerr << "policy-file: " << o->output << " from " << o->input << " (iteration "
+                  << p.counters["iteration"] << ", level " << p.counters["level"] << ", "
+                  << p.counters["env_steps"] << " env steps"
+                  << (p.trainer.empty() ? "; no trainer state: eval only" : "") << ")\n";
+        return 0;
+      });
+  cmd.add_option("checkpoint", o->input, "a learner checkpoint or policy file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd.add_option("-o,--output", o->output, "the policy file to write")->required();
 }
 
 }  // namespace navrl::learner

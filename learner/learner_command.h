@@ -15,5 +15,7 @@ namespace navrl::learner {
 int run_learner(const Config& cfg, const LearnerOptions& options);
 
 void register_learner_command(cli::CommandRegistry& registry);
+// `navrl policy-file CHECKPOINT -o FILE`.
+void register_policy_file_command(cli::CommandRegistry& registry);
 
 }  // namespace navrl::learner

@@ -18,6 +18,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 
 #include "cli/app.h"
@@ -39,6 +40,7 @@ struct TrainOptions {
   int actors = -1;
   bool resume = false;
   bool record = false;
+  std::string init_from;
   std::vector<std::int64_t> seeds;  // several runs, one per seed, and their summary
 };
 
@@ -88,12 +90,19 @@ int run_train(Config cfg, const TrainOptions& o) {
   if (o.max_minutes >= 0) cfg.train.max_minutes = o.max_minutes;
   if (o.until_level >= -1) cfg.train.until_level = o.until_level;
   if (o.actors >= 0) cfg.train.actors = o.actors;
+  if (!o.init_from.empty()) cfg.learner.init_from = o.init_from;
+  if (o.resume && !o.init_from.empty()) {
+    throw std::invalid_argument(
+        "navrl train: --resume and --init-from exclude each other: --resume continues the run "
+        "in --run-dir (its checkpoint wins over learner.init_from), --init-from starts a new "
+        "run from a policy");
+  }
   const fs::path dir(cfg.run.run_dir);
   fs::create_directories(dir / "logs");
   const std::string exe = cli::self_executable();
 
   // Stage 0: a VAE for the preset's image size.
-  if (cfg.learner.vae.empty() && reference_vae_path(cfg).empty()) {
+  if (cfg.learner.vae.empty() && cfg.learner.init_from.empty() && reference_vae_path(cfg).empty()) {
     const fs::path vae_dir = dir / "vae";
     const fs::path model = vae_dir / "vae_model.blob";
     if (!fs::exists(model)) {
@@ -300,6 +309,10 @@ void register_train_command(cli::CommandRegistry& registry) {
   cmd.add_option("--actors", o->actors, "actor processes (train.actors, 0: one per free core)")
       ->check(CLI::Range(0, 1024));
   cmd.add_flag("--resume", o->resume, "continue the run in --run-dir from its checkpoint");
+  cmd.add_option("--init-from", o->init_from,
+                 "start a new run from a policy file or checkpoint, e.g. "
+                 "deploy/models/policy_128x72.ckpt (learner.init_from)")
+      ->check(CLI::ExistingFile);
   cmd.add_option("--seeds", o->seeds,
                  "one run per seed (comma-separated) into <run-dir>/seed-<S>, then seeds.md: "
                  "median and range of when each level passed")

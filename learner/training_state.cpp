@@ -7,6 +7,7 @@
 #include "learner/checkpoint.h"
 #include "learner/learner.h"
 #include "messages/episode_outcome.h"
+#include "sim/layout.h"
 #include "util/sections.h"
 
 namespace navrl::learner {
@@ -87,6 +88,46 @@ void TrainingState::restore(const std::string& path) {
   std::istringstream rng(c.rng);
   if (!(rng >> rng_)) throw std::runtime_error(path + ": the learner RNG state is malformed");
   VaeTrainer::set_global_rng_state(c.torch_rng);
+}
+
+void TrainingState::init_from(const std::string& path) {
+  const nets::PolicyFile f = nets::read_policy_file(path);
+  if (f.trainer.empty()) {
+    throw std::runtime_error("learner.init_from '" + path +
+                             "': the file holds a policy without its PPO trainer state (Adam, "
+                             "normaliser counts, lr); expected a learner checkpoint or a policy "
+                             "file written by this version of the learner");
+  }
+  try {
+    ppo_.restore(f.trainer);
+    vae_.load_model(f.vae_model);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("learner.init_from '" + path + "': " + e.what());
+  }
+  const auto counter = [&](const std::string& key, double fallback) {
+    const auto it = f.counters.find(key);
+    return it == f.counters.end() ? fallback : it->second;
+  };
+  iteration_ = static_cast<std::uint64_t>(counter("iteration", 0));
+  policy_version_ = static_cast<std::uint64_t>(counter("policy_version", 0));
+  // A checkpoint's encoder_version may be newer than its policy's; the VAE read is the policy's.
+  encoder_version_ = static_cast<std::uint64_t>(
+      counter("policy_encoder_version", counter("encoder_version", 0)));
+  policy_encoder_version_ = encoder_version_;
+  env_steps_ = static_cast<std::uint64_t>(counter("env_steps", 0));
+  wall_offset_s_ = counter("wall_s", 0);
+  curriculum_.set_level(static_cast<int>(counter("level", cfg_.sim.level)));
+  std::map<int, LevelPassed> passed;
+  for (int level = 0; level < sim::kNumLevels; ++level) {
+    const std::string p = "passed_" + std::to_string(level);
+    if (f.counters.count(p + "_wall_s")) {
+      passed[level] = {counter(p + "_wall_s", 0), counter(p + "_env_steps", 0)};
+    }
+  }
+  progress_.restore(std::move(passed));
+  std::cerr << "learner: starting from " << path << ": iteration " << iteration_ << ", level "
+            << curriculum_.level() << ", " << env_steps_ << " env steps, encoder v"
+            << encoder_version_ << "\n";
 }
 
 void TrainingState::save(const std::string& path, double wall_s, bool vae_round_pending) const {
@@ -171,6 +212,11 @@ nets::PolicyFile TrainingState::policy_file(double wall_s) const {
                 {"env_steps", static_cast<double>(env_steps_)},
                 {"level", static_cast<double>(curriculum_.level())},
                 {"wall_s", wall_s}};
+  p.trainer = ppo_.checkpoint();
+  for (const auto& [level, at] : progress_.passed()) {
+    p.counters["passed_" + std::to_string(level) + "_wall_s"] = at.wall_s;
+    p.counters["passed_" + std::to_string(level) + "_env_steps"] = at.env_steps;
+  }
   return p;
 }
 

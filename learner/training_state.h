@@ -34,6 +34,11 @@ class TrainingState {
   void load_vae();
   // A checkpoint file's state (checkpoint.h); its wall time becomes the run's offset.
   void restore(const std::string& path);
+  // A new run from a trained policy (learner.init_from: a policy file the learner wrote or
+  // a checkpoint): the PPO trainer state, the VAE the policy was trained with, the level,
+  // the counters and the levels passed; the VAE's Adam state and the depth reservoir start
+  // afresh. Replaces load_vae().
+  void init_from(const std::string& path);
   // Writes the checkpoint (atomically). A running VAE round must have finished first.
   void save(const std::string& path, double wall_s, bool vae_round_pending) const;
 

@@ -173,6 +173,10 @@ void LearnerConfig::describe(config::Fields& f) {
   f.add("vae", vae, config::any(),
         "VAE weights file (vae_model.blob or vae_checkpoint.bin); empty: the committed "
         "reference of the preset");
+  f.add("init_from", init_from, config::any(),
+        "start from this policy file or checkpoint (its policy with Adam, normalisers and lr, "
+        "the VAE it was trained with, its level and counters; the depth reservoir starts "
+        "empty); empty: from scratch");
   f.add("episode_window", episode_window, range(1, 1000000), "episodes in the outcome rates");
   f.add("promote_metric", promote_metric, config::one_of({"goal_reached", "timeout"}),
         "success measure for promotion: goal_reached (timeout within 1 m) or timeout");

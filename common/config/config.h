@@ -152,6 +152,10 @@ struct ActorConfig {
 struct LearnerConfig {
   std::string vae;  // VAE weights file (vae-train's vae_model.blob or vae_checkpoint.bin);
                     // "" = the committed reference for the preset (deploy/models/)
+  // Start a new run from a trained policy (a policy file such as deploy/models/
+  // policy_128x72.ckpt, or a checkpoint): its PPO state, the VAE it was trained with, its
+  // level and counters (TrainingState::init_from). "" = from scratch.
+  std::string init_from;
   int episode_window = 1000;                    // episode-end rates over this many episodes
   std::string promote_metric = "goal_reached";  // goal_reached | timeout
   double promote_threshold = 0.85;              // promote when the rate at the level passes this

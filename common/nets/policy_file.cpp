@@ -13,7 +13,8 @@ std::vector<std::uint8_t> encode_policy_file(const PolicyFile& p) {
   std::ostringstream counters;
   counters << std::hexfloat;
   for (const auto& [k, v] : p.counters) counters << k << ' ' << v << '\n';
-  return pack_sections({{"ppo", pack_sections({{"policy", p.policy}})},
+  // The trainer state holds the same "policy" section; a policy-only file gets just that.
+  return pack_sections({{"ppo", p.trainer.empty() ? pack_sections({{"policy", p.policy}}) : p.trainer},
                         {"policy_vae", p.vae_model},
                         {"config", to_bytes(p.config_yaml)},
                         {"counters", to_bytes(counters.str())}});
@@ -24,6 +25,7 @@ PolicyFile read_policy_file(const std::string& path) {
   PolicyFile p;
   const Sections ppo = unpack_sections(section(s, "ppo", path), path + " (ppo)");
   p.policy = section(ppo, "policy", path + " (ppo)");
+  if (ppo.count("adam")) p.trainer = section(s, "ppo", path);
   const auto trained = s.find("policy_vae");
   p.vae_model = trained != s.end() ? trained->second : vae_model_blob(section(s, "vae", path));
   p.config_yaml = to_text(section(s, "config", path));

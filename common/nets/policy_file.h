@@ -4,7 +4,9 @@
 // learner checkpoint (latest.ckpt, best.ckpt: learner/checkpoint.h) or from a policy file
 // (the slim form the learner writes for validation and that deploy/models/ commits); both
 // are section containers (util/sections.h) with the same section names:
-//   ppo         sections with "policy": the POLICY blob
+//   ppo         sections with "policy": the POLICY blob; in checkpoints and in the policy
+//               files the learner writes, the whole PPO trainer state beside it (Adam,
+//               normaliser counts, lr, RNG: learner/ppo.h), so a run can start from it
 //   policy_vae  the VAE model blob of the encoder version the policy was last trained with
 //               (checkpoints before it only have "vae", the learner's current VAE)
 //   vae         (checkpoints) VaeTrainer::checkpoint()
@@ -20,6 +22,7 @@ namespace navrl::nets {
 
 struct PolicyFile {
   std::vector<std::uint8_t> policy;     // POLICY blob
+  std::vector<std::uint8_t> trainer;    // PpoTrainer::checkpoint(), or empty (policy only)
   std::vector<std::uint8_t> vae_model;  // VAE parameters (encoder + decoder)
   std::string config_yaml;
   std::map<std::string, double> counters;  // policy files only

@@ -1,0 +1,114 @@
+// learner.init_from: a new run starts from the policy file the learner wrote (what
+// deploy/models/ commits) with the trainer state, VAE, level and counters of the old run; a
+// policy file without trainer state and a damaged file are refused with a clear message.
+#include "learner/training_state.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+
+#include "sim/observation_layout.h"
+#include "util/sections.h"
+
+namespace navrl::learner {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path temp_file(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / "navrl_training_state_test";
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+// One iteration of random experience, so Adam and the normalisers have state to carry.
+PpoBatch random_batch(std::size_t n) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<float> g(0.f, 1.f);
+  PpoBatch b;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < kObsDim; ++k) b.obs.push_back(g(rng));
+    for (int k = 0; k < kActionDim; ++k) {
+      b.action.push_back(g(rng));
+      b.old_mu.push_back(0.f);
+      b.old_log_std.push_back(0.f);
+    }
+    b.old_log_prob.push_back(-2.f);
+    b.old_value.push_back(g(rng));
+    b.advantage.push_back(g(rng));
+    b.returns.push_back(5.f + g(rng));
+  }
+  return b;
+}
+
+TEST(TrainingState, InitFromAPolicyFileTakesItsTrainerVaeLevelAndCounters) {
+  Config a_cfg;
+  a_cfg.run.seed = 11;
+  TrainingState a(a_cfg);
+  a.load_vae();
+  a.set_level(3);
+  a.update(random_batch(static_cast<std::size_t>(a_cfg.ppo.steps_per_iteration)), 0);
+  const fs::path file = temp_file("policy.ckpt");
+  write_file_atomic(file.string(), nets::encode_policy_file(a.policy_file(1234.5)));
+
+  Config b_cfg;
+  b_cfg.run.seed = 22;  // other initial weights: equality below means they were loaded
+  TrainingState fresh(b_cfg);
+  ASSERT_NE(fresh.policy_blob(), a.policy_blob());
+  ASSERT_NE(fresh.encoder_blob(), a.encoder_blob());
+
+  TrainingState b(b_cfg);
+  b.init_from(file.string());
+  EXPECT_EQ(b.policy_blob(), a.policy_blob());
+  EXPECT_EQ(b.encoder_blob(), a.encoder_blob());
+  const Sections ta = unpack_sections(a.policy_file(0).trainer, "a");
+  const Sections tb = unpack_sections(b.policy_file(0).trainer, "b");
+  for (const auto& [name, bytes] : ta) {
+    // Adam's archive is not byte-stable across a load; its state shows in the next update.
+    if (name != "adam") EXPECT_EQ(tb.at(name), bytes) << name;
+  }
+  EXPECT_EQ(b.level(), 3);
+  EXPECT_EQ(b.iteration(), 1u);
+  EXPECT_EQ(b.policy_version(), a.policy_version());
+  EXPECT_EQ(b.wall_offset_s(), 1234.5);
+  // Same Adam moments, lr and normaliser counts: the next update is the same update.
+  const PpoBatch next = random_batch(static_cast<std::size_t>(a_cfg.ppo.steps_per_iteration));
+  const PpoStats sa = a.update(next, 0), sb = b.update(next, 0);
+  EXPECT_EQ(sa.actor_loss, sb.actor_loss);
+  EXPECT_EQ(sa.lr, sb.lr);
+  EXPECT_EQ(b.policy_blob(), a.policy_blob());
+}
+
+TEST(TrainingState, InitFromRefusesAPolicyWithoutTrainerStateAndDamagedFiles) {
+  Config cfg;
+  TrainingState a(cfg);
+  a.load_vae();
+  nets::PolicyFile p = a.policy_file(0);
+  p.trainer.clear();  // what eval needs, but not enough to train on
+  const fs::path slim = temp_file("slim.ckpt");
+  write_file_atomic(slim.string(), nets::encode_policy_file(p));
+  TrainingState b(cfg);
+  try {
+    b.init_from(slim.string());
+    FAIL() << "a policy without trainer state was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("PPO trainer state"), std::string::npos) << e.what();
+  }
+  // The slim file still serves evaluation.
+  EXPECT_EQ(nets::read_policy_file(slim.string()).policy, a.policy_blob());
+
+  std::vector<std::uint8_t> bytes = read_file(temp_file("slim.ckpt").string());
+  bytes.resize(bytes.size() / 2);
+  const fs::path cut = temp_file("cut.ckpt");
+  write_file_atomic(cut.string(), bytes);
+  try {
+    b.init_from(cut.string());
+    FAIL() << "a truncated file was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(cut.string()), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace navrl::learner
