@@ -91,7 +91,13 @@ void TrainingState::restore(const std::string& path) {
 }
 
 void TrainingState::init_from(const std::string& path) {
-  const nets::PolicyFile f = nets::read_policy_file(path);
+  nets::PolicyFile f;
+  try {
+    f = nets::read_policy_file(path);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("learner.init_from: cannot read a policy file or checkpoint: " +
+                             std::string(e.what()));
+  }
   if (f.trainer.empty()) {
     throw std::runtime_error("learner.init_from '" + path +
                              "': the file holds a policy without its PPO trainer state (Adam, "

@@ -74,6 +74,20 @@ printf 'garbage' >"$tmp/bad.blob"
 check "learner corrupt VAE" 1 "$navrl" learner --set learner.vae="$tmp/bad.blob" \
   --set run.run_dir="$tmp/lrun2" --set run.run_id="smokebad$$"
 expect_output "learner corrupt VAE message" "neither a model blob nor a checkpoint"
+check "learner init_from garbage" 1 "$navrl" learner --set learner.init_from="$tmp/bad.blob" \
+  --set run.run_dir="$tmp/lrun3" --set run.run_id="smokeinit$$"
+expect_output "learner init_from garbage named" "bad.blob"
+check "train resume with init-from" 1 "$navrl" train --resume \
+  --init-from "$src/deploy/models/policy_128x72.ckpt" --run-dir "$tmp/trun"
+expect_output "resume and init-from message" "exclude each other"
+# The committed reference policy: a slim copy from it still flies in navrl eval.
+check "policy-file of the reference" 0 "$navrl" policy-file \
+  "$src/deploy/models/policy_128x72.ckpt" -o "$tmp/policy.ckpt"
+check "policy-file of garbage" 1 "$navrl" policy-file "$tmp/bad.blob" -o "$tmp/p2.ckpt"
+expect_output "policy-file garbage named" "bad.blob"
+check "eval the reference policy" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" --episodes 2 \
+  --layouts level5 --workers 1 --no-baseline -o "$tmp/evref" --json "$tmp/evref.json"
+check "reference eval json" 0 json_holds "$tmp/evref.json" "r['level5']['episodes'] == 2"
 
 # Evaluation: the scripted policy needs no checkpoint; bad input is named.
 check "eval without checkpoint" 1 "$navrl" eval
