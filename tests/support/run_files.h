@@ -71,10 +71,18 @@ inline Csv read_csv(const std::string& path) {
   std::string line;
   bool first = true;
   while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ls(line);
-    std::string cell;
-    while (std::getline(ls, cell, ',')) cells.push_back(cell);
+    // RFC 4180 cells: a quoted cell may hold commas (no quotes or newlines inside here).
+    std::vector<std::string> cells(1);
+    bool quoted = false;
+    for (const char ch : line) {
+      if (ch == '"') {
+        quoted = !quoted;
+      } else if (ch == ',' && !quoted) {
+        cells.emplace_back();
+      } else {
+        cells.back() += ch;
+      }
+    }
     if (first)
       c.header = cells;
     else
