@@ -239,7 +239,10 @@ std::pair<double, double> wilson(int k, int n) {
 double thesis_timeout_rate(const std::string& study, const std::string& layout) {
   static const std::map<std::string, std::map<std::string, double>> table = {
       {"nominal",
-       {{"easy", 0.979}, {"medium", 0.965}, {"hard", 0.770}, {"hard-swapped", 0.986},
+       {{"easy", 0.979},
+        {"medium", 0.965},
+        {"hard", 0.770},
+        {"hard-swapped", 0.986},
         {"large", 0.857}}},
       {"state_noise",
        {{"easy", 0.987}, {"medium", 0.959}, {"hard", 0.754}, {"hard-swapped", 0.798}}},
@@ -426,7 +429,6 @@ void draw(const fs::path& path, const SimConfig& sim, const std::vector<EpisodeR
   for (const EpisodeResult& r : results) t.push_back({r.trajectory_W, r.outcome});
   plot::write_png(path.string(), draw_topdown(w, 40.0, t));
 }
-
 
 int run_compare(const Config& cfg, const EvalOptions& o, int workers) {
   const fs::path dir(o.out_dir);

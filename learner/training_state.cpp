@@ -29,7 +29,6 @@ std::vector<std::uint8_t> trained_vae(
   return it != kept.end() ? it->second : vae.model_blob();
 }
 
-
 }  // namespace
 
 TrainingState::TrainingState(const Config& cfg)
@@ -117,8 +116,8 @@ void TrainingState::init_from(const std::string& path) {
   iteration_ = static_cast<std::uint64_t>(counter("iteration", 0));
   policy_version_ = static_cast<std::uint64_t>(counter("policy_version", 0));
   // A checkpoint's encoder_version may be newer than its policy's; the VAE read is the policy's.
-  encoder_version_ = static_cast<std::uint64_t>(
-      counter("policy_encoder_version", counter("encoder_version", 0)));
+  encoder_version_ =
+      static_cast<std::uint64_t>(counter("policy_encoder_version", counter("encoder_version", 0)));
   policy_encoder_version_ = encoder_version_;
   env_steps_ = static_cast<std::uint64_t>(counter("env_steps", 0));
   wall_offset_s_ = counter("wall_s", 0);

@@ -14,10 +14,11 @@ std::vector<std::uint8_t> encode_policy_file(const PolicyFile& p) {
   counters << std::hexfloat;
   for (const auto& [k, v] : p.counters) counters << k << ' ' << v << '\n';
   // The trainer state holds the same "policy" section; a policy-only file gets just that.
-  return pack_sections({{"ppo", p.trainer.empty() ? pack_sections({{"policy", p.policy}}) : p.trainer},
-                        {"policy_vae", p.vae_model},
-                        {"config", to_bytes(p.config_yaml)},
-                        {"counters", to_bytes(counters.str())}});
+  return pack_sections(
+      {{"ppo", p.trainer.empty() ? pack_sections({{"policy", p.policy}}) : p.trainer},
+       {"policy_vae", p.vae_model},
+       {"config", to_bytes(p.config_yaml)},
+       {"counters", to_bytes(counters.str())}});
 }
 
 PolicyFile read_policy_file(const std::string& path) {

@@ -12,6 +12,7 @@
 #include "nets/net_blob.h"
 #include "nets/policy.h"
 #include "nets/policy_inference.h"
+#include "support/ppo_batch.h"
 
 namespace navrl::learner {
 namespace {
@@ -122,25 +123,6 @@ TEST(AdaptiveLr, RlGamesRule) {
   EXPECT_DOUBLE_EQ(adaptive_lr(1e-3, 0.008, cfg), 1e-3);
   EXPECT_DOUBLE_EQ(adaptive_lr(1.2e-6, 1.0, cfg), 1e-6);  // bounded below
   EXPECT_DOUBLE_EQ(adaptive_lr(9e-3, 0.0, cfg), 1e-2);    // bounded above
-}
-
-PpoBatch synthetic_batch(std::size_t n, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<float> g(0.f, 1.f);
-  PpoBatch b;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int k = 0; k < 77; ++k) b.obs.push_back(k < 13 ? 3.f * g(rng) + 1.f : g(rng));
-    for (int k = 0; k < 3; ++k) {
-      b.action.push_back(g(rng));
-      b.old_mu.push_back(0.f);
-      b.old_log_std.push_back(0.f);
-    }
-    b.old_log_prob.push_back(-2.f);
-    b.old_value.push_back(g(rng));
-    b.advantage.push_back(g(rng));
-    b.returns.push_back(5.f + g(rng));
-  }
-  return b;
 }
 
 std::vector<float> act(const std::vector<std::uint8_t>& blob, const std::vector<float>& obs) {

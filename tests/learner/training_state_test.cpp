@@ -6,9 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <random>
 
-#include "sim/observation_layout.h"
+#include "support/ppo_batch.h"
 #include "util/sections.h"
 
 namespace navrl::learner {
@@ -22,33 +21,13 @@ fs::path temp_file(const std::string& name) {
   return dir / name;
 }
 
-// One iteration of random experience, so Adam and the normalisers have state to carry.
-PpoBatch random_batch(std::size_t n) {
-  std::mt19937_64 rng(5);
-  std::normal_distribution<float> g(0.f, 1.f);
-  PpoBatch b;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int k = 0; k < kObsDim; ++k) b.obs.push_back(g(rng));
-    for (int k = 0; k < kActionDim; ++k) {
-      b.action.push_back(g(rng));
-      b.old_mu.push_back(0.f);
-      b.old_log_std.push_back(0.f);
-    }
-    b.old_log_prob.push_back(-2.f);
-    b.old_value.push_back(g(rng));
-    b.advantage.push_back(g(rng));
-    b.returns.push_back(5.f + g(rng));
-  }
-  return b;
-}
-
 TEST(TrainingState, InitFromAPolicyFileTakesItsTrainerVaeLevelAndCounters) {
   Config a_cfg;
   a_cfg.run.seed = 11;
   TrainingState a(a_cfg);
   a.load_vae();
   a.set_level(3);
-  a.update(random_batch(static_cast<std::size_t>(a_cfg.ppo.steps_per_iteration)), 0);
+  a.update(synthetic_batch(static_cast<std::size_t>(a_cfg.ppo.steps_per_iteration), 5), 0);
   const fs::path file = temp_file("policy.ckpt");
   write_file_atomic(file.string(), nets::encode_policy_file(a.policy_file(1234.5)));
 
@@ -73,7 +52,7 @@ TEST(TrainingState, InitFromAPolicyFileTakesItsTrainerVaeLevelAndCounters) {
   EXPECT_EQ(b.policy_version(), a.policy_version());
   EXPECT_EQ(b.wall_offset_s(), 1234.5);
   // Same Adam moments, lr and normaliser counts: the next update is the same update.
-  const PpoBatch next = random_batch(static_cast<std::size_t>(a_cfg.ppo.steps_per_iteration));
+  const PpoBatch next = synthetic_batch(static_cast<std::size_t>(a_cfg.ppo.steps_per_iteration), 5);
   const PpoStats sa = a.update(next, 0), sb = b.update(next, 0);
   EXPECT_EQ(sa.actor_loss, sb.actor_loss);
   EXPECT_EQ(sa.lr, sb.lr);

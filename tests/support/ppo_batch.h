@@ -1,0 +1,31 @@
+#pragma once
+// Random experience for PPO tests: standardised observations (the state part with mean 1 and
+// std 3), actions and advantages, behaviour policy N(0, 1), returns around 5.
+#include <cstdint>
+#include <random>
+
+#include "learner/ppo.h"
+#include "sim/observation_layout.h"
+
+namespace navrl::learner {
+
+inline PpoBatch synthetic_batch(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> g(0.f, 1.f);
+  PpoBatch b;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < kObsDim; ++k) b.obs.push_back(k < kStateDim ? 3.f * g(rng) + 1.f : g(rng));
+    for (int k = 0; k < kActionDim; ++k) {
+      b.action.push_back(g(rng));
+      b.old_mu.push_back(0.f);
+      b.old_log_std.push_back(0.f);
+    }
+    b.old_log_prob.push_back(-2.f);
+    b.old_value.push_back(g(rng));
+    b.advantage.push_back(g(rng));
+    b.returns.push_back(5.f + g(rng));
+  }
+  return b;
+}
+
+}  // namespace navrl::learner
