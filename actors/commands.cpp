@@ -5,6 +5,7 @@
 #include "actors/dataset_command.h"
 #include "actors/eval_command.h"
 #include "actors/sim_commands.h"
+#include "actors/sysid_command.h"
 #include "cli/app.h"
 
 namespace navrl::actors {
@@ -15,6 +16,7 @@ void register_commands(cli::CommandRegistry& registry) {
   register_actor_command(registry);
   register_eval_command(registry);
   register_check_layout_command(registry);
+  register_sysid_command(registry);
 }
 
 }  // namespace navrl::actors

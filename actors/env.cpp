@@ -11,8 +11,17 @@ namespace navrl::actors {
 
 EnvParams make_env_params(const SimConfig& s) {
   EnvParams p;
-  p.physics.mode =
-      s.dynamics == "kinematic" ? sim::DynamicsMode::kKinematic : sim::DynamicsMode::kRigidBody;
+  p.physics.mode = s.dynamics == "kinematic"     ? sim::DynamicsMode::kKinematic
+                    : s.dynamics == "first_order" ? sim::DynamicsMode::kFirstOrder
+                                                  : sim::DynamicsMode::kRigidBody;
+  if (!s.first_order_params.empty()) {
+    try {
+      p.physics.first_order = sim::read_first_order_params(s.first_order_params);
+    } catch (const std::exception& e) {
+      throw config::ConfigError("config error: key 'sim.first_order_params': value '" +
+                                s.first_order_params + "' cannot be used: " + e.what());
+    }
+  }
   p.physics.dt_s = s.physics_dt_s;
   p.physics.substeps = s.substeps;
   p.camera.width = s.camera_width;

@@ -81,6 +81,8 @@ class Env {
   // p_WB at reset and after every step (for EpisodeEnd messages and top-down plots).
   const std::vector<Eigen::Vector3f>& trajectory() const { return trajectory_; }
   const EnvParams& params() const { return params_; }
+  // state_obs()[0:3) times this is p_GB_B in metres (sim/task.h).
+  double position_scale() const;
   const sim::DepthScene& scene() const { return scene_; }
   const sim::DepthCamera& camera() const { return camera_; }
 
@@ -95,7 +97,6 @@ class Env {
 
  private:
   void observe();
-  double position_scale() const;
 
   EnvParams params_;
   sim::OdeWorld world_;

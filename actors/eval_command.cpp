@@ -20,6 +20,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "actors/ceres_planner.h"
 #include "actors/env.h"
 #include "actors/env_pool.h"
 #include "actors/evaluator.h"
@@ -53,8 +54,14 @@ struct EvalOptions {
   std::string json;
   std::vector<std::string> compare;
   std::string replay;
-  bool straight = false;        // the scripted straight-to-goal policy instead of a checkpoint
-  bool baseline = true;         // also run the straight-to-goal baseline once per layout
+  // Who flies: "" = the checkpoint's policy, "straight" (scripted straight-to-goal) or
+  // "ceres" (the model-based planner, actors/ceres_planner.h). --straight = --planner straight.
+  std::string planner;
+  bool straight = false;
+  // Run beside every layout on the nominal study's episodes (straight, ceres); --no-baseline
+  // clears the list.
+  std::vector<std::string> baselines{"straight"};
+  bool baseline = true;
   std::string obstacle_height;  // "" keeps the run's sim.obstacle_height; auto|asset|ceiling
   std::string config_file;      // the parent's effective config, for the workers
 };
@@ -126,11 +133,19 @@ struct Loaded {
   SimConfig sim;
 };
 
+bool scripted(const EvalOptions& o) { return !o.planner.empty(); }
+
+std::string controller_label(const std::string& planner) {
+  return planner == "straight" ? "scripted straight-to-goal"
+         : planner == "ceres"  ? "Ceres receding-horizon planner"
+                               : planner;
+}
+
 Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoint) {
   Loaded l;
-  if (o.straight) {
-    // The scripted policy flies the checkpoint's worlds when one is given (the baseline
-    // beside a policy's results), else the configured ones.
+  if (scripted(o)) {
+    // Planners fly the checkpoint's worlds when one is given (the baselines beside a
+    // policy's results), else the configured ones.
     l.sim = checkpoint.empty() ? cfg.sim : load_eval_policy(checkpoint).config.sim;
   } else {
     if (checkpoint.empty()) {
@@ -145,15 +160,35 @@ Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoi
   return l;
 }
 
-std::unique_ptr<EvalController> controller(const EvalOptions& o, const Loaded& l) {
-  if (o.straight) return make_straight_controller();
+std::unique_ptr<EvalController> controller(const EvalOptions& o, const Config& cfg,
+                                           const Loaded& l, const SimConfig& sim) {
+  if (o.planner == "straight") return make_straight_controller();
+  if (o.planner == "ceres") return make_ceres_planner(make_env_params(sim), cfg.planner);
   return make_policy_controller(l.policy, l.sim.camera_height, l.sim.camera_width);
 }
 
-int run_worker(const Config& cfg, const WorkerOptions& w) {
+// --straight is --planner straight.
+EvalOptions normalised(EvalOptions o) {
+  if (o.straight) {
+    if (!o.planner.empty() && o.planner != "straight") {
+      throw std::runtime_error("eval: --straight and --planner " + o.planner +
+                               " exclude each other");
+    }
+    o.planner = "straight";
+  }
+  for (const std::string& b : o.baselines) {
+    if (b != "straight" && b != "ceres") {
+      throw std::runtime_error("eval: unknown baseline '" + b + "'; expected straight or ceres");
+    }
+  }
+  return o;
+}
+
+int run_worker(const Config& cfg, WorkerOptions w) {
+  w.eval = normalised(w.eval);
   const Loaded l = load(w.eval, cfg, w.eval.checkpoint);
-  auto ctl = controller(w.eval, l);
   const SimConfig sim = study_sim(l.sim, w.study, w.layout, w.eval.jitter);
+  auto ctl = controller(w.eval, cfg, l, sim);
   const auto results =
       run_episodes(sim, *ctl, w.first, w.count, layout_seed(w.eval.seed, w.layout), w.eval.batch);
   std::ofstream out(w.out);
@@ -164,7 +199,7 @@ int run_worker(const Config& cfg, const WorkerOptions& w) {
 
 std::vector<std::string> worker_args(const EvalOptions& o, const std::string& checkpoint) {
   std::vector<std::string> a;
-  if (o.straight) a.push_back("--straight");
+  if (scripted(o)) a.insert(a.end(), {"--planner", o.planner});
   if (!checkpoint.empty()) a.insert(a.end(), {"--checkpoint", checkpoint});
   a.insert(a.end(), {"--seed", std::to_string(o.seed), "--jitter", std::to_string(o.jitter),
                      "--batch", std::to_string(o.batch)});
@@ -265,6 +300,10 @@ struct Row {
   // layout's nominal spawn to its goal (sim/solvability.h; NaN: not computed, levels).
   double straight_goal_rate = std::nan("");
   double shortest_path_m = std::nan("");
+  // The model-based baseline beside it (NaN: not run), and what each costs per step.
+  double planner_goal_rate = std::nan("");
+  double planner_ms_per_step = std::nan("");
+  double act_ms_per_step = std::nan("");  // this row's controller [ms per env step]
   double rate(int n) const { return episodes ? static_cast<double>(n) / episodes : 0.0; }
 };
 
@@ -281,8 +320,12 @@ Row summarize(const std::string& layout, const SimConfig& sim,
   r.obstacles = static_cast<int>(w.obstacles.size());
   r.space_per_obstacle = r.obstacles ? (w.size_x_m - 12.0) * w.size_y_m / r.obstacles : 0.0;
   int reached = 0;
+  double act_ms = 0;
+  long steps = 0;
   for (const EpisodeResult& e : results) {
     ++r.episodes;
+    act_ms += e.act_ms;
+    steps += e.length_steps;
     r.timeouts += e.outcome == sim::Outcome::kTimeout;
     r.collisions += e.outcome == sim::Outcome::kCollision;
     r.out_of_bounds += e.outcome == sim::Outcome::kOutOfBounds;
@@ -294,6 +337,7 @@ Row summarize(const std::string& layout, const SimConfig& sim,
     }
   }
   if (r.episodes) r.mean_path_length_m /= r.episodes;
+  if (steps > 0) r.act_ms_per_step = act_ms / static_cast<double>(steps);
   r.mean_time_to_goal_s = reached ? r.mean_time_to_goal_s / reached : std::nan("");
   return r;
 }
@@ -311,7 +355,10 @@ const char* kHeader[] = {"layout",
                          "mean time to goal [s]",
                          "mean path length [m]",
                          "straight baseline goal reached [%]",
-                         "shortest path [m]"};
+                         "ceres planner goal reached [%]",
+                         "shortest path [m]",
+                         "act [ms/step]",
+                         "ceres planner [ms/step]"};
 
 std::vector<std::string> cells(const Row& r) {
   auto f = [](double v, int digits) {
@@ -338,7 +385,10 @@ std::vector<std::string> cells(const Row& r) {
           f(r.mean_time_to_goal_s, 2),
           f(r.mean_path_length_m, 2),
           f(100 * r.straight_goal_rate, 1),
-          f(r.shortest_path_m, 2)};
+          f(100 * r.planner_goal_rate, 1),
+          f(r.shortest_path_m, 2),
+          f(r.act_ms_per_step, 3),
+          f(r.planner_ms_per_step, 3)};
 }
 
 std::string markdown_table(const std::vector<Row>& rows) {
@@ -391,6 +441,9 @@ std::string json_of(const std::vector<Row>& rows) {
         .add("mean_path_length_m", r.mean_path_length_m)
         .add("mean_time_to_goal_s", r.mean_time_to_goal_s)  // null when none reached it
         .add("straight_goal_reached_rate", r.straight_goal_rate)
+        .add("ceres_planner_goal_reached_rate", r.planner_goal_rate)  // null when not run
+        .add("ceres_planner_ms_per_step", r.planner_ms_per_step)
+        .add("act_ms_per_step", r.act_ms_per_step)
         .add("shortest_path_m", r.shortest_path_m);  // null for levelN and unprovable layouts
     all.add(r.layout, std::move(j));
   }
@@ -485,9 +538,9 @@ int run_replay(const Config& cfg, const EvalOptions& o) {
   const std::string layout = o.replay.substr(0, colon);
   const int index = std::stoi(o.replay.substr(colon + 1));
   const Loaded l = load(o, cfg, o.checkpoint);
-  if (o.straight) throw std::runtime_error("eval --replay needs a --checkpoint (for the VAE)");
-  auto ctl = controller(o, l);
+  if (scripted(o)) throw std::runtime_error("eval --replay needs a --checkpoint (for the VAE)");
   const SimConfig sim = study_sim(l.sim, o.studies.front(), layout, o.jitter);
+  auto ctl = controller(o, cfg, l, sim);
   const EnvParams params = make_env_params(sim);
   static const sim::EmbreeDevice device;
   Env env(params, device);
@@ -534,6 +587,7 @@ int run_replay(const Config& cfg, const EvalOptions& o) {
 }
 
 int run_eval(const Config& cfg, EvalOptions o) {
+  o = normalised(o);
   const int workers = o.workers > 0
                           ? o.workers
                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -548,8 +602,9 @@ int run_eval(const Config& cfg, EvalOptions o) {
   fs::create_directories(dir / "tmp");
   std::ostringstream report;
   report << "# navrl evaluation report\n\n"
-         << "- policy: " << (o.straight ? "scripted straight-to-goal" : "`" + o.checkpoint + "`");
-  if (!o.straight) {
+         << "- policy: "
+         << (scripted(o) ? controller_label(o.planner) : "`" + o.checkpoint + "`");
+  if (!scripted(o)) {
     const auto bytes = read_file(o.checkpoint);
     report << " (sha256 " << to_hex(sha256(bytes.data(), bytes.size())).substr(0, 16) << "…, run '"
            << l.policy.config.run.run_id << "', preset " << l.policy.config.run.preset << ")";
@@ -559,27 +614,33 @@ int run_eval(const Config& cfg, EvalOptions o) {
          << "- studies: nominal; state_noise = multiplicative N(1, 0.2) on states and actions "
             "(thesis §7.2.2); depth_noise = additive N(0, 0.05) on depth plus the state noise "
             "(§7.2.3)\n"
-         << "- beside every row: the scripted straight-to-goal baseline's goal-reached rate on "
-            "the same (nominal) episodes, and the shortest collision-free path of the collision "
+         << "- beside every row: the baselines' goal-reached rates on the same (nominal) "
+            "episodes (straight: the scripted straight-to-goal flight; ceres: the receding-horizon "
+            "planner of actors/ceres_planner.h, with its compute time per step), and the shortest collision-free path of the collision "
             "body from the layout's spawn to its goal (`navrl check-layout`): what a policy "
             "gains over flying straight is the navigation\n"
          << "- command: `navrl eval"
-         << (o.straight ? " --straight" : " --checkpoint " + o.checkpoint) << " --episodes "
+         << (scripted(o) ? " --planner " + o.planner : " --checkpoint " + o.checkpoint)
+         << " --episodes "
          << o.episodes << " --seed " << o.seed << "`\n\n";
-  // The straight-to-goal baseline, once per layout on the nominal study's episodes.
-  std::map<std::string, double> straight_rate;
-  auto baseline = [&](const std::string& layout) {
-    if (!o.baseline) return std::nan("");
-    if (!straight_rate.count(layout)) {
+  // The baselines, once per layout on the nominal study's episodes (a row's own planner is
+  // its own baseline on the nominal study).
+  std::map<std::pair<std::string, std::string>, Row> baseline_rows;
+  auto baseline = [&](const std::string& planner, const std::string& layout) -> const Row* {
+    const bool wanted =
+        o.baseline && std::find(o.baselines.begin(), o.baselines.end(), planner) != o.baselines.end();
+    if (!wanted && planner != o.planner) return nullptr;
+    const auto key = std::make_pair(planner, layout);
+    if (!baseline_rows.count(key)) {
+      if (!wanted) return nullptr;
       EvalOptions so = o;
-      so.straight = true;
-      const std::string ck = o.straight ? std::string() : o.checkpoint;
+      so.planner = planner;
+      const std::string ck = scripted(o) ? std::string() : o.checkpoint;
       const SimConfig sim = study_sim(l.sim, "nominal", layout, o.jitter);
-      const Row b =
+      baseline_rows[key] =
           summarize(layout, sim, evaluate(so, ck, "nominal", layout, dir / "tmp", workers));
-      straight_rate[layout] = b.rate(b.goal_reached);
     }
-    return straight_rate[layout];
+    return &baseline_rows[key];
   };
   std::string first_json;
   const auto t0 = std::chrono::steady_clock::now();
@@ -594,10 +655,14 @@ int run_eval(const Config& cfg, EvalOptions o) {
       const auto results = evaluate(o, o.checkpoint, study, layout, dir / "tmp", workers);
       rows.push_back(summarize(layout, sim, results));
       rows.back().thesis_timeout_rate = thesis_timeout_rate(study, layout);
-      if (o.straight && study == "nominal") {
-        straight_rate[layout] = rows.back().rate(rows.back().goal_reached);
+      if (scripted(o) && study == "nominal") baseline_rows[{o.planner, layout}] = rows.back();
+      if (const Row* b = baseline("straight", layout)) {
+        rows.back().straight_goal_rate = b->rate(b->goal_reached);
       }
-      rows.back().straight_goal_rate = baseline(layout);
+      if (const Row* b = baseline("ceres", layout)) {
+        rows.back().planner_goal_rate = b->rate(b->goal_reached);
+        rows.back().planner_ms_per_step = b->act_ms_per_step;
+      }
       rows.back().shortest_path_m = shortest_path_of(sim);
       draw(dir / study / (file_name(layout, o.layouts) + "_topdown.png"), sim, results);
       ++done;
@@ -623,7 +688,7 @@ int run_eval(const Config& cfg, EvalOptions o) {
     }
     report << "\nTrajectories: green timeout, red collision, blue out of bounds.\n\n";
   }
-  if (!o.straight) {
+  if (!scripted(o)) {
     report << "## Configuration of the checkpoint's run\n\n```yaml\n"
            << to_yaml(l.policy.config) << "```\n";
   }
@@ -639,6 +704,10 @@ void add_eval_options(CLI::App& cmd, EvalOptions& o) {
   cmd.add_option("--checkpoint", o.checkpoint,
                  "a learner checkpoint (RUN/checkpoints/latest.ckpt)");
   cmd.add_flag("--straight", o.straight, "fly the scripted straight-to-goal policy instead");
+  cmd.add_option("--planner", o.planner,
+                 "fly a planner instead of a checkpoint's policy: straight (scripted "
+                 "straight-to-goal) or ceres (receding-horizon planner, planner.* config)")
+      ->check(CLI::IsMember({"straight", "ceres"}));
   cmd.add_option("--seed", o.seed, "root seed of the episodes")->check(CLI::Range(0.0, 9e15));
   cmd.add_option("--jitter", o.jitter, "spawn/goal jitter per episode [m]")
       ->check(CLI::Range(0.0, 10.0));
@@ -670,8 +739,11 @@ void register_eval_command(cli::CommandRegistry& registry) {
   cmd.add_option("--compare", o->compare, "two checkpoints on the same layouts and seeds")
       ->expected(2);
   cmd.add_option("--replay", o->replay, "LAYOUT:EPISODE: one episode as a picture strip");
-  cmd.add_flag("--no-baseline{false}", o->baseline,
-               "skip the straight-to-goal baseline run beside each layout");
+  cmd.add_flag("--no-baseline{false}", o->baseline, "skip the baseline runs beside each layout");
+  cmd.add_option("--baselines", o->baselines,
+                 "planners run beside each layout on the nominal episodes: straight, ceres "
+                 "(default straight)")
+      ->delimiter(',');
 
   auto w = std::make_shared<WorkerOptions>();
   CLI::App& worker = registry.add(

@@ -1,6 +1,7 @@
 #include "actors/evaluator.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -139,6 +140,8 @@ std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& co
   for (int i = 0; i < n_envs; ++i) start(i);
   std::vector<float> state, depth, actions;
   std::vector<int> active;
+  std::vector<EnvView> views;
+  std::vector<double> act_ms(static_cast<std::size_t>(n_envs), 0.0);
   while (true) {
     active.clear();
     for (int i = 0; i < n_envs; ++i) {
@@ -155,13 +158,27 @@ std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& co
                 state.begin() + static_cast<long>(k * kStateDim));
       std::copy(e.depth().begin(), e.depth().end(), depth.begin() + static_cast<long>(k * px));
     }
+    views.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Env& e = *envs[static_cast<std::size_t>(active[k])];
+      views[k] = EnvView{active[k], e.info().step == 0, e.position_scale()};
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    controller.observe(views.data(), static_cast<int>(n));
     controller.act(state.data(), depth.data(), static_cast<int>(n), actions.data());
+    // Each env's share of the batch's compute time.
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                          .count() /
+                      static_cast<double>(n);
     for (std::size_t k = 0; k < n; ++k) {
       const int slot = active[k];
+      act_ms[static_cast<std::size_t>(slot)] += ms;
       Env& e = *envs[static_cast<std::size_t>(slot)];
       const StepInfo& info = e.step(actions.data() + kActionDim * k);
       if (info.end.outcome != sim::Outcome::kNone) {
         results.push_back(finish(episode[static_cast<std::size_t>(slot)], e));
+        results.back().act_ms = act_ms[static_cast<std::size_t>(slot)];
+        act_ms[static_cast<std::size_t>(slot)] = 0;
         start(slot);
       }
     }
@@ -176,7 +193,7 @@ std::string episode_to_line(const EpisodeResult& r) {
   os << std::hexfloat << r.index << ' ' << static_cast<int>(r.outcome) << ' ' << r.length_steps
      << ' ' << r.episode_return << ' ' << r.final_goal_distance_m << ' ' << r.goal_reached << ' '
      << r.time_to_goal_s << ' ' << r.path_length_m << ' ' << r.p_WG.x() << ' ' << r.p_WG.y() << ' '
-     << r.p_WG.z() << ' ' << r.trajectory_W.size();
+     << r.p_WG.z() << ' ' << r.act_ms << ' ' << r.trajectory_W.size();
   for (const Eigen::Vector3f& p : r.trajectory_W)
     os << ' ' << p.x() << ' ' << p.y() << ' ' << p.z();
   return os.str();
@@ -187,10 +204,10 @@ EpisodeResult episode_from_line(const std::string& line) {
   EpisodeResult r;
   int outcome = 0;
   std::size_t n = 0;
-  std::string t[8];
+  std::string t[9];
   auto num = [](const std::string& s) { return std::strtod(s.c_str(), nullptr); };
   if (!(is >> r.index >> outcome >> r.length_steps >> t[0] >> t[1] >> r.goal_reached >> t[2] >>
-        t[3] >> t[4] >> t[5] >> t[6] >> n) ||
+        t[3] >> t[4] >> t[5] >> t[6] >> t[7] >> n) ||
       outcome < 0 || outcome > 3 || n > 100000) {
     throw std::runtime_error("malformed episode result line: '" + line.substr(0, 80) + "'");
   }
@@ -200,6 +217,7 @@ EpisodeResult episode_from_line(const std::string& line) {
   r.time_to_goal_s = num(t[2]);
   r.path_length_m = num(t[3]);
   r.p_WG = Eigen::Vector3d(num(t[4]), num(t[5]), num(t[6]));
+  r.act_ms = num(t[7]);
   for (std::size_t k = 0; k < n; ++k) {
     std::string a, b, c;
     if (!(is >> a >> b >> c)) throw std::runtime_error("truncated trajectory in a result line");

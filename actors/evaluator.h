@@ -39,12 +39,23 @@ struct EpisodeResult {
   double path_length_m = 0;
   Eigen::Vector3d p_WG = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3f> trajectory_W;
+  double act_ms = 0;  // the controller's compute time for this episode (its share of batches)
+};
+
+// What a controller may know of each env besides its observation. A model-based planner
+// keeps per-env memory and needs metres; the policy uses neither.
+struct EnvView {
+  int slot = 0;                // the env's place in the batch, stable through an episode
+  bool episode_start = false;  // first step of a new episode in this slot
+  double position_scale = 1;   // state[0:3) * position_scale = p_GB_B [m] (sim/task.h)
 };
 
 // Acts for a batch of envs: state [n][13], depth [n][H][W] -> actions [n][3].
 class EvalController {
  public:
   virtual ~EvalController() = default;
+  // Called before every act() with the same n envs in the same order.
+  virtual void observe(const EnvView* /*views*/, int /*n*/) {}
   virtual void act(const float* state, const float* depth, int n, float* actions) = 0;
 };
 

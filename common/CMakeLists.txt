@@ -34,6 +34,9 @@ add_library(navrl_common STATIC
     sim/occupancy.cpp
     sim/solvability.cpp
     sim/ode_world.cpp
+    sim/first_order.cpp
+    sysid/sysid.cpp
+    sysid/sysid_log.cpp
     sim/depth_camera.cpp
     nets/vae.cpp
     nets/actor_critic.cpp
@@ -70,4 +73,4 @@ target_include_directories(navrl_common SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(navrl_common
     PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES} opencv_core
     PRIVATE navrl_warnings SQLite::SQLite3 yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
-            embree opencv_imgproc opencv_imgcodecs opencv_dnn ${HDF5_LIBRARIES})
+            embree opencv_imgproc opencv_imgcodecs opencv_dnn Ceres::ceres ${HDF5_LIBRARIES})

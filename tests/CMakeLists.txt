@@ -15,6 +15,7 @@ add_executable(navrl_common_tests
     common/sim/layout_test.cpp
     common/sim/solvability_test.cpp
     common/sim/depth_camera_test.cpp
+    common/sysid/sysid_test.cpp
     common/nets/vae_test.cpp
     common/nets/depth_filter_test.cpp
     common/nets/vae_loss_test.cpp
@@ -31,6 +32,7 @@ target_compile_definitions(navrl_common_tests PRIVATE NAVRL_SOURCE_DIR="${PROJEC
 
 add_executable(navrl_actors_tests actors/env_test.cpp actors/eval_test.cpp)
 target_link_libraries(navrl_actors_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
+target_compile_definitions(navrl_actors_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(navrl_actors_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 gtest_discover_tests(navrl_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 

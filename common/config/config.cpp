@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "config/config_io.h"
+#include "sim/first_order.h"
 
 namespace navrl {
 
@@ -44,8 +45,12 @@ void DdsConfig::describe(config::Fields& f) {
 
 void SimConfig::describe(config::Fields& f) {
   using config::range;
-  f.add("dynamics", dynamics, config::one_of({"rigid_body", "kinematic"}),
-        "rigid_body (ODE + controller) or kinematic (thesis velocity override)");
+  f.add("dynamics", dynamics, config::one_of({"rigid_body", "kinematic", "first_order"}),
+        "rigid_body (ODE + controller), kinematic (thesis velocity override) or first_order "
+        "(per-axis gain, time constant, dead time, saturation: sim/first_order.h)");
+  f.add("first_order_params", first_order_params, config::any(),
+        "first_order: a params.yaml written by navrl sysid; empty: the built-in fit of the "
+        "rigid_body mode");
   f.add("u_max_mps", u_max_mps, range(0.1, 10),
         "forward velocity at action 1 [m/s] (1: the thesis' clipped actions, §6.2.1/§6.3.2)");
   f.add("w_max_mps", w_max_mps, range(0.1, 5), "vertical velocity at action 1 [m/s]");
@@ -242,6 +247,26 @@ void Config::describe(config::Fields& f) {
   f.section("actor", actor);
   f.section("learner", learner);
   f.section("train", train);
+  f.section("planner", planner);
+}
+
+void PlannerConfig::describe(config::Fields& f) {
+  using config::range;
+  f.add("horizon_steps", horizon_steps, range(1, 50), "commands optimised (0.2 s each)");
+  f.add("clearance_m", clearance_m, range(0.1, 5), "hinge below this body-obstacle distance [m]");
+  f.add("w_goal", w_goal, range(0, 1e3), "weight of the goal distance per step");
+  f.add("w_clearance", w_clearance, range(0, 1e4), "weight of the clearance hinge");
+  f.add("w_smooth", w_smooth, range(0, 1e3), "weight of command changes");
+  f.add("w_terminal", w_terminal, range(0, 1e3), "weight of the goal distance at the end");
+  f.add("memory_frames", memory_frames, range(1, 200), "depth frames whose points are kept");
+  f.add("grid_cell_m", grid_cell_m, range(0.02, 1), "distance field cell [m]");
+  f.add("grid_size_m", grid_size_m, range(2, 100), "distance field side [m]");
+  f.add("band_m", band_m, range(0.05, 5), "points this near the drone's height are obstacles [m]");
+  f.add("max_iterations", max_iterations, range(1, 1000), "Ceres iterations per start");
+  f.add("starts", starts, range(1, 8), "initial guesses (warm start, then turning arcs)");
+  f.add("tau_u_s", tau_u_s, range(0.01, 5), "planner model: forward velocity time constant [s]");
+  f.add("tau_w_s", tau_w_s, range(0.01, 5), "planner model: vertical velocity time constant [s]");
+  f.add("tau_r_s", tau_r_s, range(0.01, 5), "planner model: yaw rate time constant [s]");
 }
 
 namespace {
@@ -322,6 +347,14 @@ void Config::validate() const {
     throw ConfigError("config error: key 'sim.spawn_z_min_m': value '" +
                       std::to_string(sim.spawn_z_min_m) + "' is out of range; expected <= " +
                       "sim.spawn_z_max_m (" + std::to_string(sim.spawn_z_max_m) + ")");
+  }
+  if (!sim.first_order_params.empty()) {
+    try {
+      sim::read_first_order_params(sim.first_order_params);
+    } catch (const std::exception& e) {
+      throw ConfigError("config error: key 'sim.first_order_params': value '" +
+                        sim.first_order_params + "' cannot be used: " + e.what());
+    }
   }
   if (!parse_levels(learner.validate_levels)) {
     throw ConfigError("config error: key 'learner.validate_levels': value '" +

@@ -44,7 +44,10 @@ struct DdsConfig {
 // The actors' worlds (DESIGN.md §4-§5, thesis chapters 5-6). Presets (deploy/presets/)
 // change the camera resolution and env counts.
 struct SimConfig {
-  std::string dynamics = "rigid_body";  // rigid_body | kinematic (thesis' velocity override)
+  // rigid_body (ODE + controller) | kinematic (thesis' velocity override) | first_order (the
+  // closed-loop response of sim/first_order.h, e.g. identified by `navrl sysid`)
+  std::string dynamics = "rigid_body";
+  std::string first_order_params;  // first_order: a params.yaml of navrl sysid; "" = built in
   double u_max_mps = 1.0;               // action 0 scale: body-x velocity (thesis, ActionScale)
   double w_max_mps = 1.0;               // action 1 scale: vertical velocity
   double r_max_radps = 1.0;             // action 2 scale: yaw rate
@@ -203,6 +206,29 @@ struct TrainConfig {
   void describe(config::Fields& f);
 };
 
+// The model-based baseline `navrl eval --planner ceres` (actors/ceres_planner.h): a
+// receding-horizon trajectory optimised with Ceres every RL step from the depth image and
+// the state, its first command flown like a policy action.
+struct PlannerConfig {
+  int horizon_steps = 10;       // commands optimised, one per 0.2 s RL step
+  double clearance_m = 0.9;     // body centre to obstacle: hinge below this [m]
+  double w_goal = 1.0;          // goal distance (soft-L1, ~linear far away)
+  double w_clearance = 6.0;     // hinge on clearance
+  double w_smooth = 0.5;        // command changes between steps
+  double w_terminal = 2.0;      // goal distance at the horizon's end
+  int memory_frames = 10;       // depth frames whose points are kept (in the goal frame)
+  double grid_cell_m = 0.1;     // 2-D distance field resolution [m]
+  double grid_size_m = 16.0;    // ... side, centred on the drone [m]
+  double band_m = 0.5;          // points within this height of the drone are obstacles [m]
+  int max_iterations = 15;      // Ceres iterations per start
+  int starts = 3;               // warm start + turning arcs; the lowest cost wins
+  double tau_u_s = 0.3;         // the planner's model of the velocity response [s]
+  double tau_w_s = 0.3;
+  double tau_r_s = 0.1;
+
+  void describe(config::Fields& f);
+};
+
 struct Config {
   RunConfig run;
   DdsConfig dds;
@@ -212,6 +238,7 @@ struct Config {
   ActorConfig actor;
   LearnerConfig learner;
   TrainConfig train;
+  PlannerConfig planner;
 
   void describe(config::Fields& f);
   // Cross-field and format checks the per-field limits cannot express; throws ConfigError.

@@ -101,6 +101,7 @@ void OdeWorld::reset_drone(const Eigen::Vector3d& p_WB, double yaw_rad) {
   s.q_WB = yaw_rotation(yaw_rad);
   set_state(s);
   thrusts_.fill(quad_.hover_rotor_thrust_n());
+  fo_ = FirstOrderState{};
 }
 
 void OdeWorld::set_state(const BodyState& s) {
@@ -161,25 +162,62 @@ bool OdeWorld::step_open_loop(const RotorThrusts& command, double dt_s) {
   return physics_step(command, dt_s);
 }
 
+bool OdeWorld::velocity_override_step(double u, double w, double r, double dt_s) {
+  BodyState s = state();
+  const double yaw = heading_of(s.q_WB);
+  s.q_WB = yaw_rotation(yaw);
+  s.v_WB_W = yaw_rotation(yaw) * Eigen::Vector3d(u, 0.0, w);
+  s.w_WB_B = Eigen::Vector3d(0, 0, r);
+  set_state(s);
+  // Gravity is cancelled exactly by hover thrust, drag by its own feed-forward.
+  RotorThrusts hover;
+  hover.fill(quad_.hover_rotor_thrust_n());
+  thrusts_ = hover;
+  dBodyAddForce(h_->body, quad_.linear_drag_ns_per_m * s.v_WB_W.x(),
+                quad_.linear_drag_ns_per_m * s.v_WB_W.y(),
+                quad_.linear_drag_ns_per_m * s.v_WB_W.z());
+  return physics_step(hover, dt_s);
+}
+
+bool OdeWorld::first_order_step(const VelocityCommand& cmd, const PhysicsParams& physics) {
+  const FirstOrderAxis* axes[3] = {&physics.first_order.u, &physics.first_order.w,
+                                   &physics.first_order.r};
+  const double c[3] = {cmd.u_mps, cmd.w_mps, cmd.r_radps};
+  FirstOrderState& f = fo_;
+  f.time.push_back(f.t_s);
+  for (int a = 0; a < 3; ++a) f.cmd[a].push_back(c[a]);
+  // Drop commands whose delayed effect has passed: the newest one already active at
+  // t - d_max stays (it is still the input until its successor takes over).
+  while (f.time.size() >= 2 && f.time[1] + kMaxDeadTime_s <= f.t_s) {
+    f.time.pop_front();
+    for (auto& q : f.cmd) q.pop_front();
+  }
+  const std::vector<double> t(f.time.begin(), f.time.end());
+  bool touched = false;
+  for (int i = 0; i < physics.substeps; ++i) {
+    const double t0 = f.t_s + i * physics.dt_s, t1 = t0 + physics.dt_s;
+    for (int a = 0; a < 3; ++a) {
+      const std::vector<double> v(f.cmd[a].begin(), f.cmd[a].end());
+      const double p[4] = {axes[a]->gain, axes[a]->time_constant_s, axes[a]->dead_time_s,
+                           axes[a]->saturation};
+      // Before the first command of the episode the drone hovers: command 0.
+      f.y[a] = first_order_advance(f.y[a], p, CommandHold{t.data(), v.data(),
+                                                          static_cast<int>(t.size()), 0.0},
+                                   t0, t1);
+    }
+    touched |= velocity_override_step(f.y[0], f.y[1], f.y[2], physics.dt_s);
+  }
+  f.t_s += physics.step_s();
+  return touched;
+}
+
 bool OdeWorld::step(const VelocityCommand& cmd, const PhysicsParams& physics) {
+  if (physics.mode == DynamicsMode::kFirstOrder) return first_order_step(cmd, physics);
   bool touched = false;
   for (int i = 0; i < physics.substeps; ++i) {
     if (physics.mode == DynamicsMode::kKinematic) {
       // Thesis §6.2.1: the body velocity is overridden by the command (upright, yaw rate r).
-      BodyState s = state();
-      const double yaw = heading_of(s.q_WB);
-      s.q_WB = yaw_rotation(yaw);
-      s.v_WB_W = yaw_rotation(yaw) * Eigen::Vector3d(cmd.u_mps, 0.0, cmd.w_mps);
-      s.w_WB_B = Eigen::Vector3d(0, 0, cmd.r_radps);
-      set_state(s);
-      // Gravity is cancelled exactly by hover thrust, drag by its own feed-forward.
-      RotorThrusts hover;
-      hover.fill(quad_.hover_rotor_thrust_n());
-      thrusts_ = hover;
-      dBodyAddForce(h_->body, quad_.linear_drag_ns_per_m * s.v_WB_W.x(),
-                    quad_.linear_drag_ns_per_m * s.v_WB_W.y(),
-                    quad_.linear_drag_ns_per_m * s.v_WB_W.z());
-      touched |= physics_step(hover, physics.dt_s);
+      touched |= velocity_override_step(cmd.u_mps, cmd.w_mps, cmd.r_radps, physics.dt_s);
     } else {
       touched |= physics_step(velocity_controller(state(), cmd, quad_, gains_), physics.dt_s);
     }

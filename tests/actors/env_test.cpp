@@ -82,7 +82,7 @@ TEST(Env, ClimbingEndsOutOfBounds) {
 TEST(Env, BackingIntoAWallIsACollisionByContact) {
   // The camera looks forward, so only the ODE contact can see this one (thesis §5.1.1's
   // force sensor). Level 1 spawns 3 m from the -x wall facing +x.
-  for (const char* dynamics : {"rigid_body", "kinematic"}) {
+  for (const char* dynamics : {"rigid_body", "kinematic", "first_order"}) {
     Env env(params_for(1, dynamics), device());
     env.reset(5);
     const float back[3] = {-1, 0, 0};
@@ -92,6 +92,28 @@ TEST(Env, BackingIntoAWallIsACollisionByContact) {
     EXPECT_TRUE(info.contact) << dynamics;
     EXPECT_GT(info.d_obst_m, 1.0) << dynamics;  // nothing close in view
   }
+}
+
+// sim.dynamics=first_order: the drone's forward speed follows the built-in first-order
+// response to a step command (sim/first_order.h), the body stays upright, and it moves.
+TEST(Env, FirstOrderModeFollowsItsModel) {
+  Env env(params_for(0, "first_order"), device());
+  env.reset(3);
+  const sim::FirstOrderAxis a = sim::rigid_body_first_order().u;
+  const Eigen::Vector3d start = env.body().p_WB;
+  const float forward[3] = {0.8f, 0, 0};
+  const std::vector<double> t{0.0}, c{0.8};
+  const double p[4] = {a.gain, a.time_constant_s, a.dead_time_s, a.saturation};
+  for (int k = 1; k <= 5; ++k) {
+    env.step(forward);
+    const double want = sim::first_order_advance(
+        0.0, p, sim::CommandHold{t.data(), c.data(), 1, 0.0}, 0.0, 0.2 * k);
+    const Eigen::Vector3d v_B = env.body().q_WB.conjugate() * env.body().v_WB_W;
+    EXPECT_NEAR(v_B.x(), want, 1e-4) << k;
+    EXPECT_NEAR((env.body().q_WB.toRotationMatrix().col(2) - Eigen::Vector3d::UnitZ()).norm(), 0,
+                1e-9);
+  }
+  EXPECT_GT((env.body().p_WB - start).norm(), 0.3);
 }
 
 // One obstacle of `type` at the origin; the drone 3 m before it, aimed at a part of it.

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "actors/ceres_planner.h"
 #include "actors/env.h"
 #include "sim/scene.h"
 #include "sim/task.h"
@@ -57,6 +58,17 @@ TEST(Eval, StraightPolicyReachesAnOpenGoalAndHitsABlockingWall) {
   }
 }
 
+const sim::EmbreeDevice& device() {
+  static const sim::EmbreeDevice d;
+  return d;
+}
+
+// A result line without the compute time (which no two runs share).
+std::string line_of(EpisodeResult r) {
+  r.act_ms = 0;
+  return episode_to_line(r);
+}
+
 TEST(Eval, SameSeedsSameResultsWhateverTheBatching) {
   auto straight = make_straight_controller();
   SimConfig s = sim_for(layout_file(false));
@@ -65,11 +77,60 @@ TEST(Eval, SameSeedsSameResultsWhateverTheBatching) {
   const auto b = run_episodes(s, *straight, 0, 5, 11, 1);
   const auto c = run_episodes(s, *straight, 3, 2, 11, 2);  // episodes 3-4 alone
   ASSERT_EQ(a.size(), 5u);
-  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(episode_to_line(a[i]), episode_to_line(b[i]));
-  EXPECT_EQ(episode_to_line(a[3]), episode_to_line(c[0]));
-  EXPECT_EQ(episode_to_line(a[4]), episode_to_line(c[1]));
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(line_of(a[i]), line_of(b[i]));
+  EXPECT_EQ(line_of(a[3]), line_of(c[0]));
+  EXPECT_EQ(line_of(a[4]), line_of(c[1]));
   const auto d = run_episodes(s, *straight, 0, 5, 12, 5);
-  EXPECT_NE(episode_to_line(a[0]), episode_to_line(d[0]));
+  EXPECT_NE(line_of(a[0]), line_of(d[0]));
+}
+
+// The model-based baseline: where the straight line is blocked by ceiling-height columns
+// (layout easy) it goes around them; it is deterministic; it stays within the action limits
+// and reports its compute time.
+TEST(CeresPlanner, GoesAroundWhatFlyingStraightHits) {
+  SimConfig s;
+  s.layout = "easy";
+  s.envs_dir = std::string(NAVRL_SOURCE_DIR) + "/deploy/envs";
+  s.layout_jitter_m = 1.0;
+  auto planner = make_ceres_planner(make_env_params(s), PlannerConfig{});
+  auto straight = make_straight_controller();
+  const auto p = run_episodes(s, *planner, 0, 8, 5, 4);
+  const auto q = run_episodes(s, *straight, 0, 8, 5, 4);
+  int planner_goals = 0, straight_goals = 0;
+  for (const EpisodeResult& r : p) {
+    planner_goals += r.goal_reached;
+    EXPECT_GT(r.act_ms, 0.0);
+  }
+  for (const EpisodeResult& r : q) straight_goals += r.goal_reached;
+  EXPECT_GE(planner_goals, 6);
+  EXPECT_GE(planner_goals, straight_goals + 4);
+  // Same seeds, fresh planner: the same episodes (its memory restarts with each episode).
+  auto again = make_ceres_planner(make_env_params(s), PlannerConfig{});
+  const auto p2 = run_episodes(s, *again, 2, 2, 5, 1);
+  EXPECT_EQ(line_of(p2[0]), line_of(p[2]));
+  EXPECT_EQ(line_of(p2[1]), line_of(p[3]));
+}
+
+TEST(CeresPlanner, CommandsStayWithinTheActionLimits) {
+  SimConfig s;
+  s.layout = "medium";
+  s.envs_dir = std::string(NAVRL_SOURCE_DIR) + "/deploy/envs";
+  const EnvParams params = make_env_params(s);
+  auto planner = make_ceres_planner(params, PlannerConfig{});
+  Env env(params, device());
+  env.reset(9);
+  for (int k = 0; k < 30 && env.info().end.outcome == sim::Outcome::kNone; ++k) {
+    const EnvView view{0, k == 0, env.position_scale()};
+    float a[3];
+    planner->observe(&view, 1);
+    planner->act(env.state_obs().data(), env.depth().data(), 1, a);
+    EXPECT_GE(a[0], -0.5f);
+    for (float x : a) {
+      EXPECT_LE(x, 1.0f);
+      EXPECT_GE(x, -1.0f);
+    }
+    env.step(a);
+  }
 }
 
 TEST(Eval, ResultLinesRoundTripAndBadLinesAreRefused) {
@@ -83,10 +144,6 @@ TEST(Eval, ResultLinesRoundTripAndBadLinesAreRefused) {
   EXPECT_THROW(episode_from_line(episode_to_line(r[0]).substr(0, 200)), std::runtime_error);
 }
 
-const sim::EmbreeDevice& device() {
-  static const sim::EmbreeDevice d;
-  return d;
-}
 
 TEST(EvalNoise, StateNoiseIsMultiplicativeUnitMeanStd02) {
   // Thesis §7.2.2: s_noisy = s * n, n ~ N(1, 0.2). Over ~2000 factors the sample mean has a

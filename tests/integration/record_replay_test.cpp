@@ -16,6 +16,7 @@
 #include "episode_endPubSubTypes.h"
 #include "log/experience_log.h"
 #include "messages/cdr.h"
+#include "sim/first_order.h"
 #include "support/run_files.h"
 
 namespace navrl {
@@ -309,6 +310,16 @@ TEST(Record, TrainRecordsInsideTheLearnerAndTheLogReproducesTheRun) {
   ASSERT_EQ(again->wait(120s).value_or(-1), 0);
   EXPECT_NE(slurp(dir + "/again.log").find("matched the recorded weights at 6 of 6 versions"),
             std::string::npos);
+
+  // The same log identifies the drone's closed-loop response (navrl sysid), in the file
+  // that sim.dynamics=first_order reads.
+  auto id = navrl({"sysid", db, "-o", dir + "/params.yaml"}, dir + "/sysid.log");
+  ASSERT_EQ(id->wait(60s).value_or(-1), 0) << slurp(dir + "/sysid.log");
+  const sim::FirstOrderParams p = sim::read_first_order_params(dir + "/params.yaml");
+  EXPECT_GT(p.u.gain, 0.5);  // the rigid body follows its commands
+  EXPECT_LT(p.u.gain, 1.5);
+  EXPECT_TRUE(fs::exists(dir + "/params.png"));
+  EXPECT_NE(slurp(dir + "/sysid.log").find("segments from " + db), std::string::npos);
 }
 
 }  // namespace

@@ -261,6 +261,44 @@ TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
   EXPECT_NE(slurp(run + "/logs/learner.log").find("resumed from"), std::string::npos);
 }
 
+// sim.dynamics=first_order with parameters identified by navrl sysid trains, and its
+// checkpoint evaluates with the Ceres planner's baseline columns beside the policy.
+TEST(Training, FirstOrderDynamicsFromSysidTrainsAndEvaluatesBesideThePlanner) {
+  const std::string dir = tmp_dir("first_order");
+  auto id = start({"sysid", "--excite", "rigid_body", "--duration", "60", "-o",
+                   dir + "/params.yaml"},
+                  dir + "/sysid.log");
+  ASSERT_EQ(id->wait(60s).value_or(-1), 0) << slurp(dir + "/sysid.log");
+  const std::string cfg = write_config(dir, "fo-" + std::to_string(getpid()), "async", 2);
+  const std::string run = dir + "/run";
+  auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "1", "--set",
+                  "sim.dynamics=first_order", "--set",
+                  "sim.first_order_params=" + dir + "/params.yaml"},
+                 dir + "/train.log");
+  ASSERT_EQ(t->wait(150s).value_or(-1), 0) << slurp(dir + "/train.log");
+  EXPECT_EQ(read_csv(run + "/metrics.csv").rows.size(), 2u);
+  EXPECT_NE(slurp(run + "/config.yaml").find("dynamics: first_order"), std::string::npos);
+  const std::string out = dir + "/eval";
+  auto e = start({"eval", "--checkpoint", run + "/checkpoints/latest.ckpt", "--episodes", "2",
+                  "--layouts", "easy", "--baselines", "straight,ceres", "-o", out},
+                 dir + "/eval.log");
+  ASSERT_EQ(e->wait(200s).value_or(-1), 0) << slurp(dir + "/eval.log");
+  const Csv csv = read_csv(out + "/nominal/table.csv");
+  ASSERT_EQ(csv.rows.size(), 1u);
+  for (const char* col : {"ceres planner goal reached [%]", "ceres planner [ms/step]",
+                          "straight baseline goal reached [%]", "act [ms/step]"}) {
+    EXPECT_NE(csv.get(0, col), "-") << col;
+  }
+  // A malformed parameters file is refused before anything runs, naming the key.
+  std::ofstream(dir + "/bad.yaml") << "u: {gain: 1}\n";
+  auto bad = start({"train", "--config", cfg, "--run-dir", dir + "/bad", "--set",
+                    "sim.dynamics=first_order", "--set", "sim.first_order_params=" + dir + "/bad.yaml"},
+                   dir + "/bad.log");
+  EXPECT_NE(bad->wait(60s).value_or(-1), 0);
+  EXPECT_NE(slurp(dir + "/bad.log").find("time_constant_s is missing"), std::string::npos)
+      << slurp(dir + "/bad.log");
+}
+
 // Markdown table rows as cells (header and separator skipped).
 std::vector<std::vector<std::string>> markdown_rows(const std::string& md) {
   std::vector<std::vector<std::string>> rows;
