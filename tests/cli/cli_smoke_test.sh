@@ -107,6 +107,27 @@ check "eval json has layouts" 0 json_holds "$tmp/ev.json" "r['level1']['episodes
 check "eval json has the baseline" 0 json_holds "$tmp/ev.json" "r['easy']['straight_goal_reached_rate'] >= 0"
 check "eval json has the shortest path" 0 json_holds "$tmp/ev.json" "10 <= r['easy']['shortest_path_m'] < 20"
 check "eval table has the columns" 0 grep -q "straight baseline goal reached" "$tmp/ev/nominal/table.md"
+# The model-based baseline flies like a policy and reports its compute time.
+check "eval ceres planner" 0 "$navrl" eval --planner ceres --episodes 2 --layouts level1 \
+  --no-baseline -o "$tmp/evp" --json "$tmp/evp.json"
+check "planner json" 0 json_holds "$tmp/evp.json" "r['level1']['episodes'] == 2 and r['level1']['act_ms_per_step'] > 0"
+check "eval straight and planner" 1 "$navrl" eval --straight --planner ceres --episodes 1
+expect_output "eval planner conflict message" "exclude each other"
+check "eval unknown baseline" 1 "$navrl" eval --straight --baselines bogus --episodes 1 -o "$tmp/ev0"
+expect_output "eval baseline message" "unknown baseline 'bogus'"
+# System identification: a simulator flight, then the errors a user meets.
+check "sysid excitation" 0 "$navrl" sysid --excite first_order --duration 30 -o "$tmp/fo.yaml"
+expect_output "sysid table" "time const [s]"
+check "sysid params readable" 0 "$navrl" config --set sim.dynamics=first_order \
+  --set sim.first_order_params="$tmp/fo.yaml"
+check "sysid without input" 1 "$navrl" sysid -o "$tmp/x.yaml"
+expect_output "sysid input message" "give an INPUT"
+printf 'time_s,u_cmd\n0,1\n' > "$tmp/bad.csv"
+check "sysid bad csv" 1 "$navrl" sysid "$tmp/bad.csv" -o "$tmp/x.yaml"
+expect_output "sysid csv message" "no column 'w_cmd'"
+check "sysid not a log" 1 "$navrl" sysid "$tmp/bad.blob" -o "$tmp/x.yaml"
+check "first_order missing params" 2 "$navrl" config --set sim.first_order_params="$tmp/none.yaml"
+expect_output "first_order params message" "sim.first_order_params"
 # --set reaches the worker processes: at 0.1 m/s the 10 m of level 1 take 100 s, beyond its
 # 20 s episodes, so nothing reaches the goal that the defaults reach every time.
 check "eval set reaches workers" 0 "$navrl" eval --straight --episodes 2 --layouts level1 \

@@ -277,7 +277,7 @@ TEST(Training, FirstOrderDynamicsFromSysidTrainsAndEvaluatesBesideThePlanner) {
                  dir + "/train.log");
   ASSERT_EQ(t->wait(150s).value_or(-1), 0) << slurp(dir + "/train.log");
   EXPECT_EQ(read_csv(run + "/metrics.csv").rows.size(), 2u);
-  EXPECT_NE(slurp(run + "/config.yaml").find("dynamics: first_order"), std::string::npos);
+  EXPECT_NE(slurp(run + "/config.yaml").find("dynamics: \"first_order\""), std::string::npos);
   const std::string out = dir + "/eval";
   auto e = start({"eval", "--checkpoint", run + "/checkpoints/latest.ckpt", "--episodes", "2",
                   "--layouts", "easy", "--baselines", "straight,ceres", "-o", out},
