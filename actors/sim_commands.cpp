@@ -107,7 +107,7 @@ SimBenchRow bench_one(const Config& base, const std::string& preset, const std::
 int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string& json) {
   std::vector<SimBenchRow> rows;
   for (const char* preset : {"fast", "thesis"}) {
-    for (const char* dynamics : {"rigid_body", "kinematic"}) {
+    for (const char* dynamics : {"rigid_body", "kinematic", "first_order"}) {
       std::cerr << "bench sim: " << preset << " " << dynamics << " ...\n";
       rows.push_back(bench_one(cfg, preset, dynamics, num_envs, steps));
     }
