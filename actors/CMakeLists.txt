@@ -1,6 +1,7 @@
 # navrl_actors: env pool, actor process, dataset generator, evaluator (DESIGN.md §2).
 add_library(navrl_actors STATIC
     actor_endpoints.cpp
+    learner_follower.cpp
     env.cpp
     env_pool.cpp
     topdown.cpp

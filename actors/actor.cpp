@@ -3,15 +3,20 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <optional>
 #include <random>
+#include <utility>
 
 #include "actors/actor_endpoints.h"
 #include "actors/env_pool.h"
+#include "actors/learner_follower.h"
 #include "cli/app.h"
 #include "messages/episode_outcome.h"
 #include "messages/experience_layout.h"
@@ -30,12 +35,15 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// The DDS Security identity of actor `id` (dds/security.h): actor_<id>, else the shared one.
+std::string security_role(int id) { return "actor_" + std::to_string(id); }
+
 class Actor {
  public:
   Actor(const Config& cfg, const ActorOptions& o)
       : cfg_(cfg),
         opt_(o),
-        participant_(std::make_unique<dds::Participant>(cfg.run, cfg.dds)),
+        participant_(std::make_unique<dds::Participant>(cfg.run, cfg.dds, security_role(o.id))),
         io_(std::make_unique<ActorEndpoints>(*participant_)),
         pool_(make_env_params(cfg.sim), cfg.actor.num_envs,
               static_cast<std::uint64_t>(cfg.run.seed), o.id),
@@ -44,6 +52,7 @@ class Actor {
         encoder_slot_({cfg.run.run_id, msg::ENCODER,
                        nets::encoder_architecture(cfg.sim.camera_height, cfg.sim.camera_width),
                        static_cast<std::uint64_t>(cfg.dds.weights_max_bytes)}),
+        follower_(cfg.actor.reconnect_after_s),
         rng_(mix_seed(static_cast<std::uint64_t>(cfg.run.seed), o.id, 0xAC7105ULL)),
         level_(cfg.sim.level) {
     B_ = pool_.num_envs();
@@ -112,76 +121,188 @@ class Actor {
       heartbeat(msg::RUNNING);
       progress_line();
     }
+    // The last line of the log says why (navrl train quotes it when all its actors stop).
+    std::string why = "--max-seconds";
+    if (command_ == msg::STOP) {
+      why = "STOP from learner " + messages::describe(follower_.followed());
+    } else if (stop_requested()) {
+      why = "signal";
+    }
     command_ = msg::STOP;
     heartbeat(msg::STOPPING, true);
     io_->experience.wait_for_acknowledgments(std::chrono::seconds(2));
-    std::cerr << "actor " << opt_.id << ": stopped after " << env_steps_ << " env steps, "
-              << chunks_sent_ << " chunks, " << episodes_ << " episodes\n";
+    std::cerr << "actor " << opt_.id << ": stopped (" << why << ") after " << env_steps_
+              << " env steps, " << chunks_sent_ << " chunks, " << episodes_ << " episodes";
+    if (refused_control_ + refused_weights_ > 0) {
+      std::cerr << "; refused " << refused_control_ << " control and " << refused_weights_
+                << " weights samples (another learner's, or numbered too far ahead)";
+    }
+    std::cerr << "\n";
     return 0;
   }
 
  private:
   void poll_inputs() {
+    offer_refused_again(Clock::now());
     msg::Control c;
-    while (io_->control.take(c)) {
-      if (c.run_id() != cfg_.run.run_id || c.sequence_number() <= control_seq_) continue;
-      if (c.target_actor() >= 0 && static_cast<std::uint32_t>(c.target_actor()) != opt_.id)
-        continue;
-      if (c.curriculum_level() >= static_cast<std::uint32_t>(sim::kNumLevels) ||
-          !(c.review_fraction() >= 0.f && c.review_fraction() <= 1.f)) {
-        ++controls_rejected_;
-        std::cerr << "actor " << opt_.id << ": ignored a control with level "
-                  << c.curriculum_level() << " and review fraction " << c.review_fraction()
-                  << " (expected a level 0-" << sim::kNumLevels - 1
-                  << " and a fraction in [0, 1])\n";
-        continue;
-      }
-      control_seq_ = c.sequence_number();
-      have_control_ = true;
-      last_heard_ = Clock::now();
-      command_ = c.command();
-      sync_chunks_ = c.sync_chunks();
-      control_policy_version_ = c.policy_version();
-      if (static_cast<int>(c.curriculum_level()) != level_) {
-        level_ = static_cast<int>(c.curriculum_level());
-        pool_.set_level(level_);  // new episodes start at the new level
-        std::cerr << "actor " << opt_.id << ": curriculum level " << level_ << "\n";
-      }
-      if (c.review_fraction() != review_fraction_) {
-        review_fraction_ = c.review_fraction();
-        pool_.set_review_fraction(review_fraction_);
-      }
-    }
+    while (io_->control.take(c)) on_control(std::move(c));
     msg::Weights w;
-    while (io_->weights.take(w)) {
-      last_heard_ = Clock::now();
-      const bool policy = w.kind() == msg::POLICY;
-      if (policy) newest_policy_seen_ = std::max(newest_policy_seen_, w.version());
-      messages::WeightsSlot& slot = policy ? policy_slot_ : encoder_slot_;
-      const auto offer = slot.offer(std::move(w));
-      if (offer == messages::WeightsSlot::Offer::kRejected) {
-        ++weights_rejected_;
-        std::cerr << "actor " << opt_.id << ": rejected weights: " << slot.last_error() << "\n";
-        continue;
-      }
-      if (offer != messages::WeightsSlot::Offer::kAccepted) continue;
-      try {
-        if (policy) {
-          policy_ = std::make_unique<nets::PolicyInference>(slot.current().blob());
-          policy_version_ = slot.version();
-          sent_this_version_ = 0;
-        } else {
-          encoder_ = nets::make_fast_encoder(slot.current().blob(), pool_.image_height(),
-                                             pool_.image_width());
-          encoder_version_ = slot.version();
-          obs_encoder_version_ = 0;  // re-encode the current observation
-        }
-      } catch (const nets::BlobError& e) {
-        ++weights_rejected_;
-        std::cerr << "actor " << opt_.id << ": cannot load " << (policy ? "policy" : "encoder")
-                  << " v" << slot.version() << ": " << e.what() << "\n";
+    while (io_->weights.take(w)) on_weights(std::move(w));
+  }
+
+  // A learner refused after the followed one went quiet may be its successor (a restarted
+  // learner, whose TRANSIENT_LOCAL samples came once): when the followed one has been silent
+  // too long, the newest of those samples are offered again, and the first accepted starts
+  // following it. A sample refused while the followed learner still talked is dropped.
+  void offer_refused_again(Clock::time_point now) {
+    if (!follower_.silent(now)) return;
+    const Clock::time_point quiet_since = follower_.last_accepted();
+    if (auto r = std::exchange(pending_control_, std::nullopt); r && r->at > quiet_since) {
+      on_control(std::move(r->sample));
+    }
+    for (auto& slot : pending_weights_) {
+      if (auto r = std::exchange(slot, std::nullopt); r && r->at > quiet_since) {
+        on_weights(std::move(r->sample));
       }
     }
+  }
+
+  void on_control(msg::Control&& c) {
+    if (c.run_id() != cfg_.run.run_id) return;
+    const auto now = Clock::now();
+    const messages::LearnerIdentity from = messages::learner_of(c);
+    const Verdict verdict =
+        follower_.check(LearnerFollower::kControl, from, c.sequence_number(), control_seq_, now);
+    if (!admitted(verdict, from, "control", c.sequence_number(), control_seq_, refused_control_)) {
+      if (verdict == Verdict::kOtherLearner) {
+        pending_control_ = Refused<msg::Control>{std::move(c), now};
+      }
+      return;
+    }
+    last_heard_ = now;
+    if (verdict == Verdict::kNext && c.sequence_number() <= control_seq_) return;
+    if (c.target_actor() >= 0 && static_cast<std::uint32_t>(c.target_actor()) != opt_.id) return;
+    if (c.curriculum_level() >= static_cast<std::uint32_t>(sim::kNumLevels) ||
+        !(c.review_fraction() >= 0.f && c.review_fraction() <= 1.f)) {
+      ++controls_rejected_;
+      std::cerr << "actor " << opt_.id << ": ignored a control with level " << c.curriculum_level()
+                << " and review fraction " << c.review_fraction() << " (expected a level 0-"
+                << sim::kNumLevels - 1 << " and a fraction in [0, 1])\n";
+      return;
+    }
+    follow(LearnerFollower::kControl, from, now);
+    control_seq_ = c.sequence_number();
+    have_control_ = true;
+    command_ = c.command();
+    sync_chunks_ = c.sync_chunks();
+    control_policy_version_ = c.policy_version();
+    if (static_cast<int>(c.curriculum_level()) != level_) {
+      level_ = static_cast<int>(c.curriculum_level());
+      pool_.set_level(level_);  // new episodes start at the new level
+      std::cerr << "actor " << opt_.id << ": curriculum level " << level_ << "\n";
+    }
+    if (c.review_fraction() != review_fraction_) {
+      review_fraction_ = c.review_fraction();
+      pool_.set_review_fraction(review_fraction_);
+    }
+  }
+
+  void on_weights(msg::Weights&& w) {
+    const auto now = Clock::now();
+    const bool policy = w.kind() == msg::POLICY;
+    messages::WeightsSlot& slot = policy ? policy_slot_ : encoder_slot_;
+    const messages::LearnerIdentity from = messages::learner_of(w);
+    const LearnerFollower::Stream stream =
+        policy ? LearnerFollower::kPolicy : LearnerFollower::kEncoder;
+    const std::uint64_t version = w.version();
+    const Verdict verdict = follower_.check(stream, from, version, slot.version(), now);
+    if (!admitted(verdict, from, policy ? "policy weights" : "encoder weights", version,
+                  slot.version(), refused_weights_)) {
+      if (verdict == Verdict::kOtherLearner) {
+        pending_weights_[policy ? 0 : 1] = Refused<msg::Weights>{std::move(w), now};
+      }
+      return;
+    }
+    last_heard_ = now;
+    const bool fresh = verdict == Verdict::kFresh;
+    const auto offer = slot.offer(std::move(w), fresh);
+    if (offer == messages::WeightsSlot::Offer::kRejected) {
+      ++weights_rejected_;
+      std::cerr << "actor " << opt_.id << ": rejected weights: " << slot.last_error() << "\n";
+      return;
+    }
+    if (policy) newest_policy_seen_ = fresh ? version : std::max(newest_policy_seen_, version);
+    if (offer != messages::WeightsSlot::Offer::kAccepted) return;
+    follow(stream, from, now);
+    try {
+      if (policy) {
+        policy_ = std::make_unique<nets::PolicyInference>(slot.current().blob());
+        policy_version_ = slot.version();
+        sent_this_version_ = 0;
+      } else {
+        encoder_ = nets::make_fast_encoder(slot.current().blob(), pool_.image_height(),
+                                           pool_.image_width());
+        encoder_version_ = slot.version();
+        obs_encoder_version_ = 0;  // re-encode the current observation
+      }
+    } catch (const nets::BlobError& e) {
+      ++weights_rejected_;
+      std::cerr << "actor " << opt_.id << ": cannot load " << (policy ? "policy" : "encoder")
+                << " v" << slot.version() << ": " << e.what() << "\n";
+    }
+  }
+
+  using Verdict = LearnerFollower::Verdict;
+
+  // True for a sample the follower lets through; another learner's, or one numbered too far
+  // ahead, is counted in `refused` and logged (at once for a new cause, a kind of sample and
+  // its learner, then every actor.wait_log_s: one sample per iteration would flood the log).
+  bool admitted(Verdict verdict, const messages::LearnerIdentity& from, const char* what,
+                std::uint64_t number, std::uint64_t last, std::uint64_t& refused) {
+    if (verdict == Verdict::kNext || verdict == Verdict::kFresh) return true;
+    ++refused;
+    const bool other = verdict == Verdict::kOtherLearner;
+    const std::string cause =
+        std::string(other ? "other " : "ahead ") + what + " " + messages::describe(from);
+    const auto now = Clock::now();
+    const auto logged = refusal_logged_.find(cause);
+    if (logged != refusal_logged_.end() &&
+        now - logged->second < std::chrono::duration<double>(cfg_.actor.wait_log_s)) {
+      return false;
+    }
+    if (refusal_logged_.size() >= 64) refusal_logged_.clear();  // a flood of identities
+    refusal_logged_[cause] = now;
+    std::cerr << "actor " << opt_.id << ": ";
+    if (other) {
+      std::cerr << "second learner " << messages::describe(from) << " on run '" << cfg_.run.run_id
+                << "': ignored its " << what << "; following "
+                << messages::describe(follower_.followed()) << " (heard " << std::fixed
+                << std::setprecision(1) << follower_.silent_s(now)
+                << " s ago; another learner is followed once it is silent for "
+                << follower_.silence_limit_s() << " s)";
+    } else {
+      std::cerr << "refused " << what << " " << number << " of learner " << messages::describe(from)
+                << ": more than " << kMaxLead << " ahead of the last accepted " << last
+                << " (forged or corrupt; a stream silent for " << follower_.silence_limit_s()
+                << " s starts afresh)";
+    }
+    std::cerr << "; refused so far: " << refused_control_ << " control, " << refused_weights_
+              << " weights samples\n";
+    return false;
+  }
+
+  // Records a sample of `from` the actor applied, saying so when it follows a new learner.
+  void follow(LearnerFollower::Stream stream, const messages::LearnerIdentity& from,
+              Clock::time_point now) {
+    if (!follower_.following()) {
+      std::cerr << "actor " << opt_.id << ": following learner " << messages::describe(from)
+                << "\n";
+    } else if (follower_.followed() != from) {
+      std::cerr << "actor " << opt_.id << ": following learner " << messages::describe(from)
+                << " (learner " << messages::describe(follower_.followed()) << " silent for "
+                << std::fixed << std::setprecision(1) << follower_.silent_s(now) << " s)\n";
+    }
+    follower_.accepted(stream, from, now);
   }
 
   // obs_ = [state | mu(depth)] for the pool's current observation.
@@ -273,7 +394,7 @@ class Actor {
               << " s; recreating the DDS participant (reconnect " << reconnects_ << ")\n";
     io_.reset();
     participant_.reset();
-    participant_ = std::make_unique<dds::Participant>(cfg_.run, cfg_.dds);
+    participant_ = std::make_unique<dds::Participant>(cfg_.run, cfg_.dds, security_role(opt_.id));
     io_ = std::make_unique<ActorEndpoints>(*participant_);
     last_write_ok_ = last_heard_ = Clock::now();
   }
@@ -359,6 +480,8 @@ class Actor {
     s.encoder_version(encoder_version_);
     s.policy_lag(newest_policy_seen_ > policy_version_ ? newest_policy_seen_ - policy_version_ : 0);
     s.curriculum_level(static_cast<std::uint32_t>(level_));
+    s.refused_control(refused_control_);
+    s.refused_weights(refused_weights_);
     io_->status.write(s);
     last_steps_per_s_ = s.env_steps_per_s();
     last_beat_ = now;
@@ -389,6 +512,17 @@ class Actor {
   int reconnects_ = 0;
   EnvPool pool_;
   messages::WeightsSlot policy_slot_, encoder_slot_;
+  LearnerFollower follower_;  // whose control and weights are applied
+  std::uint64_t refused_control_ = 0, refused_weights_ = 0;
+  std::map<std::string, Clock::time_point> refusal_logged_;  // by cause: when last logged
+  // The newest samples refused as another learner's, and when (weights: policy, encoder).
+  template <class M>
+  struct Refused {
+    M sample;
+    Clock::time_point at;
+  };
+  std::optional<Refused<msg::Control>> pending_control_;
+  std::array<std::optional<Refused<msg::Weights>>, 2> pending_weights_;
   std::unique_ptr<nets::PolicyInference> policy_;
   std::unique_ptr<nets::EncoderInference> encoder_;
   std::mt19937_64 rng_;

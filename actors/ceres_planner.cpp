@@ -130,8 +130,8 @@ class CeresPlanner : public EvalController {
     for (std::size_t k = 0; k < pixels_.size(); ++k) {
       const float d = depth[pixels_[k]];
       if (d >= 1.0f) continue;  // no return
-      const double z = std::max(static_cast<double>(d) * env_.camera.max_range_m,
-                                env_.camera.min_range_m);
+      const double z =
+          std::max(static_cast<double>(d) * env_.camera.max_range_m, env_.camera.min_range_m);
       const Eigen::Vector3d p_C = rays_[k] * (z / rays_[k].x());
       pts.push_back((p + R * (env_.mount.p_BC + R_BC * p_C)).cast<float>());
     }
@@ -148,7 +148,8 @@ class CeresPlanner : public EvalController {
         if (std::abs(o.z() - p.z()) > cfg_.band_m) continue;
         const int col = static_cast<int>(std::lround((o.x() - x0) / cfg_.grid_cell_m));
         const int row = static_cast<int>(std::lround((o.y() - y0) / cfg_.grid_cell_m));
-        if (row >= 0 && row < cells_ && col >= 0 && col < cells_) free.at<std::uint8_t>(row, col) = 0;
+        if (row >= 0 && row < cells_ && col >= 0 && col < cells_)
+          free.at<std::uint8_t>(row, col) = 0;
       }
     }
     cv::Mat dist;
@@ -244,7 +245,8 @@ class CeresPlanner : public EvalController {
     slot.solution = best;
     for (int a = 0; a < 3; ++a) {
       slot.flown[a] = best[static_cast<std::size_t>(a)];
-      action[a] = static_cast<float>(std::clamp(best[static_cast<std::size_t>(a)] / limit_[a], -1.0, 1.0));
+      action[a] =
+          static_cast<float>(std::clamp(best[static_cast<std::size_t>(a)] / limit_[a], -1.0, 1.0));
     }
   }
 

@@ -12,11 +12,12 @@
 //      around the drone, and OpenCV's distance transform turns it into a distance field,
 //      read with Ceres' bicubic interpolator so that it is differentiable.
 //   3. Ceres optimises `planner.horizon_steps` commands (u, w, r), bounded by the action
-//      limits (u not below -u_max / 2: backwards it flies blind), through a unicycle model with first-order velocity lags (planner.tau_*):
-//      goal distance per step and at the end (soft-L1, so it pulls about equally from far
-//      and near), a hinge on the distance field below `planner.clearance_m`, and command
-//      changes. Starts: the previous solution shifted by one step, then arcs turning left
-//      and right; the lowest final cost wins, and its first command is flown.
+//      limits (u not below -u_max / 2: backwards it flies blind), through a unicycle model with
+//      first-order velocity lags (planner.tau_*): goal distance per step and at the end (soft-L1,
+//      so it pulls about equally from far and near), a hinge on the distance field below
+//      `planner.clearance_m`, and command changes. Starts: the previous solution shifted by one
+//      step, then arcs turning left and right; the lowest final cost wins, and its first command is
+//      flown.
 // Unknown space (outside the view and the memory) counts as free, as for any local planner.
 
 #include <memory>

@@ -12,8 +12,8 @@ namespace navrl::actors {
 EnvParams make_env_params(const SimConfig& s) {
   EnvParams p;
   p.physics.mode = s.dynamics == "kinematic"     ? sim::DynamicsMode::kKinematic
-                    : s.dynamics == "first_order" ? sim::DynamicsMode::kFirstOrder
-                                                  : sim::DynamicsMode::kRigidBody;
+                   : s.dynamics == "first_order" ? sim::DynamicsMode::kFirstOrder
+                                                 : sim::DynamicsMode::kRigidBody;
   if (!s.first_order_params.empty()) {
     try {
       p.physics.first_order = sim::read_first_order_params(s.first_order_params);

@@ -160,8 +160,8 @@ Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoi
   return l;
 }
 
-std::unique_ptr<EvalController> controller(const EvalOptions& o, const Config& cfg,
-                                           const Loaded& l, const SimConfig& sim) {
+std::unique_ptr<EvalController> controller(const EvalOptions& o, const Config& cfg, const Loaded& l,
+                                           const SimConfig& sim) {
   if (o.planner == "straight") return make_straight_controller();
   if (o.planner == "ceres") return make_ceres_planner(make_env_params(sim), cfg.planner);
   return make_policy_controller(l.policy, l.sim.camera_height, l.sim.camera_width);
@@ -602,8 +602,7 @@ int run_eval(const Config& cfg, EvalOptions o) {
   fs::create_directories(dir / "tmp");
   std::ostringstream report;
   report << "# navrl evaluation report\n\n"
-         << "- policy: "
-         << (scripted(o) ? controller_label(o.planner) : "`" + o.checkpoint + "`");
+         << "- policy: " << (scripted(o) ? controller_label(o.planner) : "`" + o.checkpoint + "`");
   if (!scripted(o)) {
     const auto bytes = read_file(o.checkpoint);
     report << " (sha256 " << to_hex(sha256(bytes.data(), bytes.size())).substr(0, 16) << "…, run '"
@@ -616,19 +615,19 @@ int run_eval(const Config& cfg, EvalOptions o) {
             "(§7.2.3)\n"
          << "- beside every row: the baselines' goal-reached rates on the same (nominal) "
             "episodes (straight: the scripted straight-to-goal flight; ceres: the receding-horizon "
-            "planner of actors/ceres_planner.h, with its compute time per step), and the shortest collision-free path of the collision "
+            "planner of actors/ceres_planner.h, with its compute time per step), and the shortest "
+            "collision-free path of the collision "
             "body from the layout's spawn to its goal (`navrl check-layout`): what a policy "
             "gains over flying straight is the navigation\n"
          << "- command: `navrl eval"
          << (scripted(o) ? " --planner " + o.planner : " --checkpoint " + o.checkpoint)
-         << " --episodes "
-         << o.episodes << " --seed " << o.seed << "`\n\n";
+         << " --episodes " << o.episodes << " --seed " << o.seed << "`\n\n";
   // The baselines, once per layout on the nominal study's episodes (a row's own planner is
   // its own baseline on the nominal study).
   std::map<std::pair<std::string, std::string>, Row> baseline_rows;
   auto baseline = [&](const std::string& planner, const std::string& layout) -> const Row* {
-    const bool wanted =
-        o.baseline && std::find(o.baselines.begin(), o.baselines.end(), planner) != o.baselines.end();
+    const bool wanted = o.baseline && std::find(o.baselines.begin(), o.baselines.end(), planner) !=
+                                          o.baselines.end();
     if (!wanted && planner != o.planner) return nullptr;
     const auto key = std::make_pair(planner, layout);
     if (!baseline_rows.count(key)) {

@@ -167,9 +167,9 @@ std::vector<EpisodeResult> run_episodes(const SimConfig& sim, EvalController& co
     controller.observe(views.data(), static_cast<int>(n));
     controller.act(state.data(), depth.data(), static_cast<int>(n), actions.data());
     // Each env's share of the batch's compute time.
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                          .count() /
-                      static_cast<double>(n);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
+        static_cast<double>(n);
     for (std::size_t k = 0; k < n; ++k) {
       const int slot = active[k];
       act_ms[static_cast<std::size_t>(slot)] += ms;

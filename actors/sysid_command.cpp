@@ -94,7 +94,8 @@ int run_sysid(const Config& cfg, const SysidOptions& o) {
   std::cout << std::left << std::setw(6) << "axis" << std::right << std::setw(16) << "gain"
             << std::setw(20) << "time const [s]" << std::setw(20) << "dead time [s]"
             << std::setw(14) << "saturation" << std::setw(10) << "rmse" << std::setw(12)
-            << "rmse hold" << std::setw(9) << "samples" << "\n";
+            << "rmse hold" << std::setw(9) << "samples"
+            << "\n";
   for (int a = 0; a < sysid::kAxes; ++a) {
     const sysid::AxisFit& f = r.axes[static_cast<std::size_t>(a)];
     auto pm = [](double v, double sd) {

@@ -39,6 +39,20 @@ navrl_require(Eigen3 libeigen3-dev 3.4 NO_MODULE)
 navrl_require_pkgconfig(ODE ode libode-dev)
 navrl_require(OpenCV libopencv-dev 4 COMPONENTS core imgproc imgcodecs dnn)
 navrl_require(Ceres libceres-dev)
+# Debian's Ceres target links ATLAS (libf77blas) directly into every executable. ATLAS's
+# sgemm_ then comes first in the symbol search and libtorch's convolutions and linear layers
+# run on it: measured, the VAE trainer test went from ~6 min to over 10 (gdb: ATL_sgemm under
+# at::native::convolution_backward). The system's libblas.so.3 (the Debian alternative,
+# OpenBLAS here) as the first direct dependency keeps libtorch on it.
+find_file(NAVRL_SYSTEM_BLAS libblas.so.3 PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}
+          /usr/lib NO_DEFAULT_PATH)
+if(NAVRL_SYSTEM_BLAS)
+  add_library(navrl_system_blas INTERFACE)
+  target_link_libraries(navrl_system_blas INTERFACE
+      "-Wl,--push-state,--no-as-needed" ${NAVRL_SYSTEM_BLAS} "-Wl,--pop-state")
+else()
+  add_library(navrl_system_blas INTERFACE)
+endif()
 navrl_require(Torch libtorch-dev)
 navrl_require(embree libembree-dev 3)
 navrl_require(yaml-cpp libyaml-cpp-dev)

@@ -20,11 +20,14 @@ add_library(navrl_common STATIC
     config/config.cpp
     dds/topics.cpp
     dds/participant.cpp
+    dds/security.cpp
+    dds/security_command.cpp
     dds/endpoint.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_profiles.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_presets.cpp
     messages/experience_layout.cpp
     messages/weights_codec.cpp
+    messages/learner_identity.cpp
     messages/episode_outcome.cpp
     sim/task.cpp
     sim/quadrotor.cpp
@@ -71,6 +74,6 @@ add_library(navrl_common STATIC
 target_include_directories(navrl_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(navrl_common SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(navrl_common
-    PUBLIC navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES} opencv_core
+    PUBLIC navrl_system_blas navrl_idl fastrtps fastcdr Eigen3::Eigen CLI11::CLI11 ${TORCH_LIBRARIES} opencv_core
     PRIVATE navrl_warnings SQLite::SQLite3 yaml-cpp OpenSSL::Crypto ZLIB::ZLIB Threads::Threads PkgConfig::ODE
             embree opencv_imgproc opencv_imgcodecs opencv_dnn Ceres::ceres ${HDF5_LIBRARIES})

@@ -131,6 +131,7 @@ std::string status_line(const IterationReport& r) {
        << r.ppo.lr << std::fixed << " | update " << std::setprecision(0) << 1000 * r.ppo.update_s
        << " ms | actors " << r.actors_alive << " | dropped " << dropped_total(r);
   if (r.time_left_s >= 0) line << " | left " << format_duration(r.time_left_s);
+  if (r.other_learners > 0) line << " | other learners on this run " << r.other_learners;
   if (r.vae) {
     line << " | VAE round " << r.vae_rounds << ": loss " << std::setprecision(0) << r.vae->total
          << " anchor " << std::setprecision(3) << r.vae->anchor << " -> encoder v"
@@ -155,6 +156,7 @@ void write_summary(const std::string& path, const RunSummary& s) {
   j.add("dropped_chunks", static_cast<double>(dropped_total(r)));
   j.add("dropped_episode_ends", static_cast<double>(r.dropped_episode_ends));
   j.add("dropped_depth_frames", static_cast<double>(r.dropped_depth_frames));
+  j.add("other_learners", static_cast<double>(r.other_learners));
   if (s.best_validation >= 0) {
     j.add("best_validation_goal_reached", s.best_validation);
     j.add("best_validation_iteration", static_cast<double>(s.best_validation_iteration));

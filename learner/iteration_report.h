@@ -29,6 +29,7 @@ struct IterationReport {
   std::size_t batch_steps = 0, chunks = 0;
   double env_steps_per_s = 0, iteration_s = 0;
   std::size_t actors_alive = 0;
+  std::size_t other_learners = 0;  // other learners seen publishing on this run id
   std::map<std::string, std::uint64_t> dropped_chunks;  // by gate reason, since the start
   std::uint64_t dropped_episode_ends = 0, dropped_depth_frames = 0;
   double mean_policy_lag = 0;

@@ -52,9 +52,10 @@ class Learner {
         opt_(opt),
         dir_(cfg.run.run_dir),
         feed_(std::move(feed)),
-        participant_(participant_run(cfg, feed_.get()), cfg.dds),
+        participant_(participant_run(cfg, feed_.get()), cfg.dds, "learner"),
         io_(participant_),
         out_(io_, cfg.run.run_id),
+        others_(io_, out_, std::cerr),
         state_(cfg_),
         intake_(cfg_, io_, feed_.get(), state_),
         validator_(cfg_, dir_) {}
@@ -91,6 +92,9 @@ class Learner {
       if (feed_->malformed()) std::cerr << " (" << feed_->malformed() << " malformed samples)";
       std::cerr << "\n";
     }
+    // Before the STOP: `navrl train` tells a finished run from actors that stopped on their
+    // own by this line.
+    std::cerr << "learner: " << stop_reason_ << "; " << kStoppingActors << "\n";
     broadcast_control(msg::STOP);
     save_checkpoint();
     metrics_->plot((dir_ / "plots" / "training.png").string());
@@ -118,6 +122,7 @@ class Learner {
       }
       const std::size_t alive_before = intake_.actors().alive();
       intake_.poll();
+      others_.poll();
       if (intake_.exhausted()) {
         stop_reason_ = "experience log exhausted";
         return 0;
@@ -320,6 +325,7 @@ class Learner {
     state_.fill(r);
     r.wall_s = wall_s();
     r.actors_alive = intake_.actors().alive();
+    r.other_learners = others_.count();
     r.dropped_chunks = intake_.assembler().gate().dropped();
     r.dropped_episode_ends = intake_.records().dropped_episode_ends();
     r.dropped_depth_frames = intake_.records().dropped_depth_frames();
@@ -364,6 +370,7 @@ class Learner {
   dds::Participant participant_;
   LearnerEndpoints io_;
   Broadcaster out_;
+  OtherLearnerWatch others_;
   TrainingState state_;
   ExperienceIntake intake_;  // watches io_'s readers and feeds state_: destroyed first
   Validator validator_;

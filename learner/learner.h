@@ -28,6 +28,9 @@ struct LearnerOptions {
 int run_learner_loop(const Config& cfg, const LearnerOptions& options,
                      std::unique_ptr<LogFeed> feed);
 
+// What the learner's log says, after its stop reason, just before it broadcasts STOP.
+inline constexpr const char* kStoppingActors = "telling the actors to stop";
+
 // The reference VAE of a preset committed under deploy/models/ ("" if there is none).
 std::string reference_vae_path(const Config& cfg);
 

@@ -1,8 +1,10 @@
 // `navrl train` (the main job): one learner and N actor processes on this machine, pinned to
 // separate cores and supervised — a crashed actor is restarted and rejoins with the current
 // weights (TRANSIENT_LOCAL). The learner applies the stop criteria (train.*); everything the
-// run makes goes into run.run_dir. Without a VAE (learner.vae empty and no reference in
-// deploy/models/) a dataset + VAE-pretraining stage runs first.
+// run makes goes into run.run_dir. Actors that all stop while the learner did not tell them
+// to (a signal, or a STOP it did not send) end the run with the reason and a non-zero exit.
+// Without a VAE (learner.vae empty and no reference in deploy/models/) a dataset +
+// VAE-pretraining stage runs first.
 #include "learner/train_command.h"
 
 #include <unistd.h>
@@ -32,6 +34,9 @@ namespace navrl::learner {
 namespace {
 
 namespace fs = std::filesystem;
+
+// navrl train's exit code when all its actors stopped while the learner ran on.
+constexpr int kExitActorsGone = 3;
 
 struct TrainOptions {
   std::string run_dir;
@@ -70,6 +75,24 @@ class LogTail {
   std::string path_;
   std::size_t offset_ = 0;
 };
+
+// The last non-empty line of the file at `path` ("" if none).
+std::string last_line(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  return last;
+}
+
+// Whether the file at `path` holds `needle` after its first `from` bytes.
+bool file_contains(const std::string& path, const std::string& needle, std::uintmax_t from) {
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(from));
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  return text.find(needle) != std::string::npos;
+}
 
 int run_stage(const std::vector<std::string>& argv, const std::string& what) {
   std::cerr << "train: " << what << "\n";
@@ -162,7 +185,8 @@ int run_train(Config cfg, const TrainOptions& o) {
     std::cerr << "train: recording the run to " << log << "\n";
   }
   SpawnOptions learner_spawn;
-  learner_spawn.log_file = learner_log;
+  learner_spawn.log_file = learner_log;  // appended to: a resumed run's log holds the earlier
+  const std::uintmax_t learner_log_start = fs::exists(learner_log) ? fs::file_size(learner_log) : 0;
   ChildProcess learner(learner_argv, learner_spawn);
   LogTail tail(learner_log);
 
@@ -170,13 +194,17 @@ int run_train(Config cfg, const TrainOptions& o) {
     std::unique_ptr<ChildProcess> process;
     int restarts = 0;
     bool finished = false;  // exited cleanly (told to stop): not restarted
+    int exit_code = 0;      // once finished
     int core = 0;
   };
   std::vector<ActorSlot> actors(static_cast<std::size_t>(n_actors));
   if (static_cast<std::size_t>(n_actors) > actor_cores.size()) actor_cores = cores;
+  auto actor_log = [&](std::size_t i) {
+    return (dir / "logs" / ("actor_" + std::to_string(i) + ".log")).string();
+  };
   auto spawn_actor = [&](std::size_t i) {
     SpawnOptions s;
-    s.log_file = (dir / "logs" / ("actor_" + std::to_string(i) + ".log")).string();
+    s.log_file = actor_log(i);
     actors[i].process = std::make_unique<ChildProcess>(
         std::vector<std::string>{exe, "actor", "--config", cfg_file, "--id", std::to_string(i),
                                  "--cpu", std::to_string(actors[i].core)},
@@ -187,8 +215,21 @@ int run_train(Config cfg, const TrainOptions& o) {
     spawn_actor(i);
   }
 
+  // Every actor gone, and the learner never said it told them to stop: a signal or a STOP it
+  // did not send ended them, and the learner would wait for experience until its budget.
+  bool learner_stopping = false;  // its log says it told the actors to stop
+  auto actors_stopped_on_their_own = [&] {
+    const bool all_finished =
+        std::all_of(actors.begin(), actors.end(), [](const ActorSlot& a) { return a.finished; });
+    if (actors.empty() || !all_finished) return false;
+    if (!learner_stopping) {
+      learner_stopping = file_contains(learner_log, kStoppingActors, learner_log_start);
+    }
+    return !learner_stopping;
+  };
   std::optional<int> learner_code;
   bool forwarded = false;
+  bool actors_gone = false;
   while (!(learner_code = learner.wait(std::chrono::milliseconds(200)))) {
     tail.pump();
     if (stop_requested() && !forwarded) {
@@ -201,6 +242,7 @@ int run_train(Config cfg, const TrainOptions& o) {
       // Exit 0 is an actor told to stop (the learner's STOP); anything else is a crash.
       if (code == 0 || !cfg.train.restart_actors) {
         actors[i].finished = true;
+        actors[i].exit_code = code;
         continue;
       }
       ++actors[i].restarts;
@@ -209,6 +251,20 @@ int run_train(Config cfg, const TrainOptions& o) {
                 << "logs/actor_" << i << ".log)\n";
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
       spawn_actor(i);
+    }
+    if (!actors_gone && !forwarded && actors_stopped_on_their_own()) {
+      actors_gone = true;
+      std::cerr << "train: all " << actors.size()
+                << " actor(s) stopped while the learner runs on (it did not tell them to):\n";
+      for (std::size_t i = 0; i < actors.size(); ++i) {
+        std::cerr << "train:   actor " << i << " exited with code " << actors[i].exit_code << " ("
+                  << actors[i].restarts << " restart(s)); the last line of logs/actor_" << i
+                  << ".log: " << last_line(actor_log(i)) << "\n";
+      }
+      std::cerr << "train: stopping the learner (no actor is left to train with); the run "
+                   "ends with exit code "
+                << kExitActorsGone << "\n";
+      learner.signal(SIGINT);  // it checkpoints and exits
     }
   }
   tail.pump();
@@ -219,6 +275,11 @@ int run_train(Config cfg, const TrainOptions& o) {
   std::cout << "train: finished (learner exit " << *learner_code << "); run directory "
             << dir.string() << ": metrics.csv, plots/training.png, summary.json, "
             << "checkpoints/latest.ckpt, config.yaml, logs/" << std::endl;
+  if (actors_gone) {
+    std::cout << "train: the run ended early because all its actors stopped (see above)"
+              << std::endl;
+    return *learner_code ? *learner_code : kExitActorsGone;
+  }
   return *learner_code;
 }
 

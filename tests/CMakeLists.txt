@@ -30,7 +30,8 @@ target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTe
 target_include_directories(navrl_common_tests SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(navrl_common_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-add_executable(navrl_actors_tests actors/env_test.cpp actors/eval_test.cpp)
+add_executable(navrl_actors_tests actors/env_test.cpp actors/eval_test.cpp
+    actors/learner_follower_test.cpp)
 target_link_libraries(navrl_actors_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
 target_compile_definitions(navrl_actors_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(navrl_actors_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -65,6 +66,14 @@ target_compile_definitions(navrl_training_tests PRIVATE NAVRL_BINARY="$<TARGET_F
 target_include_directories(navrl_training_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(navrl_training_tests navrl)
 gtest_discover_tests(navrl_training_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 400)
+
+# DDS Security: certificates, permissions and secured runs with real processes.
+add_executable(navrl_security_tests security/security_test.cpp)
+target_link_libraries(navrl_security_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main)
+target_include_directories(navrl_security_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(navrl_security_tests PRIVATE NAVRL_BINARY="$<TARGET_FILE:navrl>")
+add_dependencies(navrl_security_tests navrl)
+gtest_discover_tests(navrl_security_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Learner, discovery server and actors on "hosts" made of network namespaces (needs root;
 # the tests skip themselves otherwise). RUN_SERIAL: the faults are timed, and each test

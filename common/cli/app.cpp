@@ -40,6 +40,8 @@ CLI::App& CommandRegistry::add(CLI::App* parent, const std::string& name,
                   "DDS transport: local, multihost, builtin or a Fast DDS XML file");
   sub->add_option("--discovery", options->discovery,
                   "host:port of a fast-discovery-server (also env NAVRL_DISCOVERY)");
+  sub->add_option("--security", options->security,
+                  "DDS Security: a directory made by `navrl security init` (sets dds.security)");
   entries_.push_back(Entry{sub, std::move(options), std::move(run), print});
   return *sub;
 }
@@ -62,6 +64,7 @@ Config resolve_config(const CommonOptions& options) {
     if (const char* env = std::getenv("NAVRL_DISCOVERY"); env && *env) discovery = env;
   }
   if (!discovery.empty()) sources.overrides.push_back("dds.discovery=" + discovery);
+  if (!options.security.empty()) sources.overrides.push_back("dds.security=" + options.security);
   return load_config(sources);
 }
 

@@ -22,6 +22,7 @@ namespace navrl::cli {
 struct CommonOptions {
   ConfigSources sources;
   std::string discovery;  // --discovery host:port (or NAVRL_DISCOVERY), sets dds.discovery
+  std::string security;   // --security DIR, sets dds.security
 };
 
 class CommandRegistry {

@@ -5,6 +5,7 @@
 
 #include "cli/app.h"
 #include "dds/bench_dds.h"
+#include "dds/security_command.h"
 #include "log/log_commands.h"
 
 namespace navrl::cli {
@@ -24,6 +25,7 @@ void register_common_commands(CommandRegistry& registry) {
       /*print_config=*/false);
   config.add_option("--output,-o", *output, "also write it to this YAML file");
   dds::register_bench_dds(registry);
+  dds::register_security_commands(registry);
   log::register_log_commands(registry);
 }
 

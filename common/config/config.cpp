@@ -27,6 +27,11 @@ void DdsConfig::describe(config::Fields& f) {
         "participant profile name in the XML (empty: the file's default)");
   f.add("discovery", discovery, config::any(),
         "host:port of a fast-discovery-server (empty: multicast discovery)");
+  f.add("security", security, config::any(),
+        "DDS Security: a directory made by navrl security init (empty: off)");
+  f.add("security_identity", security_identity, config::any(),
+        "identity in dds.security to use (empty: the process' role: learner, actor_<id> or "
+        "actor, recorder, monitor)");
   f.add("weights_max_bytes", weights_max_bytes, config::range(1024, 2147483647.0),
         "largest weights blob accepted [bytes]");
   f.add("experience_writer_depth", experience_writer_depth, config::range(1, 4096),
@@ -166,7 +171,8 @@ void ActorConfig::describe(config::Fields& f) {
   f.add("wait_log_s", wait_log_s, range(0.1, 3600), "period of 'waiting' messages [s]");
   f.add("reconnect_after_s", reconnect_after_s, range(0, 3600),
         "learner unreachable this long (writes failing, or no weights while waiting): "
-        "recreate the DDS participant (0: never) [s]");
+        "recreate the DDS participant; the learner followed silent this long: follow the next "
+        "one heard (a restarted learner; 0: never) [s]");
   f.add("wait_readers", wait_readers, range(1, 64),
         "before its first chunk, wait (up to 10 s) until this many experience readers have "
         "matched: 1 = the learner; 2 when a recorder must see every chunk (navrl train --record "
@@ -347,6 +353,19 @@ void Config::validate() const {
     throw ConfigError("config error: key 'sim.spawn_z_min_m': value '" +
                       std::to_string(sim.spawn_z_min_m) + "' is out of range; expected <= " +
                       "sim.spawn_z_max_m (" + std::to_string(sim.spawn_z_max_m) + ")");
+  }
+  if (!dds.security.empty() &&
+      !std::filesystem::is_regular_file(std::filesystem::path(dds.security) / "ca_cert.pem")) {
+    throw ConfigError("config error: key 'dds.security': value '" + dds.security +
+                      "' is not a directory made by `navrl security init` (no ca_cert.pem)");
+  }
+  if (!dds.security.empty() && !dds.discovery.empty()) {
+    // Measured: secured participants never match through Fast DDS 2.9's discovery server
+    // (EDP "Security manager returns an error"); the secure discovery server arrived in
+    // Fast DDS 2.10 (eProsima/Fast-DDS#3181).
+    throw ConfigError("config error: key 'dds.security' with dds.discovery '" + dds.discovery +
+                      "': Fast DDS 2.9 cannot authenticate through a discovery server; use "
+                      "multicast discovery (no dds.discovery) or a profile with initial peers");
   }
   if (!sim.first_order_params.empty()) {
     try {

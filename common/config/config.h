@@ -37,6 +37,11 @@ struct DdsConfig {
   int depth_reader_depth = 16;
   int write_block_timeout_ms = 1000;  // longest a blocked write() waits [ms]
   int heartbeat_period_ms = 100;      // reliable writers' heartbeat [ms]
+  // DDS Security (OMG DDS Security 1.1, Fast DDS' builtin PKI-DH, Access-Permissions and
+  // AES-GCM-GMAC plugins): a directory made by `navrl security init`; "" = off. Every
+  // process then authenticates with its role's identity from it (common/dds/security.h).
+  std::string security;
+  std::string security_identity;  // "" = the process' role: learner, actor_<id>, recorder, ...
 
   void describe(config::Fields& f);
 };
@@ -47,18 +52,18 @@ struct SimConfig {
   // rigid_body (ODE + controller) | kinematic (thesis' velocity override) | first_order (the
   // closed-loop response of sim/first_order.h, e.g. identified by `navrl sysid`)
   std::string dynamics = "rigid_body";
-  std::string first_order_params;  // first_order: a params.yaml of navrl sysid; "" = built in
-  double u_max_mps = 1.0;               // action 0 scale: body-x velocity (thesis, ActionScale)
-  double w_max_mps = 1.0;               // action 1 scale: vertical velocity
-  double r_max_radps = 1.0;             // action 2 scale: yaw rate
-  double body_length_m = 0.50;          // collision box along x_B (sim/collision_body.h)
-  double body_width_m = 0.50;           // ... along y_B
-  double body_height_m = 0.15;          // ... along z_B
-  double collision_margin_m = 0.2;      // seen points this near the box: collision (table 5.1)
-  double physics_dt_s = 0.01;           // controller and ODE period
-  int substeps = 20;                    // physics steps per RL step (0.2 s)
-  int camera_width = 128;               // fast preset; thesis 480
-  int camera_height = 72;               // fast preset; thesis 270
+  std::string first_order_params;   // first_order: a params.yaml of navrl sysid; "" = built in
+  double u_max_mps = 1.0;           // action 0 scale: body-x velocity (thesis, ActionScale)
+  double w_max_mps = 1.0;           // action 1 scale: vertical velocity
+  double r_max_radps = 1.0;         // action 2 scale: yaw rate
+  double body_length_m = 0.50;      // collision box along x_B (sim/collision_body.h)
+  double body_width_m = 0.50;       // ... along y_B
+  double body_height_m = 0.15;      // ... along z_B
+  double collision_margin_m = 0.2;  // seen points this near the box: collision (table 5.1)
+  double physics_dt_s = 0.01;       // controller and ODE period
+  int substeps = 20;                // physics steps per RL step (0.2 s)
+  int camera_width = 128;           // fast preset; thesis 480
+  int camera_height = 72;           // fast preset; thesis 270
   double camera_hfov_rad = 1.5;
   double camera_min_range_m = 0.2;
   double camera_max_range_m = 10.0;
@@ -210,19 +215,19 @@ struct TrainConfig {
 // receding-horizon trajectory optimised with Ceres every RL step from the depth image and
 // the state, its first command flown like a policy action.
 struct PlannerConfig {
-  int horizon_steps = 10;       // commands optimised, one per 0.2 s RL step
-  double clearance_m = 0.9;     // body centre to obstacle: hinge below this [m]
-  double w_goal = 1.0;          // goal distance (soft-L1, ~linear far away)
-  double w_clearance = 6.0;     // hinge on clearance
-  double w_smooth = 0.5;        // command changes between steps
-  double w_terminal = 2.0;      // goal distance at the horizon's end
-  int memory_frames = 10;       // depth frames whose points are kept (in the goal frame)
-  double grid_cell_m = 0.1;     // 2-D distance field resolution [m]
-  double grid_size_m = 16.0;    // ... side, centred on the drone [m]
-  double band_m = 0.5;          // points within this height of the drone are obstacles [m]
-  int max_iterations = 15;      // Ceres iterations per start
-  int starts = 3;               // warm start + turning arcs; the lowest cost wins
-  double tau_u_s = 0.3;         // the planner's model of the velocity response [s]
+  int horizon_steps = 10;     // commands optimised, one per 0.2 s RL step
+  double clearance_m = 0.9;   // body centre to obstacle: hinge below this [m]
+  double w_goal = 1.0;        // goal distance (soft-L1, ~linear far away)
+  double w_clearance = 6.0;   // hinge on clearance
+  double w_smooth = 0.5;      // command changes between steps
+  double w_terminal = 2.0;    // goal distance at the horizon's end
+  int memory_frames = 10;     // depth frames whose points are kept (in the goal frame)
+  double grid_cell_m = 0.1;   // 2-D distance field resolution [m]
+  double grid_size_m = 16.0;  // ... side, centred on the drone [m]
+  double band_m = 0.5;        // points within this height of the drone are obstacles [m]
+  int max_iterations = 15;    // Ceres iterations per start
+  int starts = 3;             // warm start + turning arcs; the lowest cost wins
+  double tau_u_s = 0.3;       // the planner's model of the velocity response [s]
   double tau_w_s = 0.3;
   double tau_r_s = 0.1;
 

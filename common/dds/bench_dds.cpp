@@ -9,6 +9,7 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <random>
 #include <sstream>
 
@@ -70,7 +71,7 @@ struct PeerTopic {
 };
 
 int run_peer(const Config& cfg, const Counts& counts, int timeout_s) {
-  Participant participant(cfg.run, cfg.dds);
+  Participant participant(cfg.run, cfg.dds, "recorder");  // reads every topic
   Reader<WeightsPubSubType> weights(participant, TopicKind::kWeights);
   Reader<ExperienceChunkPubSubType> chunks(participant, TopicKind::kExperience);
   Reader<DepthFramePubSubType> frames(participant, TopicKind::kDepthFrame);
@@ -223,9 +224,20 @@ Window window(const std::vector<std::uint64_t>& t_write,
   return w;
 }
 
-std::vector<Row> bench_profile(const Config& base, const std::string& profile, const Counts& n,
+// "P+security" is profile P with DDS Security on (dds.security of the base config); every other
+// row runs without it, so one run measures the cost of encryption.
+constexpr const char* kSecuredSuffix = "+security";
+
+std::vector<Row> bench_profile(const Config& base, const std::string& row_name, const Counts& n,
                                const std::string& config_file, bool verbose) {
   Config cfg = base;
+  const auto plus = row_name.rfind(kSecuredSuffix);
+  const bool secured = plus != std::string::npos && plus + 9 == row_name.size();
+  const std::string profile = secured ? row_name.substr(0, plus) : row_name;
+  if (secured && base.dds.security.empty()) {
+    throw std::runtime_error("bench dds: profile '" + row_name + "' needs --security DIR");
+  }
+  if (!secured) cfg.dds.security.clear();
   cfg.dds.profile = profile;
   cfg.run.run_id = base.run.run_id + "-bench-" + std::to_string(getpid());
   const auto ms = [](int v) { return std::chrono::milliseconds(v); };
@@ -248,16 +260,23 @@ std::vector<Row> bench_profile(const Config& base, const std::string& profile, c
                                    "--latency-samples",
                                    std::to_string(n.latency),
                                    "--weights-bytes",
-                                   std::to_string(n.weights_bytes)};
+                                   std::to_string(n.weights_bytes),
+                                   "--set",
+                                   "dds.security=" + cfg.dds.security};
   SpawnOptions spawn;
   spawn.capture_stdout = true;
   spawn.quiet_stderr = !verbose;
   ChildProcess peer(argv, spawn);
 
-  Participant participant(cfg.run, cfg.dds);
+  // Secured, weights and control come from the learner's identity, experience and depth from
+  // an actor's, as in a run (no identity may write all four); unsecured, one participant.
+  Participant participant(cfg.run, cfg.dds, "learner");
+  std::unique_ptr<Participant> actor_side;
+  if (secured) actor_side = std::make_unique<Participant>(cfg.run, cfg.dds, "actor");
+  Participant& actor_participant = actor_side ? *actor_side : participant;
   Writer<WeightsPubSubType> weights(participant, TopicKind::kWeights);
-  Writer<ExperienceChunkPubSubType> chunks(participant, TopicKind::kExperience);
-  Writer<DepthFramePubSubType> frames(participant, TopicKind::kDepthFrame);
+  Writer<ExperienceChunkPubSubType> chunks(actor_participant, TopicKind::kExperience);
+  Writer<DepthFramePubSubType> frames(actor_participant, TopicKind::kDepthFrame);
   Writer<msg::ControlPubSubType> control(participant, TopicKind::kControl);
   for (WriterBase* w : std::initializer_list<WriterBase*>{&weights, &chunks, &frames, &control}) {
     if (!w->wait_for_readers(1, ms(30000))) {
@@ -341,7 +360,7 @@ std::vector<Row> bench_profile(const Config& base, const std::string& profile, c
   auto row = [&](const std::string& topic, const std::string& payload, double bytes,
                  const Window& tp, const Window& lat, int sent) {
     Row r;
-    r.profile = profile;
+    r.profile = row_name;
     r.payload = payload;
     r.sample_mb = bytes * 1e-6;
     r.sent = sent;
@@ -380,6 +399,7 @@ std::vector<Row> bench_profile(const Config& base, const std::string& profile, c
 std::string json_key_suffix(const std::string& profile) {
   if (profile == "local") return "";
   if (profile == "builtin") return "_default";
+  if (profile == "local+security") return "_secured";
   std::string s = "_";
   for (char ch : std::filesystem::path(profile).stem().string()) {
     s += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
@@ -447,7 +467,13 @@ void register_bench_dds(cli::CommandRegistry& registry) {
                                          .string();
         save_config(cfg, cfg_file);
         std::vector<Row> rows;
-        for (const std::string& p : *profiles) {
+        std::vector<std::string> list = *profiles;
+        // --security DIR: the local profile again with DDS Security, beside the others.
+        if (!cfg.dds.security.empty() &&
+            std::find(list.begin(), list.end(), "local+security") == list.end()) {
+          list.push_back("local+security");
+        }
+        for (const std::string& p : list) {
           std::cerr << "bench dds: profile " << p << " ...\n";
           auto r = bench_profile(cfg, p, *counts, cfg_file, *verbose);
           rows.insert(rows.end(), r.begin(), r.end());
@@ -466,7 +492,10 @@ void register_bench_dds(cli::CommandRegistry& registry) {
       });
   add_count_options(sub, *counts);
   sub.add_option("--json", *json, "also write the results as a flat JSON object");
-  sub.add_option("--profiles", *profiles, "transport profiles to compare")->delimiter(',');
+  sub.add_option("--profiles", *profiles,
+                 "transport profiles to compare; P+security = P with DDS Security (--security "
+                 "DIR adds local+security)")
+      ->delimiter(',');
   sub.add_flag("--verbose", *verbose, "show the peer process' log");
 
   auto peer_counts = std::make_shared<Counts>();

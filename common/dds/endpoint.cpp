@@ -63,7 +63,13 @@ WriterBase::WriterBase(Participant& p, TopicKind kind, const fdds::TypeSupport& 
     : participant_(p), topic_name_(dds::topic_name(p.run_id(), kind)) {
   fdds::Topic& topic = p.topic(kind, type);
   writer_ = p.publisher().create_datawriter(&topic, writer_qos(kind, p.config()));
-  if (!writer_) throw DdsError("cannot create a DDS writer on '" + topic_name_ + "'");
+  if (!writer_) {
+    throw DdsError("cannot create a DDS writer on '" + topic_name_ + "'" +
+                   (p.security_identity().empty()
+                        ? std::string()
+                        : ": DDS Security identity '" + p.security_identity() +
+                              "' is not allowed to publish it (its permissions.xml)"));
+  }
 }
 
 WriterBase::~WriterBase() { participant_.publisher().delete_datawriter(writer_); }
@@ -116,7 +122,13 @@ ReaderBase::ReaderBase(Participant& p, TopicKind kind, const fdds::TypeSupport& 
     : participant_(p), topic_name_(dds::topic_name(p.run_id(), kind)) {
   fdds::Topic& topic = p.topic(kind, type);
   reader_ = p.subscriber().create_datareader(&topic, reader_qos(kind, p.config()));
-  if (!reader_) throw DdsError("cannot create a DDS reader on '" + topic_name_ + "'");
+  if (!reader_) {
+    throw DdsError("cannot create a DDS reader on '" + topic_name_ + "'" +
+                   (p.security_identity().empty()
+                        ? std::string()
+                        : ": DDS Security identity '" + p.security_identity() +
+                              "' is not allowed to subscribe to it (its permissions.xml)"));
+  }
 }
 
 ReaderBase::~ReaderBase() { participant_.subscriber().delete_datareader(reader_); }

@@ -12,6 +12,8 @@
 #include <set>
 #include <sstream>
 
+#include "dds/security.h"
+
 namespace navrl::dds {
 namespace generated {
 extern const std::string kLocalProfileXml;
@@ -140,12 +142,21 @@ fdds::DomainParticipantQos participant_qos(const DdsConfig& cfg, std::string& de
 
 }  // namespace
 
-Participant::Participant(const RunConfig& run, const DdsConfig& dds)
+Participant::Participant(const RunConfig& run, const DdsConfig& dds, const std::string& role)
     : run_id_(run.run_id), config_(dds) {
-  const fdds::DomainParticipantQos qos = participant_qos(dds, description_);
+  fdds::DomainParticipantQos qos = participant_qos(dds, description_);
+  if (!dds.security.empty()) {
+    security_identity_ = dds::security_identity(dds.security, dds.security_identity, role);
+    apply_security(qos, dds.security, security_identity_);  // throws SecurityError
+    description_ += ", DDS Security as '" + security_identity_ + "'";
+  }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(dds.domain_id), qos);
   if (!participant_) {
+    if (!dds.security.empty()) {
+      throw DdsError("cannot create a secured DDS participant (" + description_ +
+                     "): Fast DDS refused the identity or its permissions (see its log above)");
+    }
     throw DdsError("cannot create a DDS participant (" + description_ +
                    "); a stale shared-memory segment? try 'fastdds shm clean'");
   }

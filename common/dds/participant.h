@@ -33,7 +33,9 @@ class DdsError : public std::runtime_error {
 
 class Participant {
  public:
-  Participant(const RunConfig& run, const DdsConfig& dds);
+  // `role` names the DDS Security identity this process uses when dds.security is set
+  // (dds/security.h): learner, actor_<id>, recorder, monitor.
+  Participant(const RunConfig& run, const DdsConfig& dds, const std::string& role = "monitor");
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -49,11 +51,13 @@ class Participant {
   const DdsConfig& config() const { return config_; }
   // e.g. "profile local (UDPv4), domain 0".
   const std::string& description() const { return description_; }
+  const std::string& security_identity() const { return security_identity_; }  // "": unsecured
 
  private:
   std::string run_id_;
   DdsConfig config_;
   std::string description_;
+  std::string security_identity_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

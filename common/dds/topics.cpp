@@ -31,6 +31,10 @@ std::string topic_name(const std::string& run_id, TopicKind kind) {
 namespace {
 constexpr int kEpisodeEndDepth = 256;
 constexpr int kMaxActors = 4096;
+// Control has one instance that every writer on the topic shares (a second learner, a
+// replay, a stray publisher): readers keep this many samples so that one writer's cannot
+// replace another's before it is taken; they order them by sequence number per learner.
+constexpr int kControlReaderDepth = 16;
 
 eprosima::fastrtps::Duration_t millis(int ms) {
   return eprosima::fastrtps::Duration_t(ms / 1000, (ms % 1000) * 1000000u);
@@ -60,7 +64,7 @@ Contract contract(TopicKind kind, const DdsConfig& cfg, bool writer) {
       // every actor's heartbeats through one writer; readers keep one per actor.
       return {false, 1, false, kMaxActors};
     case TopicKind::kControl:
-      return {false, 1, true};
+      return {false, writer ? 1 : kControlReaderDepth, true};
   }
   return {false, 1, false};
 }

@@ -32,7 +32,8 @@ std::string topic_name(const std::string& run_id, TopicKind kind);
 //   weights      RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 per kind, asynchronous writer.
 //   episode_end  RELIABLE, VOLATILE, KEEP_ALL bounded (256).
 //   actor_status RELIABLE, VOLATILE, KEEP_LAST 1 per actor.
-//   control      RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1.
+//   control      RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 (readers 16: all writers share the
+//                one instance, and another writer's sample must not replace the learner's).
 eprosima::fastdds::dds::DataWriterQos writer_qos(TopicKind kind, const DdsConfig& cfg);
 eprosima::fastdds::dds::DataReaderQos reader_qos(TopicKind kind, const DdsConfig& cfg);
 

@@ -89,7 +89,7 @@ int record(const Config& cfg, const RecordOptions& o, const std::atomic<bool>* s
        << "\"\nseed: " << cfg.run.seed << "\n";
   LogWriter log(o.output, meta.str(), static_cast<std::int64_t>(o.max_mb * 1024 * 1024),
                 o.commit_ms);
-  dds::Participant p(cfg.run, cfg.dds);
+  dds::Participant p(cfg.run, cfg.dds, "recorder");
   std::vector<std::unique_ptr<TopicTap>> taps;
   dds::ReaderWaitSet waitset;
   for (const std::string& name : o.topics) {
@@ -132,6 +132,5 @@ int record(const Config& cfg, const RecordOptions& o, const std::atomic<bool>* s
   std::cerr << "\n";
   return 0;
 }
-
 
 }  // namespace navrl::log

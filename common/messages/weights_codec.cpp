@@ -44,11 +44,18 @@ Sha256 weights_digest(const msg::Weights& w) {
   hash_pod(h, w.blob_size());
   hash_pod<std::uint64_t>(h, w.blob().size());
   h.update(w.blob().data(), w.blob().size());
+  // The issuing learner, when the sample names one: weights written before it was part of
+  // the message (older experience logs) hash as they did.
+  if (!w.learner_guid().empty() || w.learner_epoch() != 0) {
+    hash_string(h, w.learner_guid());
+    hash_pod(h, w.learner_epoch());
+  }
   return h.finish();
 }
 
 msg::Weights make_weights(const std::string& run_id, msg::WeightsKind kind, std::uint64_t version,
-                          const std::string& architecture, std::vector<std::uint8_t> blob) {
+                          const std::string& architecture, std::vector<std::uint8_t> blob,
+                          const LearnerIdentity& issuer) {
   msg::Weights w;
   w.run_id(run_id);
   w.kind(kind);
@@ -57,6 +64,7 @@ msg::Weights make_weights(const std::string& run_id, msg::WeightsKind kind, std:
   w.stamp_ns(steady_ns());
   w.blob_size(blob.size());
   w.blob(std::move(blob));
+  set_learner(w, issuer);
   w.sha256(weights_digest(w));
   return w;
 }
@@ -114,13 +122,13 @@ msg::Weights weights_from_bytes(const std::vector<std::uint8_t>& bytes,
   return w;
 }
 
-WeightsSlot::Offer WeightsSlot::offer(msg::Weights&& w) {
+WeightsSlot::Offer WeightsSlot::offer(msg::Weights&& w, bool any_version) {
   if (std::string why = check_weights(w, expect_); !why.empty()) {
     ++rejected_;
     last_error_ = std::move(why);
     return Offer::kRejected;
   }
-  if (w.version() <= version_) {
+  if (!any_version && w.version() <= version_) {
     ++stale_;
     last_error_ = "stale weights version " + std::to_string(w.version()) + " (have " +
                   std::to_string(version_) + ")";

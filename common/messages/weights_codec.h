@@ -1,18 +1,20 @@
 #pragma once
 // The weights codec: how a network blob travels and is accepted (DESIGN.md §8).
 //
-// A Weights message carries version, kind, architecture, blob and a SHA-256 over every
-// other field (run id, kind, version, architecture, stamp, blob size, blob), so a flipped
-// byte anywhere is detected, not only in the blob. A receiver accepts a sample only if it
-// is for its run, of the expected kind and architecture, no larger than the limit, whole
-// (blob_size == blob length), intact (hash) and newer than what it has. A rejected sample
-// leaves the current weights untouched.
+// A Weights message carries version, kind, architecture, blob, the issuing learner and a
+// SHA-256 over every other field (run id, kind, version, architecture, stamp, blob size,
+// blob, learner), so a flipped byte anywhere is detected, not only in the blob. A receiver
+// accepts a sample only if it is for its run, of the expected kind and architecture, no
+// larger than the limit, whole (blob_size == blob length), intact (hash) and newer than
+// what it has. A rejected sample leaves the current weights untouched. Which learner a
+// receiver takes weights from is its own rule (actors/learner_follower.h).
 
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "messages/learner_identity.h"
 #include "util/hash.h"
 #include "weights.h"
 
@@ -34,9 +36,10 @@ class WeightsError : public std::runtime_error {
 
 const char* kind_name(msg::WeightsKind kind);
 
-// Builds a sealed message: blob_size, stamp and sha256 filled in.
+// Builds a sealed message: blob_size, stamp, the issuing learner and sha256 filled in.
 msg::Weights make_weights(const std::string& run_id, msg::WeightsKind kind, std::uint64_t version,
-                          const std::string& architecture, std::vector<std::uint8_t> blob);
+                          const std::string& architecture, std::vector<std::uint8_t> blob,
+                          const LearnerIdentity& issuer = {});
 Sha256 weights_digest(const msg::Weights& w);
 // "" if `w` meets `expect` and is intact; else the reason, naming what was wrong.
 std::string check_weights(const msg::Weights& w, const WeightsExpectation& expect);
@@ -52,9 +55,10 @@ class WeightsSlot {
   enum class Offer { kAccepted, kRejected, kStale };
 
   explicit WeightsSlot(WeightsExpectation expect) : expect_(std::move(expect)) {}
-  // Accepts `w` if valid and newer than the current version; otherwise keeps the current
-  // weights and records why (last_error()).
-  Offer offer(msg::Weights&& w);
+  // Accepts `w` if valid and newer than the current version (with `any_version`: of any
+  // version, the first of a newly followed learner, whose numbering is its own); otherwise
+  // keeps the current weights and records why (last_error()).
+  Offer offer(msg::Weights&& w, bool any_version = false);
 
   bool has_weights() const { return version_ > 0; }
   std::uint64_t version() const { return version_; }

@@ -55,8 +55,9 @@ FirstOrderParams read_first_order_params(const std::string& path) {
     const std::string where = path + ": " + name;
     const YAML::Node n = root[name];
     if (!n || !n.IsMap()) {
-      throw std::runtime_error(where + " is missing; expected a map with gain, "
-                                       "time_constant_s, dead_time_s, saturation");
+      throw std::runtime_error(where +
+                               " is missing; expected a map with gain, "
+                               "time_constant_s, dead_time_s, saturation");
     }
     axis->gain = number(n, where, "gain", 0.01, 100);
     axis->time_constant_s = number(n, where, "time_constant_s", 1e-3, 100);

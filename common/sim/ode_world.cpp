@@ -201,9 +201,8 @@ bool OdeWorld::first_order_step(const VelocityCommand& cmd, const PhysicsParams&
       const double p[4] = {axes[a]->gain, axes[a]->time_constant_s, axes[a]->dead_time_s,
                            axes[a]->saturation};
       // Before the first command of the episode the drone hovers: command 0.
-      f.y[a] = first_order_advance(f.y[a], p, CommandHold{t.data(), v.data(),
-                                                          static_cast<int>(t.size()), 0.0},
-                                   t0, t1);
+      f.y[a] = first_order_advance(
+          f.y[a], p, CommandHold{t.data(), v.data(), static_cast<int>(t.size()), 0.0}, t0, t1);
     }
     touched |= velocity_override_step(f.y[0], f.y[1], f.y[2], physics.dt_s);
   }

@@ -86,7 +86,8 @@ Solved solve(ceres::Problem& problem, const FitOptions& o) {
   so.num_threads = 1;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
-  return {summary.final_cost, static_cast<int>(summary.iterations.size()), summary.IsSolutionUsable()};
+  return {summary.final_cost, static_cast<int>(summary.iterations.size()),
+          summary.IsSolutionUsable()};
 }
 
 }  // namespace
@@ -286,8 +287,8 @@ SysidData read_csv(const std::string& path) {
       const std::string where = "sysid: '" + path + "' line " + std::to_string(line_no) +
                                 ", column '" + required[i] + "'";
       if (col[i] >= static_cast<int>(cells.size())) {
-        throw std::runtime_error(where + ": missing (the line has " +
-                                 std::to_string(cells.size()) + " cells)");
+        throw std::runtime_error(where + ": missing (the line has " + std::to_string(cells.size()) +
+                                 " cells)");
       }
       const std::string& c = cells[static_cast<std::size_t>(col[i])];
       char* end = nullptr;

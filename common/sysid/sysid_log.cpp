@@ -70,7 +70,8 @@ SysidData read_experience_log(const std::string& path, const sim::ActionScale& s
           Segment& seg = open[b];
           if (seg.size() == 0) {
             for (int k = 0; k < kAxes; ++k)
-              seg.before[k] = fresh[b] ? 0.0 : std::clamp(static_cast<double>(a[k]), -1.0, 1.0) * limit[k];
+              seg.before[k] =
+                  fresh[b] ? 0.0 : std::clamp(static_cast<double>(a[k]), -1.0, 1.0) * limit[k];
           }
           seg.t.push_back(seg.size() == 0 ? 0.0 : seg.t.back() + step_s);
           for (int k = 0; k < kAxes; ++k) {

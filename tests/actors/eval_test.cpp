@@ -144,7 +144,6 @@ TEST(Eval, ResultLinesRoundTripAndBadLinesAreRefused) {
   EXPECT_THROW(episode_from_line(episode_to_line(r[0]).substr(0, 200)), std::runtime_error);
 }
 
-
 TEST(EvalNoise, StateNoiseIsMultiplicativeUnitMeanStd02) {
   // Thesis §7.2.2: s_noisy = s * n, n ~ N(1, 0.2). Over ~2000 factors the sample mean has a
   // standard error of 0.0045 and the std one of ~0.003: tolerances are > 4 of them.

@@ -1,8 +1,10 @@
 // The training system as users run it: real `navrl learner` / `navrl actor` / `navrl train`
 // processes over Fast DDS at a tiny size. Sync mode reproduces its metrics; killing an actor
 // does not stall the learner and a restarted actor rejoins with the current weights; bad
-// chunks injected by this test process are counted and dropped; `navrl train` fills a run
-// directory and resumes from its checkpoint.
+// chunks injected by this test process are counted and dropped; control and weights that
+// this test process publishes as another learner, or numbered far ahead, are refused;
+// `navrl train` fills a run directory, resumes from its checkpoint, and ends with the reason
+// when all its actors stop on their own.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -14,9 +16,13 @@
 #include <thread>
 
 #include "actors/actor_endpoints.h"
+#include "actors/learner_follower.h"
 #include "messages/experience_layout.h"
+#include "messages/weights_codec.h"
+#include "nets/policy_inference.h"
 #include "nets/vae_inference.h"
 #include "support/run_files.h"
+#include "util/json.h"
 #include "util/sections.h"
 #include "util/subprocess.h"
 
@@ -261,20 +267,193 @@ TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
   EXPECT_NE(slurp(run + "/logs/learner.log").find("resumed from"), std::string::npos);
 }
 
+std::string last_line_of(const std::string& text) {
+  std::istringstream in(text);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  return last;
+}
+
+// This test process on a running `navrl train`'s topics, as a participant of its own.
+class RunPeer {
+ public:
+  explicit RunPeer(const std::string& run_id)
+      : participant_(run_config(run_id), DdsConfig{}),
+        control(participant_, dds::TopicKind::kControl),
+        weights(participant_, dds::TopicKind::kWeights),
+        learner_control(participant_, dds::TopicKind::kControl),
+        status(participant_, dds::TopicKind::kActorStatus) {}
+
+  // The newest heartbeat of each actor, after taking what arrived.
+  const std::map<std::uint32_t, msg::ActorStatus>& heartbeats() {
+    msg::ActorStatus s;
+    while (status.take(s)) beats_[s.actor_id()] = s;
+    return beats_;
+  }
+  // True once `n` actors have sent a chunk.
+  bool actors_running(std::size_t n) {
+    std::size_t running = 0;
+    for (const auto& [id, s] : heartbeats()) running += s.chunks_sent() > 0 ? 1 : 0;
+    return running >= n;
+  }
+  // The least of `field` over the actors' newest heartbeats.
+  template <class Field>
+  std::uint64_t least(Field field) {
+    std::uint64_t v = ~0ULL;
+    for (const auto& [id, s] : heartbeats()) v = std::min<std::uint64_t>(v, field(s));
+    return beats_.empty() ? 0 : v;
+  }
+
+ private:
+  static RunConfig run_config(const std::string& run_id) {
+    RunConfig run;
+    run.run_id = run_id;
+    return run;
+  }
+  dds::Participant participant_;
+  std::map<std::uint32_t, msg::ActorStatus> beats_;
+
+ public:
+  dds::Writer<msg::ControlPubSubType> control;
+  dds::Writer<msg::WeightsPubSubType> weights;
+  dds::Reader<msg::ControlPubSubType> learner_control;
+  dds::Reader<msg::ActorStatusPubSubType> status;
+};
+
+// Publishes with `write` until every actor's counter (`field` of its heartbeat) has gone
+// above `before`: the readers keep only the newest sample (KEEP_LAST 1), so the learner's
+// own next sample can replace one before an actor takes it.
+template <class Write, class Field>
+bool refused_by_every_actor(RunPeer& peer, Write write, Field field, std::uint64_t before) {
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    if (!write()) return false;
+    if (eventually([&] { return peer.least(field) > before; }, 3s)) return true;
+  }
+  return false;
+}
+
+TEST(Training, ControlAndWeightsOfAnotherLearnerOrFarAheadAreRefused) {
+  constexpr int kIterations = 30;
+  const std::string dir = tmp_dir("foreign");
+  const std::string run_id = "foreign-" + std::to_string(getpid());
+  const std::string cfg = write_config(dir, run_id, "async", kIterations);
+  const std::string run = dir + "/run";
+  const LogsOnFailure logs{
+      {dir + "/train.log", run + "/logs/actor_0.log", run + "/logs/actor_1.log"}};
+  auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "2"}, dir + "/train.log");
+  RunPeer peer(run_id);
+  ASSERT_TRUE(eventually([&] { return peer.actors_running(2); }, 90s));
+  // The learner's identity and numbering, from its control (TRANSIENT_LOCAL).
+  msg::Control real;
+  ASSERT_TRUE(eventually([&] { return peer.learner_control.take(real); }, 10s));
+  const messages::LearnerIdentity learner = messages::learner_of(real);
+  ASSERT_FALSE(learner.guid.empty());
+  const messages::LearnerIdentity foreign{"01.0f.de.ad.be.ef.00.00.00.00.00.00|0.0.1.c1", 42};
+  auto refused_control = [](const msg::ActorStatus& s) { return s.refused_control(); };
+  auto refused_weights = [](const msg::ActorStatus& s) { return s.refused_weights(); };
+
+  // The sample that stopped both actors of a run before: STOP, far ahead, another learner.
+  msg::Control stop = real;
+  stop.command(msg::STOP);
+  stop.sequence_number(real.sequence_number() + 1'000'000'000);
+  messages::set_learner(stop, foreign);
+  ASSERT_TRUE(refused_by_every_actor(
+      peer, [&] { return peer.control.write(stop); }, refused_control, 0));
+  // The learner's own identity, copied: a STOP numbered far ahead.
+  msg::Control forged = real;
+  forged.command(msg::STOP);
+  forged.sequence_number(real.sequence_number() + 10 * actors::kMaxLead);
+  ASSERT_TRUE(refused_by_every_actor(
+      peer, [&] { return peer.control.write(forged); }, refused_control, 1));
+  // Policy weights a version above the actors', from the other learner; then from the
+  // learner's identity, far ahead. Sealed correctly, so only the identity and the number
+  // can refuse them.
+  const std::uint64_t version =
+      peer.least([](const msg::ActorStatus& s) { return s.policy_version(); });
+  auto policy = [&](std::uint64_t v, const messages::LearnerIdentity& from) {
+    return messages::make_weights(run_id, msg::POLICY, v, nets::kPolicyArchitecture,
+                                  std::vector<std::uint8_t>(4096, 0x5a), from);
+  };
+  ASSERT_TRUE(refused_by_every_actor(
+      peer, [&] { return peer.weights.write(policy(version + 1, foreign)); }, refused_weights, 0));
+  ASSERT_TRUE(refused_by_every_actor(
+      peer, [&] { return peer.weights.write(policy(version + 10 * actors::kMaxLead, learner)); },
+      refused_weights, 1));
+
+  // The training runs to its last iteration, and the learner's STOP still ends the actors.
+  ASSERT_EQ(t->wait(120s).value_or(-1), 0);
+  EXPECT_EQ(read_csv(run + "/metrics.csv").rows.size(), static_cast<std::size_t>(kIterations));
+  for (int a = 0; a < 2; ++a) {
+    const std::string log = slurp(run + "/logs/actor_" + std::to_string(a) + ".log");
+    EXPECT_NE(log.find("second learner " + messages::describe(foreign) + " on run '" + run_id +
+                       "': ignored its control; following " + messages::describe(learner)),
+              std::string::npos)
+        << log;
+    EXPECT_NE(log.find("second learner " + messages::describe(foreign) + " on run '" + run_id +
+                       "': ignored its policy weights"),
+              std::string::npos);
+    EXPECT_NE(log.find("refused control " + std::to_string(forged.sequence_number()) +
+                       " of learner " + messages::describe(learner) + ": more than 1000 ahead"),
+              std::string::npos);
+    EXPECT_NE(log.find("refused policy weights " + std::to_string(version + 10 * actors::kMaxLead) +
+                       " of learner " + messages::describe(learner)),
+              std::string::npos);
+    const std::string last = last_line_of(log);
+    EXPECT_NE(last.find("stopped (STOP from learner " + messages::describe(learner) + ")"),
+              std::string::npos)
+        << last;
+  }
+  const std::string learner_log = slurp(run + "/logs/learner.log");
+  EXPECT_NE(learner_log.find("another learner (" + messages::describe(foreign) +
+                             ") publishes on run '" + run_id + "'"),
+            std::string::npos);
+  EXPECT_NE(learner_log.find("a control sample in this learner's name"), std::string::npos);
+  EXPECT_EQ(read_json_number(run + "/summary.json", {"other_learners"}).value_or(-1), 2);
+}
+
+TEST(Training, TrainEndsWithTheReasonWhenAllItsActorsStopOnTheirOwn) {
+  const std::string dir = tmp_dir("gone");
+  const std::string run_id = "gone-" + std::to_string(getpid());
+  const std::string cfg = write_config(dir, run_id, "async", 0);
+  const std::string run = dir + "/run";
+  const LogsOnFailure logs{{dir + "/train.log"}};
+  auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "2"}, dir + "/train.log");
+  RunPeer peer(run_id);
+  ASSERT_TRUE(eventually([&] { return peer.actors_running(2); }, 90s));
+  // Both actors end as a stray signal (or an obeyed STOP) would end them: cleanly, exit 0.
+  for (const auto& [id, s] : peer.heartbeats())
+    ASSERT_EQ(kill(static_cast<pid_t>(s.pid()), SIGTERM), 0);
+  const auto stopped = std::chrono::steady_clock::now();
+  // The learner would wait for experience until its 3-minute budget.
+  ASSERT_EQ(t->wait(60s).value_or(-1), 3);
+  EXPECT_LT(std::chrono::steady_clock::now() - stopped, 30s);
+  const std::string log = slurp(dir + "/train.log");
+  EXPECT_NE(log.find("all 2 actor(s) stopped while the learner runs on (it did not tell them to)"),
+            std::string::npos);
+  for (const char* line :
+       {"actor 0 exited with code 0", "actor 1 exited with code 0",
+        ".log: actor 0: stopped (signal) after", ".log: actor 1: stopped (signal) after"}) {
+    EXPECT_NE(log.find(line), std::string::npos) << line;
+  }
+  EXPECT_TRUE(fs::exists(run + "/checkpoints/latest.ckpt"));  // the learner stopped cleanly
+}
+
 // sim.dynamics=first_order with parameters identified by navrl sysid trains, and its
 // checkpoint evaluates with the Ceres planner's baseline columns beside the policy.
 TEST(Training, FirstOrderDynamicsFromSysidTrainsAndEvaluatesBesideThePlanner) {
   const std::string dir = tmp_dir("first_order");
-  auto id = start({"sysid", "--excite", "rigid_body", "--duration", "60", "-o",
-                   dir + "/params.yaml"},
-                  dir + "/sysid.log");
+  auto id =
+      start({"sysid", "--excite", "rigid_body", "--duration", "60", "-o", dir + "/params.yaml"},
+            dir + "/sysid.log");
   ASSERT_EQ(id->wait(60s).value_or(-1), 0) << slurp(dir + "/sysid.log");
   const std::string cfg = write_config(dir, "fo-" + std::to_string(getpid()), "async", 2);
   const std::string run = dir + "/run";
-  auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "1", "--set",
-                  "sim.dynamics=first_order", "--set",
-                  "sim.first_order_params=" + dir + "/params.yaml"},
-                 dir + "/train.log");
+  auto t =
+      start({"train", "--config", cfg, "--run-dir", run, "--actors", "1", "--set",
+             "sim.dynamics=first_order", "--set", "sim.first_order_params=" + dir + "/params.yaml"},
+            dir + "/train.log");
   ASSERT_EQ(t->wait(150s).value_or(-1), 0) << slurp(dir + "/train.log");
   EXPECT_EQ(read_csv(run + "/metrics.csv").rows.size(), 2u);
   EXPECT_NE(slurp(run + "/config.yaml").find("dynamics: \"first_order\""), std::string::npos);
@@ -291,9 +470,10 @@ TEST(Training, FirstOrderDynamicsFromSysidTrainsAndEvaluatesBesideThePlanner) {
   }
   // A malformed parameters file is refused before anything runs, naming the key.
   std::ofstream(dir + "/bad.yaml") << "u: {gain: 1}\n";
-  auto bad = start({"train", "--config", cfg, "--run-dir", dir + "/bad", "--set",
-                    "sim.dynamics=first_order", "--set", "sim.first_order_params=" + dir + "/bad.yaml"},
-                   dir + "/bad.log");
+  auto bad =
+      start({"train", "--config", cfg, "--run-dir", dir + "/bad", "--set",
+             "sim.dynamics=first_order", "--set", "sim.first_order_params=" + dir + "/bad.yaml"},
+            dir + "/bad.log");
   EXPECT_NE(bad->wait(60s).value_or(-1), 0);
   EXPECT_NE(slurp(dir + "/bad.log").find("time_constant_s is missing"), std::string::npos)
       << slurp(dir + "/bad.log");

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 
 #include "support/run_files.h"
@@ -208,6 +209,41 @@ TEST_F(MultiHost, TrainsAcrossFourHosts) {
   EXPECT_EQ(metrics().last("actors_alive"), "2");
   stop_all();
   EXPECT_EQ(metrics().last("dropped_malformed"), "0");
+}
+
+// DDS Security across hosts: the learner and two actors authenticate with the identities of
+// `navrl security init` and discover each other by multicast (Fast DDS 2.9's discovery
+// server cannot relay secured participants, so a secured run does not use it).
+TEST_F(MultiHost, SecuredRunAcrossHostsTrains) {
+  const std::string certs = dir_ + "/certs";
+  auto init = start_logged({NAVRL_BINARY, "security", "init", "--out", certs, "--actors", "3"},
+                           dir_ + "/init.log");
+  ASSERT_EQ(init->wait(60s).value_or(-1), 0) << slurp(dir_ + "/init.log");
+  const std::string cfg = dir_ + "/secured.yaml";
+  {
+    std::ifstream in(config_);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    const auto at = text.find("dds: {");
+    const auto end = text.find('\n', at);
+    text.replace(at, end - at, "dds: {profile: local, security: \"" + certs + "\"}");
+    std::ofstream(cfg) << text;
+  }
+  auto secured = [&](const std::string& host, std::vector<std::string> args,
+                     const std::string& log) {
+    std::vector<std::string> argv{NAVRL_BINARY};
+    argv.insert(argv.end(), args.begin(), args.end());
+    argv.insert(argv.end(), {"--config", cfg});
+    return start_logged(lab_->on(host, argv), dir_ + "/" + log);
+  };
+  learner_ = secured("learner", {"learner"}, "learner.log");
+  a1_ = secured("a1", {"actor", "--id", "1"}, "actor1.log");
+  a2_ = secured("a2", {"actor", "--id", "2"}, "actor2.log");
+  ASSERT_TRUE(contributing(1, 1, 90s));
+  ASSERT_TRUE(contributing(2, 1, 90s));
+  ASSERT_TRUE(eventually([&] { return rows() >= 4; }, 90s));
+  EXPECT_NE(slurp(learner_log()).find("DDS Security as 'learner'"), std::string::npos);
+  EXPECT_NE(slurp(dir_ + "/actor1.log").find("DDS Security as 'actor_1'"), std::string::npos);
+  stop_all();
 }
 
 TEST_F(MultiHost, ActorLinkDownTenSecondsThenBack) {

@@ -34,6 +34,9 @@ TEST(Topics, WeightsAndControlReachLateJoiners) {
   }
   EXPECT_EQ(writer_qos(TopicKind::kWeights, cfg).publish_mode().kind,
             fdds::ASYNCHRONOUS_PUBLISH_MODE);
+  // One instance shared by every control writer: a foreign sample must not replace the
+  // learner's in a reader before it is taken.
+  EXPECT_GE(reader_qos(TopicKind::kControl, cfg).history().depth, 8);
 }
 
 TEST(Topics, ExperienceAppliesBackpressureInsteadOfDropping) {

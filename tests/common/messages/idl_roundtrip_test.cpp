@@ -80,8 +80,8 @@ TEST(IdlRoundTrip, DepthFrame) {
 TEST(IdlRoundTrip, Weights) {
   std::vector<std::uint8_t> blob(100000);
   fill(blob);
-  expect_round_trip<msg::WeightsPubSubType>(
-      make_weights("run-a", msg::ENCODER, 7, "vae/fast", std::move(blob)));
+  expect_round_trip<msg::WeightsPubSubType>(make_weights(
+      "run-a", msg::ENCODER, 7, "vae/fast", std::move(blob), {"01.0f.aa|0.0.1.c1", 5}));
 }
 
 TEST(IdlRoundTrip, EpisodeEnd) {
@@ -123,6 +123,8 @@ TEST(IdlRoundTrip, ActorStatus) {
   s.encoder_version(3);
   s.policy_lag(1);
   s.curriculum_level(2);
+  s.refused_control(3);
+  s.refused_weights(4);
   expect_round_trip<msg::ActorStatusPubSubType>(s);
 }
 
@@ -134,6 +136,8 @@ TEST(IdlRoundTrip, Control) {
   c.command(msg::PAUSE);
   c.curriculum_level(6);
   c.target_actor(-1);
+  c.learner_guid("01.0f.aa.bb.cc.dd.00.00.01.00.00.00|0.0.1.c1");
+  c.learner_epoch(1765890000123456789ULL);
   expect_round_trip<msg::ControlPubSubType>(c);
 }
 

@@ -53,10 +53,29 @@ TEST(WeightsCodec, FlippedHeaderFieldsAreDetected) {
   EXPECT_TRUE(contains(check_weights(w, expect_policy()), "SHA-256"));
 }
 
+TEST(WeightsCodec, TheIssuingLearnerIsPartOfTheDigest) {
+  const LearnerIdentity learner{"01.0f.aa.bb|0.0.1.c1", 1234};
+  std::vector<std::uint8_t> blob(64, 7);
+  const msg::Weights w = make_weights("run-w", msg::POLICY, 3, "actor_critic/77-256-128-64-3",
+                                      std::move(blob), learner);
+  EXPECT_EQ(learner_of(w), learner);
+  EXPECT_EQ(check_weights(w, expect_policy()), "");
+  msg::Weights forged = w;
+  forged.learner_guid("01.0f.cc.dd|0.0.1.c1");
+  EXPECT_TRUE(contains(check_weights(forged, expect_policy()), "SHA-256"));
+  forged = w;
+  forged.learner_epoch(1235);
+  EXPECT_TRUE(contains(check_weights(forged, expect_policy()), "SHA-256"));
+  forged = w;
+  set_learner(forged, {});  // stripped of its identity
+  EXPECT_TRUE(contains(check_weights(forged, expect_policy()), "SHA-256"));
+}
+
 TEST(WeightsCodec, EveryFlippedByteOfTheEncodingIsDetectedOrHarmless) {
   // Flip each byte of the CDR encoding of a small message. Each flip must either be
-  // rejected or decode to exactly the original (CDR alignment padding and the unused
-  // encapsulation option bytes carry no information).
+  // rejected or decode to exactly the original (CDR alignment padding, string terminators
+  // and the unused encapsulation option bytes carry no information; the empty learner_guid
+  // adds a terminator and the padding before learner_epoch: 18 such bytes here).
   const msg::Weights w = sample(2, 64);
   const auto bytes = weights_to_bytes(w);
   int harmless = 0;
@@ -70,7 +89,7 @@ TEST(WeightsCodec, EveryFlippedByteOfTheEncodingIsDetectedOrHarmless) {
     } catch (const WeightsError&) {
     }
   }
-  EXPECT_LE(harmless, 16) << "too many bytes without effect in " << bytes.size();
+  EXPECT_LE(harmless, 18) << "too many bytes without effect in " << bytes.size();
 }
 
 TEST(WeightsCodec, TruncationIsDetected) {
@@ -126,6 +145,19 @@ TEST(WeightsSlot, KeepsPreviousWeightsOnBadOrStaleSample) {
   EXPECT_EQ(slot.version(), 4u);
   EXPECT_EQ(slot.rejected(), 1u);
   EXPECT_EQ(slot.stale(), 1u);
+}
+
+TEST(WeightsSlot, AnyVersionAcceptsTheFirstWeightsOfANewlyFollowedLearner) {
+  WeightsSlot slot(expect_policy());
+  EXPECT_EQ(slot.offer(sample(9)), WeightsSlot::Offer::kAccepted);
+  EXPECT_EQ(slot.offer(sample(2)), WeightsSlot::Offer::kStale);
+  EXPECT_EQ(slot.offer(sample(2), /*any_version=*/true), WeightsSlot::Offer::kAccepted);
+  EXPECT_EQ(slot.version(), 2u);
+  // Still only intact weights.
+  msg::Weights tampered = sample(1);
+  tampered.blob()[0] ^= 0xff;
+  EXPECT_EQ(slot.offer(std::move(tampered), true), WeightsSlot::Offer::kRejected);
+  EXPECT_EQ(slot.version(), 2u);
 }
 
 }  // namespace

@@ -15,8 +15,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("navrl_sysid_" + name + "_" +
-                                                  std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("navrl_sysid_" + name + "_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d;
 }
@@ -24,9 +24,8 @@ fs::path temp_dir(const std::string& name) {
 double advance(const sim::FirstOrderAxis& a, const std::vector<double>& t,
                const std::vector<double>& c, double y, double t0, double t1, double before = 0) {
   const double p[4] = {a.gain, a.time_constant_s, a.dead_time_s, a.saturation};
-  return sim::first_order_advance(y, p, sim::CommandHold{t.data(), c.data(),
-                                                         static_cast<int>(t.size()), before},
-                                  t0, t1);
+  return sim::first_order_advance(
+      y, p, sim::CommandHold{t.data(), c.data(), static_cast<int>(t.size()), before}, t0, t1);
 }
 
 TEST(FirstOrder, StepResponseWithDeadTimeIsTheClosedForm) {
@@ -107,8 +106,7 @@ TEST(Sysid, RecoversSyntheticParametersWithNoiseWithin5Percent) {
     const AxisFit& f = r.axes[static_cast<std::size_t>(a)];
     SCOPED_TRACE(kAxisNames[a]);
     EXPECT_NEAR(f.params.gain, want[a].gain, 0.05 * want[a].gain);
-    EXPECT_NEAR(f.params.time_constant_s, want[a].time_constant_s,
-                0.05 * want[a].time_constant_s);
+    EXPECT_NEAR(f.params.time_constant_s, want[a].time_constant_s, 0.05 * want[a].time_constant_s);
     EXPECT_NEAR(f.params.dead_time_s, want[a].dead_time_s, 0.05 * want[a].dead_time_s);
     EXPECT_TRUE(f.covariance_ok);
     EXPECT_GT(f.stddev[0], 0.0);
@@ -136,16 +134,15 @@ TEST(Sysid, FirstOrderModeOfTheSimulatorIsRecovered) {
   p.first_order.r = {0.9, 0.12, 0.02, 1000.0};
   ExciteOptions x;
   x.duration_s = 300;
-  const SysidData d = excite(sim::QuadrotorParams{}, sim::ControllerGains{}, p,
-                             sim::ActionScale{}, x);
+  const SysidData d =
+      excite(sim::QuadrotorParams{}, sim::ControllerGains{}, p, sim::ActionScale{}, x);
   const SysidResult r = fit(d, FitOptions{});
   const sim::FirstOrderAxis want[3] = {p.first_order.u, p.first_order.w, p.first_order.r};
   for (int a = 0; a < kAxes; ++a) {
     const AxisFit& f = r.axes[static_cast<std::size_t>(a)];
     SCOPED_TRACE(kAxisNames[a]);
     EXPECT_NEAR(f.params.gain, want[a].gain, 0.01 * want[a].gain);
-    EXPECT_NEAR(f.params.time_constant_s, want[a].time_constant_s,
-                0.01 * want[a].time_constant_s);
+    EXPECT_NEAR(f.params.time_constant_s, want[a].time_constant_s, 0.01 * want[a].time_constant_s);
     EXPECT_NEAR(f.params.dead_time_s, want[a].dead_time_s, 0.002);
     EXPECT_LT(f.rmse, 1e-3);
   }
@@ -243,14 +240,14 @@ TEST(Sysid, ParamsYamlIsWhatTheSimulatorReads) {
     return std::string("no error");
   };
   const std::string axis = "{gain: 1, time_constant_s: 0.2, dead_time_s: 0, saturation: 5}";
-  EXPECT_NE(error_of("u: " + axis + "\nw: " + axis + "\n").find("r is missing"),
-            std::string::npos);
+  EXPECT_NE(error_of("u: " + axis + "\nw: " + axis + "\n").find("r is missing"), std::string::npos);
   EXPECT_NE(error_of("u: " + axis + "\nw: " + axis +
                      "\nr: {gain: 1, time_constant_s: 0.2, dead_time_s: 3, saturation: 5}\n")
                 .find("r.dead_time_s = 3.000000 is out of range"),
             std::string::npos);
-  EXPECT_NE(error_of("u: " + axis + "\nw: " + axis + "\nr: {gain: x}\n").find("r.gain is not a number"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of("u: " + axis + "\nw: " + axis + "\nr: {gain: x}\n").find("r.gain is not a number"),
+      std::string::npos);
   EXPECT_THROW(sim::read_first_order_params((dir / "none.yaml").string()), std::runtime_error);
   fs::remove_all(dir);
 }
