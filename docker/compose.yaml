@@ -35,6 +35,15 @@
 # them to the host's net.core.rmem_max / wmem_max, so raise those on the Docker host for
 # faster weight broadcasts (sysctl -w net.core.rmem_max=8388608 net.core.wmem_max=8388608).
 
+# DDS Security (README, Transport): not with this file's discovery server. Fast DDS 2.9's
+# server cannot relay secured participants, and navrl refuses dds.security with
+# dds.discovery. For a secured run on one Docker host, drop the discovery service. Mount
+# the certificates read-only, and give every container `--dds-profile local --security
+# /certs` (multicast discovery passes on this user-defined bridge):
+#   volumes: ["./certs:/certs:ro"]     # from `navrl security init --out certs --actors N`
+# The learner needs ca_cert.pem, governance.smime and learner/; each actor its own
+# actor_<id>/ (or the shared actor/). Never mount ca_key.pem.
+
 x-navrl: &navrl
   image: navrl:latest
   build:
