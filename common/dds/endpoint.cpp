@@ -57,19 +57,25 @@ bool poll_until(Ready ready, std::chrono::milliseconds timeout) {
   }
   return true;
 }
+// Why an endpoint could not be created; secured, the usual reason is the identity's
+// permissions.
+DdsError creation_error(const Participant& p, const char* what, const std::string& topic,
+                        const char* action) {
+  std::string msg = std::string("cannot create a DDS ") + what + " on '" + topic + "'";
+  if (!p.security_identity().empty()) {
+    msg += ": DDS Security identity '" + p.security_identity() + "' is not allowed to " + action +
+           " (its permissions.xml)";
+  }
+  return DdsError(msg);
+}
+
 }  // namespace
 
 WriterBase::WriterBase(Participant& p, TopicKind kind, const fdds::TypeSupport& type)
     : participant_(p), topic_name_(dds::topic_name(p.run_id(), kind)) {
   fdds::Topic& topic = p.topic(kind, type);
   writer_ = p.publisher().create_datawriter(&topic, writer_qos(kind, p.config()));
-  if (!writer_) {
-    throw DdsError("cannot create a DDS writer on '" + topic_name_ + "'" +
-                   (p.security_identity().empty()
-                        ? std::string()
-                        : ": DDS Security identity '" + p.security_identity() +
-                              "' is not allowed to publish it (its permissions.xml)"));
-  }
+  if (!writer_) throw creation_error(p, "writer", topic_name_, "publish it");
 }
 
 WriterBase::~WriterBase() { participant_.publisher().delete_datawriter(writer_); }
@@ -122,13 +128,7 @@ ReaderBase::ReaderBase(Participant& p, TopicKind kind, const fdds::TypeSupport& 
     : participant_(p), topic_name_(dds::topic_name(p.run_id(), kind)) {
   fdds::Topic& topic = p.topic(kind, type);
   reader_ = p.subscriber().create_datareader(&topic, reader_qos(kind, p.config()));
-  if (!reader_) {
-    throw DdsError("cannot create a DDS reader on '" + topic_name_ + "'" +
-                   (p.security_identity().empty()
-                        ? std::string()
-                        : ": DDS Security identity '" + p.security_identity() +
-                              "' is not allowed to subscribe to it (its permissions.xml)"));
-  }
+  if (!reader_) throw creation_error(p, "reader", topic_name_, "subscribe to it");
 }
 
 ReaderBase::~ReaderBase() { participant_.subscriber().delete_datareader(reader_); }

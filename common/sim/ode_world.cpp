@@ -192,12 +192,16 @@ bool OdeWorld::first_order_step(const VelocityCommand& cmd, const PhysicsParams&
     f.time.pop_front();
     for (auto& q : f.cmd) q.pop_front();
   }
+  // The history as arrays, once per RL step (not per physics step).
   const std::vector<double> t(f.time.begin(), f.time.end());
+  const std::vector<double> cmds[3] = {{f.cmd[0].begin(), f.cmd[0].end()},
+                                       {f.cmd[1].begin(), f.cmd[1].end()},
+                                       {f.cmd[2].begin(), f.cmd[2].end()}};
   bool touched = false;
   for (int i = 0; i < physics.substeps; ++i) {
     const double t0 = f.t_s + i * physics.dt_s, t1 = t0 + physics.dt_s;
     for (int a = 0; a < 3; ++a) {
-      const std::vector<double> v(f.cmd[a].begin(), f.cmd[a].end());
+      const std::vector<double>& v = cmds[a];
       const double p[4] = {axes[a]->gain, axes[a]->time_constant_s, axes[a]->dead_time_s,
                            axes[a]->saturation};
       // Before the first command of the episode the drone hovers: command 0.

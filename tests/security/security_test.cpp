@@ -9,8 +9,8 @@
 #include <unistd.h>
 
 #include <filesystem>
-#include <optional>
 #include <fstream>
+#include <optional>
 #include <thread>
 
 #include "controlPubSubTypes.h"
@@ -48,10 +48,10 @@ std::string error_of(const std::string& dir, const std::string& identity) {
 
 TEST(SecurityInit, WritesEveryRoleAndTheChecksNameWhatIsWrong) {
   const std::string sec = init_dir("secinit");
-  for (const char* f : {"ca_cert.pem", "ca_key.pem", "governance.xml", "governance.smime",
-                        "learner/cert.pem", "learner/key.pem", "learner/permissions.smime",
-                        "actor/cert.pem", "actor_0/cert.pem", "recorder/permissions.xml",
-                        "monitor/permissions.smime"}) {
+  for (const char* f :
+       {"ca_cert.pem", "ca_key.pem", "governance.xml", "governance.smime", "learner/cert.pem",
+        "learner/key.pem", "learner/permissions.smime", "actor/cert.pem", "actor_0/cert.pem",
+        "recorder/permissions.xml", "monitor/permissions.smime"}) {
     EXPECT_TRUE(fs::is_regular_file(sec + "/" + f)) << f;
   }
   struct stat st {};
@@ -83,8 +83,7 @@ TEST(SecurityInit, WritesEveryRoleAndTheChecksNameWhatIsWrong) {
   const std::string other = init_dir("secinit_other");
   fs::copy_file(other + "/learner/cert.pem", sec + "/actor/cert.pem",
                 fs::copy_options::overwrite_existing);
-  EXPECT_NE(error_of(sec, "actor").find("was not issued by this directory's CA"),
-            std::string::npos)
+  EXPECT_NE(error_of(sec, "actor").find("was not issued by this directory's CA"), std::string::npos)
       << error_of(sec, "actor");
   // Permissions signed by another CA.
   fs::copy_file(other + "/monitor/permissions.smime", sec + "/monitor/permissions.smime",
@@ -124,8 +123,7 @@ TEST(SecurityInit, AnActorIdentityCannotPublishWeightsOrControl) {
               std::string::npos)
         << e.what();
   }
-  EXPECT_THROW(dds::Writer<msg::ControlPubSubType>(actor, dds::TopicKind::kControl),
-               dds::DdsError);
+  EXPECT_THROW(dds::Writer<msg::ControlPubSubType>(actor, dds::TopicKind::kControl), dds::DdsError);
   // What it is allowed: read weights and control, write experience.
   EXPECT_NO_THROW(dds::Reader<msg::WeightsPubSubType>(actor, dds::TopicKind::kWeights));
   EXPECT_NO_THROW(dds::Writer<msg::EpisodeEndPubSubType>(actor, dds::TopicKind::kEpisodeEnd));
@@ -153,8 +151,8 @@ TEST(SecuredRun, TrainsWhileAStrangerReadsNothingAndCannotStopIt) {
   const std::string sec = init_dir("secrun_certs");
   const std::string run_id = "secrun-" + std::to_string(getpid());
   const std::string cfg = write_config(dir, run_id, 8);
-  const LogsOnFailure logs{{dir + "/train.log", dir + "/run/logs/learner.log",
-                            dir + "/run/logs/actor_0.log"}};
+  const LogsOnFailure logs{
+      {dir + "/train.log", dir + "/run/logs/learner.log", dir + "/run/logs/actor_0.log"}};
   auto train = start_logged({NAVRL_BINARY, "train", "--config", cfg, "--run-dir", dir + "/run",
                              "--actors", "1", "--security", sec},
                             dir + "/train.log");
@@ -195,8 +193,8 @@ TEST(SecuredRun, TrainsWhileAStrangerReadsNothingAndCannotStopIt) {
 
 TEST(SecuredRun, AMissingDirectoryIsAConfigError) {
   const std::string dir = tmp_dir("secmissing");
-  auto p = start_logged({NAVRL_BINARY, "learner", "--security", dir + "/none"},
-                        dir + "/learner.log");
+  auto p =
+      start_logged({NAVRL_BINARY, "learner", "--security", dir + "/none"}, dir + "/learner.log");
   EXPECT_EQ(p->wait(30s).value_or(-1), 2);
   EXPECT_NE(slurp(dir + "/learner.log").find("key 'dds.security'"), std::string::npos);
 }
