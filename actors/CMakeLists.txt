@@ -12,8 +12,9 @@ add_library(navrl_actors STATIC
     eval_command.cpp
     check_layout_command.cpp
     sysid_command.cpp
+    export_command.cpp
     ceres_planner.cpp
     commands.cpp)
 target_include_directories(navrl_actors PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(navrl_actors PUBLIC navrl_common opencv_core PRIVATE navrl_warnings
-                      opencv_imgproc opencv_imgcodecs Ceres::ceres)
+                      opencv_imgproc opencv_imgcodecs opencv_dnn Ceres::ceres)

@@ -54,6 +54,8 @@ add_library(navrl_common STATIC
     nets/encoder_inference.cpp
     nets/opencv_encoder.cpp
     nets/avx512_encoder.cpp
+    nets/onnx_graph.cpp
+    nets/onnx_export.cpp
     plot/plot.cpp
     data/depth_dataset.cpp
     util/hash.cpp
@@ -62,6 +64,7 @@ add_library(navrl_common STATIC
     util/stop.cpp
     util/subprocess.cpp
     util/sections.cpp
+    util/npz.cpp
     util/paths.cpp
     util/cpu_affinity.cpp
     dds/bench_dds.cpp

@@ -23,6 +23,9 @@ packages=(
   iproute2 procps
   # the deployment-file check (tests/deploy/check_deploy_files.py)
   python3 python3-yaml
+  # interoperability (tests/interop, deploy/python): another DDS vendor built from idl/,
+  # PyTorch, NumPy, ONNX and OpenCV's Python bindings for exported policies
+  cyclonedds-dev cyclonedds-tools python3-torch python3-numpy python3-onnx python3-opencv
 )
 
 if [ "$(id -u)" -ne 0 ]; then

@@ -23,15 +23,17 @@ add_executable(navrl_common_tests
     common/nets/running_stats_test.cpp
     common/util/sections_test.cpp
     common/util/json_test.cpp
+    common/util/npz_test.cpp
+    common/nets/onnx_graph_test.cpp
     common/log/experience_log_test.cpp
     common/data/depth_dataset_test.cpp)
 target_link_libraries(navrl_common_tests PRIVATE navrl_common navrl_warnings GTest::gtest_main
-                      SQLite::SQLite3 ${HDF5_LIBRARIES})
+                      SQLite::SQLite3 ${HDF5_LIBRARIES} opencv_dnn)
 target_include_directories(navrl_common_tests SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(navrl_common_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(navrl_actors_tests actors/env_test.cpp actors/eval_test.cpp
-    actors/learner_follower_test.cpp)
+    actors/learner_follower_test.cpp actors/export_test.cpp)
 target_link_libraries(navrl_actors_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main)
 target_compile_definitions(navrl_actors_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(navrl_actors_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -100,3 +102,8 @@ add_test(NAME deploy_files
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deploy_files.py
                  $<TARGET_FILE:navrl>)
 set_tests_properties(deploy_files PROPERTIES TIMEOUT 120)
+
+# Interoperability: a Cyclone DDS peer built from idl/ (tests/interop) and the Python package
+# of deploy/python (tests/python).
+add_subdirectory(interop)
+add_subdirectory(python)

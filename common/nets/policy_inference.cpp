@@ -6,6 +6,7 @@
 
 #include "nets/net_blob.h"
 #include "nets/policy.h"
+#include "nets/policy_weights.h"
 
 namespace navrl::nets {
 
@@ -31,6 +32,47 @@ void PolicyInference::act(const float* obs, int n, float* mean, float* value) {
   const torch::Tensor v = impl_->net->denormalize_value(out.value).contiguous();
   std::copy(m.data_ptr<float>(), m.data_ptr<float>() + m.numel(), mean);
   std::copy(v.data_ptr<float>(), v.data_ptr<float>() + v.numel(), value);
+}
+
+namespace {
+
+std::vector<float> values(const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().to(torch::kFloat32).contiguous();
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+FoldedLinear linear(const torch::nn::Linear& l) {
+  FoldedLinear f;
+  f.out_features = static_cast<int>(l->options.out_features());
+  f.in_features = static_cast<int>(l->options.in_features());
+  f.weight = values(l->weight);
+  f.bias = values(l->bias);
+  return f;
+}
+
+}  // namespace
+
+PolicyWeights read_policy_weights(const std::vector<std::uint8_t>& blob) {
+  torch::NoGradGuard no_grad;
+  PolicyNet net;
+  load_module(*net, PolicyNetImpl::architecture(), blob);
+  PolicyWeights w;
+  // trunk = Linear, ELU, Linear, ELU, Linear, ELU (nets/actor_critic.cpp)
+  for (std::size_t i = 0; i < w.trunk.size(); ++i) {
+    w.trunk[i] = linear(torch::nn::Linear(
+        std::dynamic_pointer_cast<torch::nn::LinearImpl>(net->net->trunk->ptr(2 * i))));
+  }
+  w.mu_head = linear(net->net->mu_head);
+  w.value_head = linear(net->net->value_head);
+  const std::vector<float> ls = values(net->net->log_std);
+  std::copy(ls.begin(), ls.end(), w.log_std.begin());
+  w.obs_raw_clip = net->obs_raw_clip.item<float>();
+  w.obs_clip = net->obs_clip.item<float>();
+  w.obs_mean = values(net->obs_mean);
+  w.obs_std = values(net->obs_std);
+  w.value_mean = net->value_mean.item<float>();
+  w.value_std = net->value_std.item<float>();
+  return w;
 }
 
 void set_torch_threads(int threads) { at::set_num_threads(std::max(1, threads)); }
