@@ -194,11 +194,12 @@ std::string model_yaml(const EvalPolicy& p, const nets::PolicyWeights& w, const 
     << "    clip: " << w.obs_clip << "\n"
     << "action:   # action_mean, clipped to [-1, 1], times these limits\n"
     << "  - {index: 0, name: u, unit: m/s, max: " << sim.u_max_mps
-    << ", note: \"forward velocity along x_B (heading frame)\"}\n"
+    << ", note: \"desired body-x (forward) velocity\"}\n"
     << "  - {index: 1, name: w, unit: m/s, max: " << sim.w_max_mps
-    << ", note: \"vertical velocity along z_W\"}\n"
-    << "  - {index: 2, name: r, unit: rad/s, max: " << sim.r_max_radps << ", note: \"yaw rate\"}\n"
-    << "  log_std: " << yaml_list({w.log_std.begin(), w.log_std.end()})
+    << ", note: \"desired body-z (vertical) velocity\"}\n"
+    << "  - {index: 2, name: r, unit: rad/s, max: " << sim.r_max_radps
+    << ", note: \"desired yaw rate\"}\n"
+    << "action_log_std: " << yaml_list({w.log_std.begin(), w.log_std.end()})
     << "   # the training policy's exploration noise; deployments act on the mean\n"
     << "verification:   # OpenCV dnn on samples.npz against navrl's libtorch outputs\n"
     << "  samples: " << c.samples << "\n"
