@@ -105,11 +105,13 @@ set_tests_properties(deploy_files PROPERTIES TIMEOUT 120)
 
 # Tests that need Debian's Python packages (python3-torch, -onnx, -opencv, -numpy) run
 # Debian's interpreter, not whichever python3 comes first on PATH (e.g. a pyenv shim).
-set(NAVRL_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with the Debian packages of install-deps.sh")
+# Override with -DNAVRL_PYTHON3=...
+set(NAVRL_PYTHON3 /usr/bin/python3 CACHE FILEPATH
+    "Python with the Debian packages of install-deps.sh")
 
 # navrl export: ONNX checker, model.yaml, samples.npz, the deployment example (deploy/example).
 add_test(NAME onnx_export
-         COMMAND ${NAVRL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_onnx_export.py
+         COMMAND ${NAVRL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_onnx_export.py
                  $<TARGET_FILE:navrl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(onnx_export PROPERTIES TIMEOUT 300)
 
