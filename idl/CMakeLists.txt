@@ -1,4 +1,5 @@
-# DDS message types (DESIGN.md §8), compiled by fastddsgen at build time into navrl_idl.
+# DDS message types (DESIGN.md §8, idl/README.md), compiled by fastddsgen at build time into
+# navrl_idl.
 set(NAVRL_IDL_FILES
     experience_chunk
     depth_frame
@@ -6,6 +7,8 @@ set(NAVRL_IDL_FILES
     episode_end
     actor_status
     control)
+# tests/interop compiles the same files with Cyclone DDS' idlc.
+set(NAVRL_IDL_FILES ${NAVRL_IDL_FILES} PARENT_SCOPE)
 
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(gen_sources)
