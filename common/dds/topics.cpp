@@ -90,10 +90,15 @@ void apply(Qos& q, const Contract& c) {
     q.history().depth = c.depth;
     // Fast DDS caps KEEP_LAST depth at max_samples_per_instance (default 400) with only a
     // log warning, and keyed topics at max_instances (default 10): size both explicitly.
-    limits.max_instances = c.instances;
+    // Keyed topics get one spare instance: Fast DDS 2.9 sizes a KEEP_LAST writer history at
+    // depth x max_instances and, once it is full, first drops the oldest sample of any
+    // instance, only then the instance's own. With every instance at depth, each new policy
+    // pushed the encoder out of the weights history and late joiners never got it.
+    const int instances = c.instances > 1 ? c.instances + 1 : c.instances;
+    limits.max_instances = instances;
     limits.max_samples_per_instance = c.depth;
-    limits.max_samples = c.depth * c.instances;
-    limits.allocated_samples = std::min(c.depth * c.instances, 16);
+    limits.max_samples = c.depth * instances;
+    limits.allocated_samples = std::min(c.depth * instances, 16);
   }
 }
 }  // namespace

@@ -2,7 +2,8 @@
 // processes over Fast DDS at a tiny size. Sync mode reproduces its metrics; killing an actor
 // does not stall the learner and a restarted actor rejoins with the current weights; bad
 // chunks injected by this test process are counted and dropped; control and weights that
-// this test process publishes as another learner, or numbered far ahead, are refused;
+// this test process publishes as another learner, or numbered far ahead, are refused; an
+// actor joining late without VAE fine-tuning still gets the encoder published at the start;
 // `navrl train` fills a run directory, resumes from its checkpoint, and ends with the reason
 // when all its actors stop on their own.
 #include <gtest/gtest.h>
@@ -199,6 +200,45 @@ TEST(Training, ActorKilledAndRestartedWhileBadChunksAreDropped) {
             std::string::npos);
   EXPECT_EQ(c.get(last, "dropped_episode_ends"), "1");
   EXPECT_TRUE(fs::exists(dir + "/run/checkpoints/latest.ckpt"));
+}
+
+// Without VAE fine-tuning (learner.vae_every 0) the encoder is published once, at the start,
+// and a policy every iteration after it: an actor that joins later must still receive that
+// encoder (KEEP_LAST 1 per weights kind) and contribute, not wait for it forever.
+TEST(Training, ActorJoiningLateWithoutVaeFineTuningGetsTheEncoder) {
+  const std::string dir = tmp_dir("late");
+  const std::string cfg = dir + "/late_config.yaml";
+  std::ofstream(cfg)
+      << "run: {run_id: late-" << getpid() << ", run_dir: " << dir << "/run, seed: 3}\n"
+      << "ppo: {mode: async, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
+      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
+      << "learner: {vae_every: 0, checkpoint_every: 0, validate_every: 0,\n"
+      << "          actor_timeout_s: 1.5}\n"
+      << "train: {max_minutes: 3, max_iterations: 0}\n";
+  const std::string metrics = dir + "/run/metrics.csv";
+  const LogsOnFailure logs{{dir + "/learner.log", dir + "/actor0.log", dir + "/actor1.log"}};
+  auto learner = start({"learner", "--config", cfg}, dir + "/learner.log");
+  auto a0 = start({"actor", "--config", cfg, "--id", "0"}, dir + "/actor0.log");
+  // Five iterations: five policies written after the one encoder.
+  ASSERT_TRUE(eventually([&] { return read_csv(metrics).rows.size() >= 5; }, 90s));
+
+  auto a1 = start({"actor", "--config", cfg, "--id", "1"}, dir + "/actor1.log");
+  ASSERT_TRUE(eventually(
+      [&] { return slurp(dir + "/actor1.log").find("running with policy v") != std::string::npos; },
+      30s));
+  EXPECT_NE(slurp(dir + "/actor1.log").find(" encoder v1 at level"), std::string::npos);
+  const std::size_t at_join = read_csv(metrics).rows.size();
+  ASSERT_TRUE(eventually([&] { return read_csv(metrics).rows.size() >= at_join + 3; }, 60s));
+
+  learner->signal(SIGINT);
+  ASSERT_EQ(learner->wait(60s).value_or(-1), 0);
+  EXPECT_EQ(a0->wait(30s).value_or(-1), 0);
+  EXPECT_EQ(a1->wait(30s).value_or(-1), 0);
+  // Its last line: "actor 1: stopped (...) after <steps> env steps, <chunks> chunks, ...".
+  const std::string log1 = slurp(dir + "/actor1.log");
+  const std::size_t chunks = log1.find(" env steps, ", log1.find("actor 1: stopped"));
+  ASSERT_NE(chunks, std::string::npos) << log1;
+  EXPECT_GT(std::stoi(log1.substr(chunks + 12)), 0) << log1;
 }
 
 // Learning, not only running: a short sync run at level 0 (no obstacles, spawn and goal

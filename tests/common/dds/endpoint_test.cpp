@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <thread>
 
 #include "controlPubSubTypes.h"
@@ -50,6 +51,32 @@ TEST_P(EndpointTest, LateReaderGetsLatestWeights) {
   ASSERT_TRUE(reader.take(got));
   EXPECT_EQ(got.version(), 3u);  // KEEP_LAST 1: only the newest is kept for late joiners
   EXPECT_FALSE(reader.take(got));
+}
+
+TEST_P(EndpointTest, LateReaderGetsTheEncoderAfterLaterPolicies) {
+  // The encoder is written once (learner.vae_every 0), policies after it: KEEP_LAST 1 is per
+  // kind, so a late joiner still receives that encoder beside the newest policy.
+  const RunConfig run = run_named("late-encoder");
+  Participant learner(run, dds());
+  Writer<msg::WeightsPubSubType> writer(learner, TopicKind::kWeights);
+  auto write = [&](msg::WeightsKind kind, std::uint64_t v) {
+    ASSERT_TRUE(writer.write(
+        messages::make_weights(run.run_id, kind, v, "a", std::vector<std::uint8_t>(1000, v))));
+  };
+  write(msg::POLICY, 1);
+  write(msg::ENCODER, 1);
+  for (std::uint64_t v = 2; v <= 4; ++v) write(msg::POLICY, v);
+  Participant actor(run, dds());
+  Reader<msg::WeightsPubSubType> reader(actor, TopicKind::kWeights);
+  std::map<msg::WeightsKind, std::uint64_t> newest;
+  const auto until = std::chrono::steady_clock::now() + 10s;
+  while (newest.size() < 2 && std::chrono::steady_clock::now() < until) {
+    if (!reader.wait_for_data(100ms)) continue;
+    msg::Weights got;
+    while (reader.take(got)) newest[got.kind()] = got.version();
+  }
+  EXPECT_EQ(newest[msg::ENCODER], 1u);
+  EXPECT_EQ(newest[msg::POLICY], 4u);
 }
 
 TEST_P(EndpointTest, RunsWithDifferentIdsDoNotMix) {
