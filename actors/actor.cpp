@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "actors/actor_endpoints.h"
+#include "actors/actor_timing.h"
 #include "actors/env_pool.h"
 #include "actors/learner_follower.h"
 #include "cli/app.h"
@@ -28,6 +29,7 @@
 #include "sim/observation_layout.h"
 #include "util/clock.h"
 #include "util/cpu_affinity.h"
+#include "util/json.h"
 #include "util/stop.h"
 
 namespace navrl::actors {
@@ -37,6 +39,20 @@ using Clock = std::chrono::steady_clock;
 
 // The DDS Security identity of actor `id` (dds/security.h): actor_<id>, else the shared one.
 std::string security_role(int id) { return "actor_" + std::to_string(id); }
+
+// Adds the wall time of its scope to `total` [ns]: two clock reads, so it times a batch
+// step's stages, not single envs.
+class ScopedNs {
+ public:
+  explicit ScopedNs(std::uint64_t& total) : total_(total), t0_(steady_ns()) {}
+  ~ScopedNs() { total_ += steady_ns() - t0_; }
+  ScopedNs(const ScopedNs&) = delete;
+  ScopedNs& operator=(const ScopedNs&) = delete;
+
+ private:
+  std::uint64_t& total_;
+  std::uint64_t t0_;
+};
 
 class Actor {
  public:
@@ -83,13 +99,17 @@ class Actor {
           std::chrono::duration<double>(Clock::now() - start).count() > opt_.max_seconds) {
         break;
       }
-      poll_inputs();
+      {
+        ScopedNs t(stage_ns_.dds);
+        poll_inputs();
+      }
       const bool ready = encoder_ && policy_;
       // Sync: after its share of chunks, wait for the next policy and the control that goes
       // with it (the level it must run at).
       const bool wait_sync = sync_chunks_ > 0 && (sent_this_version_ >= sync_chunks_ ||
                                                   control_policy_version_ < policy_version_);
       if (!ready || command_ == msg::PAUSE || wait_sync || command_ != msg::RUN) {
+        ScopedNs waiting(stage_ns_.wait);
         heartbeat(ready ? msg::PAUSED : msg::STARTING);
         if (!ready &&
             Clock::now() - last_wait_log > std::chrono::duration<double>(cfg_.actor.wait_log_s)) {
@@ -116,11 +136,22 @@ class Actor {
         std::cerr << "actor " << opt_.id << ": running with policy v" << policy_version_
                   << " encoder v" << encoder_version_ << " at level " << level_ << "\n";
         announced_ = true;
+        start_timing();
       }
       collect_chunk();
-      heartbeat(msg::RUNNING);
+      {
+        ScopedNs t(stage_ns_.dds);
+        heartbeat(msg::RUNNING);
+      }
       progress_line();
+      // Also while running: an actor killed in the middle of a long chunk (thesis images
+      // under load) still leaves its stage times up to the last write.
+      if (!opt_.timing_json.empty() && Clock::now() - last_timing_write_ > kTimingWritePeriod) {
+        write_timing(steady_ns());
+        last_timing_write_ = Clock::now();
+      }
     }
+    const std::uint64_t loop_end_ns = steady_ns();
     // The last line of the log says why (navrl train quotes it when all its actors stop).
     std::string why = "--max-seconds";
     if (command_ == msg::STOP) {
@@ -138,6 +169,7 @@ class Actor {
                 << " weights samples (another learner's, or numbered too far ahead)";
     }
     std::cerr << "\n";
+    if (!opt_.timing_json.empty()) write_timing(loop_end_ns);
     return 0;
   }
 
@@ -307,6 +339,7 @@ class Actor {
 
   // obs_ = [state | mu(depth)] for the pool's current observation.
   void observe() {
+    ScopedNs t(stage_ns_.encoder);
     latent_.resize(static_cast<std::size_t>(B_) * kLatentDim);
     encoder_->mu(pool_.depth(), B_, latent_.data());
     assemble_observations(pool_.state_obs(), latent_.data(), B_, obs_.data());
@@ -329,7 +362,10 @@ class Actor {
     for (int t = 0; t < T; ++t) {
       const std::size_t row = static_cast<std::size_t>(t) * B;
       std::copy(obs_.begin(), obs_.end(), chunk_.obs().begin() + static_cast<long>(row * kObsDim));
-      policy_->act(obs_.data(), B_, mean_.data(), value_.data());
+      {
+        ScopedNs p(stage_ns_.policy);
+        policy_->act(obs_.data(), B_, mean_.data(), value_.data());
+      }
       for (std::size_t b = 0; b < B; ++b) {
         float lp = log_norm;
         for (int k = 0; k < kActionDim; ++k) {
@@ -345,17 +381,26 @@ class Actor {
                 chunk_.action().begin() + static_cast<long>(row * kActionDim));
       std::copy(mean_.begin(), mean_.end(),
                 chunk_.action_mean().begin() + static_cast<long>(row * kActionDim));
-      pool_.step(actions_.data());
+      {
+        ScopedNs e(stage_ns_.env);
+        pool_.step(actions_.data());
+      }
       std::copy_n(pool_.reward(), B, chunk_.reward().begin() + static_cast<long>(row));
       std::copy_n(pool_.terminated(), B, chunk_.terminated().begin() + static_cast<long>(row));
       std::copy_n(pool_.truncated(), B, chunk_.truncated().begin() + static_cast<long>(row));
       env_steps_ += B;
-      send_episode_ends();
-      send_depth_frames();
+      {
+        ScopedNs d(stage_ns_.dds);
+        send_episode_ends();
+        send_depth_frames();
+      }
       observe();
     }
     std::copy(obs_.begin(), obs_.end(), chunk_.last_obs().begin());
-    policy_->act(obs_.data(), B_, mean_.data(), value_.data());
+    {
+      ScopedNs p(stage_ns_.policy);
+      policy_->act(obs_.data(), B_, mean_.data(), value_.data());
+    }
     std::copy(value_.begin(), value_.end(), chunk_.last_value().begin());
     std::copy(log_std.begin(), log_std.end(), chunk_.action_log_std().begin());
     chunk_.sequence_number(chunk_seq_++);
@@ -364,6 +409,7 @@ class Actor {
     chunk_.curriculum_level(static_cast<std::uint32_t>(level_));
     chunk_.stamp_ns(steady_ns());
     chunk_.depth_frames(static_cast<std::uint32_t>(depth_frames_written_ - frames_before));
+    ScopedNs d(stage_ns_.dds);
     messages::seal_chunk(chunk_);
     if (io_->experience.write(chunk_)) {
       ++chunks_sent_;
@@ -488,6 +534,48 @@ class Actor {
     beat_steps_ = env_steps_;
   }
 
+  // The loop's stage times count from the first chunk on (actors/actor_timing.h).
+  void start_timing() {
+    stage_ns_ = {};
+    timing_start_ns_ = steady_ns();
+    render0_ns_ = pool_.render_ns();
+    physics0_ns_ = pool_.physics_ns();
+    timing_steps0_ = env_steps_;
+    timing_chunks0_ = chunks_sent_;
+  }
+
+  // --timing-json: the stages of the loop ending at loop_end_ns; "other" is what the
+  // measured stages leave of the loop's wall time, so they add up to loop_s.
+  void write_timing(std::uint64_t loop_end_ns) const {
+    const bool ran = timing_start_ns_ > 0;
+    const auto s = [](std::uint64_t ns) { return static_cast<double>(ns) * 1e-9; };
+    const std::uint64_t loop = ran ? loop_end_ns - timing_start_ns_ : 0;
+    const std::uint64_t render = ran ? pool_.render_ns() - render0_ns_ : 0;
+    const std::uint64_t physics = ran ? pool_.physics_ns() - physics0_ns_ : 0;
+    const std::uint64_t env_other = stage_ns_.env - std::min(stage_ns_.env, render + physics);
+    const std::uint64_t measured =
+        stage_ns_.env + stage_ns_.encoder + stage_ns_.policy + stage_ns_.dds + stage_ns_.wait;
+    const std::map<std::string, std::uint64_t> by_key = {
+        {"render", render},           {"physics", physics},
+        {"env_other", env_other},     {"encoder", stage_ns_.encoder},
+        {"policy", stage_ns_.policy}, {"dds", stage_ns_.dds},
+        {"wait", stage_ns_.wait},     {"other", loop - std::min(loop, measured)}};
+    JsonObject js;
+    js.add("actor_id", static_cast<double>(opt_.id));
+    js.add("num_envs", B_);
+    js.add("env_steps", static_cast<double>(env_steps_ - timing_steps0_));
+    js.add("chunks", static_cast<double>(chunks_sent_ - timing_chunks0_));
+    js.add("loop_s", s(loop));
+    for (const TimingStage& stage : kTimingStages) {
+      js.add(std::string(stage.key) + "_s", s(by_key.at(stage.key)));
+    }
+    try {
+      js.write(opt_.timing_json);
+    } catch (const std::exception& e) {
+      std::cerr << "actor " << opt_.id << ": " << e.what() << "\n";
+    }
+  }
+
   void progress_line() {
     const auto now = Clock::now();
     if (now - last_progress_ < std::chrono::seconds(10)) return;
@@ -550,6 +638,15 @@ class Actor {
   int depth_budget_ = 0;
   float last_steps_per_s_ = 0;
   Clock::time_point last_beat_{}, last_progress_ = Clock::now();
+  // Wall time of the loop's stages since start_timing() [ns]; env is the whole pool step
+  // (physics and render are the pool's own counters within it).
+  struct {
+    std::uint64_t env = 0, encoder = 0, policy = 0, dds = 0, wait = 0;
+  } stage_ns_;
+  std::uint64_t timing_start_ns_ = 0, render0_ns_ = 0, physics0_ns_ = 0;
+  std::uint64_t timing_steps0_ = 0, timing_chunks0_ = 0;
+  static constexpr std::chrono::seconds kTimingWritePeriod{10};
+  Clock::time_point last_timing_write_ = Clock::now();
 };
 
 }  // namespace
@@ -570,6 +667,9 @@ void register_actor_command(cli::CommandRegistry& registry) {
   cmd.add_option("--cpu", o->cpu, "pin the process to this core")->check(CLI::Range(0, 4095));
   cmd.add_option("--max-seconds", o->max_seconds, "stop after this long (0: until stopped)")
       ->check(CLI::Range(0.0, 1e9));
+  cmd.add_option("--timing-json", o->timing_json,
+                 "at exit, write the loop's wall time by stage (render, physics, encoder, "
+                 "policy, DDS, ...) and its env steps here (navrl bench e2e reads it)");
 }
 
 }  // namespace navrl::actors

@@ -18,8 +18,9 @@ namespace navrl::actors {
 
 struct ActorOptions {
   std::uint32_t id = 0;
-  int cpu = -1;            // >= 0: pin this process to the core
-  double max_seconds = 0;  // > 0: stop after this long (tests)
+  int cpu = -1;             // >= 0: pin this process to the core
+  double max_seconds = 0;   // > 0: stop after this long (tests)
+  std::string timing_json;  // non-empty: write the stage times here at exit (actor_timing.h)
 };
 
 // Runs until SIGINT/SIGTERM, a STOP control or max_seconds; returns the exit code.

@@ -5,6 +5,7 @@ add_library(navrl_learner STATIC
     vae_trainer.cpp
     vae_train_command.cpp
     bench_nets.cpp
+    bench_e2e.cpp
     ppo.cpp
     experience.cpp
     episode_stats.cpp

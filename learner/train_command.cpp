@@ -152,15 +152,9 @@ int run_train(Config cfg, const TrainOptions& o) {
     cfg.learner.vae = model.string();
   }
 
-  const std::vector<int> cores =
-      cfg.train.cpus.empty() ? allowed_cores() : parse_cores(cfg.train.cpus);
-  // The learner's update is a small share of a core at the fast preset (update_s in
-  // metrics.csv), so with up to 4 cores every core runs an actor and the learner shares the
-  // first one; with more, the learner gets the first core to itself.
-  const int learner_core = cores.front();
-  std::vector<int> actor_cores(cores.begin() + (cores.size() > 4 ? 1 : 0), cores.end());
-  const int n_actors =
-      cfg.train.actors > 0 ? cfg.train.actors : static_cast<int>(actor_cores.size());
+  const TrainCores placement = train_cores(cfg);
+  const int learner_core = placement.learner;
+  const int n_actors = static_cast<int>(placement.actors.size());
   // The recorder inside the learner must see every chunk, the first ones included.
   if (o.record) cfg.actor.wait_readers = std::max(cfg.actor.wait_readers, 2);
   const std::string cfg_file = (dir / "train_config.yaml").string();
@@ -168,8 +162,7 @@ int run_train(Config cfg, const TrainOptions& o) {
 
   std::cerr << "train: learner on core " << learner_core << ", " << n_actors
             << " actor(s) on core(s)";
-  for (int i = 0; i < n_actors; ++i)
-    std::cerr << ' ' << actor_cores[static_cast<std::size_t>(i) % actor_cores.size()];
+  for (const int core : placement.actors) std::cerr << ' ' << core;
   std::cerr << "; logs in " << (dir / "logs").string() << "\n";
 
   const std::string learner_log = (dir / "logs" / "learner.log").string();
@@ -198,7 +191,6 @@ int run_train(Config cfg, const TrainOptions& o) {
     int core = 0;
   };
   std::vector<ActorSlot> actors(static_cast<std::size_t>(n_actors));
-  if (static_cast<std::size_t>(n_actors) > actor_cores.size()) actor_cores = cores;
   auto actor_log = [&](std::size_t i) {
     return (dir / "logs" / ("actor_" + std::to_string(i) + ".log")).string();
   };
@@ -207,11 +199,12 @@ int run_train(Config cfg, const TrainOptions& o) {
     s.log_file = actor_log(i);
     actors[i].process = std::make_unique<ChildProcess>(
         std::vector<std::string>{exe, "actor", "--config", cfg_file, "--id", std::to_string(i),
-                                 "--cpu", std::to_string(actors[i].core)},
+                                 "--cpu", std::to_string(actors[i].core), "--timing-json",
+                                 actor_timing_path(dir.string(), i)},
         s);
   };
   for (std::size_t i = 0; i < actors.size(); ++i) {
-    actors[i].core = actor_cores[i % actor_cores.size()];
+    actors[i].core = placement.actors[i];
     spawn_actor(i);
   }
 
@@ -353,6 +346,28 @@ int run_train_seeds(Config cfg, TrainOptions o) {
 }
 
 }  // namespace
+
+TrainCores train_cores(const Config& cfg) {
+  const std::vector<int> cores =
+      cfg.train.cpus.empty() ? allowed_cores() : parse_cores(cfg.train.cpus);
+  // The learner's update is a small share of a core at the fast preset (update_s in
+  // metrics.csv), so with up to 4 cores every core runs an actor and the learner shares the
+  // first one; with more, the learner gets the first core to itself. More actors than
+  // cores share them round robin.
+  TrainCores t;
+  t.learner = cores.front();
+  std::vector<int> actor_cores(cores.begin() + (cores.size() > 4 ? 1 : 0), cores.end());
+  const std::size_t n =
+      cfg.train.actors > 0 ? static_cast<std::size_t>(cfg.train.actors) : actor_cores.size();
+  if (n > actor_cores.size()) actor_cores = cores;
+  for (std::size_t i = 0; i < n; ++i) t.actors.push_back(actor_cores[i % actor_cores.size()]);
+  return t;
+}
+
+std::string actor_timing_path(const std::string& run_dir, std::size_t actor) {
+  return (fs::path(run_dir) / "logs" / ("actor_" + std::to_string(actor) + "_timing.json"))
+      .string();
+}
 
 void register_train_command(cli::CommandRegistry& registry) {
   auto o = std::make_shared<TrainOptions>();

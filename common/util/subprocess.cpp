@@ -67,6 +67,14 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const SpawnOpti
     throw std::runtime_error(std::string("spawn: fork failed: ") + std::strerror(err));
   }
   if (pid_ == 0) {
+    // The parent's stop handlers survive fork but not exec: a SIGINT or SIGTERM that arrived
+    // in between (navrl train forwards a Ctrl-C to the learner it has just started) would set
+    // a flag the new program never sees. With the default action restored it ends the child.
+    struct sigaction dfl {};
+    dfl.sa_handler = SIG_DFL;
+    sigemptyset(&dfl.sa_mask);
+    sigaction(SIGINT, &dfl, nullptr);
+    sigaction(SIGTERM, &dfl, nullptr);
     if (log_fd >= 0) {
       dup2(log_fd, STDOUT_FILENO);
       dup2(log_fd, STDERR_FILENO);

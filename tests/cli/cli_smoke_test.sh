@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The navrl binary as users run it: every subcommand's --help, exit codes of bad input,
-# the effective config, and a short two-process `bench dds` with its JSON keys.
+# the effective config, a short two-process `bench dds` and a tiny `bench e2e` with their
+# JSON keys.
 # usage: cli_smoke_test.sh PATH/TO/navrl SOURCE_DIR
 set -u
 navrl=$1
@@ -248,6 +249,24 @@ check "bench nets" 0 "$navrl" bench nets --seconds 0.02 --json "$tmp/nets.json"
 for key in encoder_fast_img_per_s_thesis encoder_torch_img_per_s_thesis encoder_fast_img_per_s_fast vae_train_img_per_s_fast; do
   if grep -q "\"$key\": [0-9]" "$tmp/nets.json"; then passes=$((passes + 1)); else echo "FAIL bench nets json lacks $key"; failures=$((failures + 1)); fi
 done
+
+# A tiny bench e2e (navrl train with one actor, 3 iterations, the last one measured): every
+# key is a finite number, the rates and the stages that always cost time are positive, and
+# the actor's stages add up to its loop.
+check "bench e2e" 0 "$navrl" bench e2e --preset fast --actors 1 --iterations 3 --json "$tmp/e2e.json"
+expect_output "bench e2e table" "accepted env-steps/s"
+stages="render physics env_other encoder policy dds wait other"
+if json_holds "$tmp/e2e.json" "all(r[k] > 0 for k in ['env_steps_per_s', 'env_steps_per_s_per_core', 'learner_share', 'render_ms_per_step', 'physics_ms_per_step', 'env_other_ms_per_step', 'encoder_ms_per_step', 'policy_ms_per_step', 'dds_ms_per_step', 'actor_loop_ms_per_step', 'learner_update_ms_per_step']) and all(r[s + '_ms_per_step'] >= 0 for s in '$stages'.split()) and abs(sum(r[s + '_ms_per_step'] for s in '$stages'.split()) - r['actor_loop_ms_per_step']) < 1e-6 * r['actor_loop_ms_per_step'] and r['learner_share'] < 1 and r['actors'] == 1"; then
+  passes=$((passes + 1))
+else
+  echo "FAIL bench e2e json"
+  cat "$tmp/e2e.json"
+  failures=$((failures + 1))
+fi
+check "bench e2e no actors" 2 "$navrl" bench e2e --actors 0
+expect_output "bench e2e actors range" "--actors"
+check "bench e2e nothing measured" 2 "$navrl" bench e2e --iterations 2 --warmup 2
+expect_output "bench e2e warm-up named" "need warmup < iterations"
 
 # navrl dataset (two worker processes) then navrl vae-train on it, then --resume.
 check "dataset" 0 "$navrl" dataset --frames 96 --workers 2 --levels 3,5 -o "$tmp/ds/depth.h5"
