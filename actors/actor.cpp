@@ -393,6 +393,9 @@ class Actor {
         ScopedNs d(stage_ns_.dds);
         send_episode_ends();
         send_depth_frames();
+        // Also inside a chunk (due every actor.heartbeat_ms): a long chunk (480x270 images,
+        // many envs, a loaded core) must not outlast learner.actor_timeout_s in silence.
+        heartbeat(msg::RUNNING);
       }
       observe();
     }

@@ -241,6 +241,30 @@ TEST(Training, ActorJoiningLateWithoutVaeFineTuningGetsTheEncoder) {
   EXPECT_GT(std::stoi(log1.substr(chunks + 12)), 0) << log1;
 }
 
+// An actor whose chunks take longer than learner.actor_timeout_s (here 64 steps of 16 envs,
+// ~2 s on this machine, against a 1 s timeout) is alive all the same: it sends its heartbeat
+// within chunks, not only between them, and the learner never counts it as gone.
+TEST(Training, ActorWithChunksLongerThanTheTimeoutIsNotCountedGone) {
+  const std::string dir = tmp_dir("longchunk");
+  const std::string cfg = dir + "/long_config.yaml";
+  std::ofstream(cfg)
+      << "run: {run_id: long-" << getpid() << ", run_dir: " << dir << "/run, seed: 4}\n"
+      << "ppo: {mode: async, horizon: 64, steps_per_iteration: 1024, minibatch: 256,\n"
+      << "      mini_epochs: 1}\n"
+      << "actor: {num_envs: 16, depth_every: 0, heartbeat_ms: 200}\n"
+      << "learner: {vae_every: 0, checkpoint_every: 0, validate_every: 0,\n"
+      << "          actor_timeout_s: 1.0}\n"
+      << "train: {max_minutes: 3, max_iterations: 3}\n";
+  const LogsOnFailure logs{{dir + "/learner.log", dir + "/actor.log"}};
+  auto learner = start({"learner", "--config", cfg}, dir + "/learner.log");
+  auto actor = start({"actor", "--config", cfg, "--id", "0"}, dir + "/actor.log");
+  ASSERT_EQ(learner->wait(180s).value_or(-1), 0);
+  EXPECT_EQ(actor->wait(30s).value_or(-1), 0);
+  ASSERT_EQ(read_csv(dir + "/run/metrics.csv").rows.size(), 3u);
+  const std::string log = slurp(dir + "/learner.log");
+  EXPECT_EQ(log.find("counted as gone"), std::string::npos) << log;
+}
+
 // Learning, not only running: a short sync run at level 0 (no obstacles, spawn and goal
 // within 6 m) must raise the goal-reached rate and the mean return of its last 100 episodes
 // by margins that a policy left at its initialisation, or one pushed the wrong way by a
