@@ -2,6 +2,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -104,7 +106,70 @@ SimBenchRow bench_one(const Config& base, const std::string& preset, const std::
   return row;
 }
 
+// Both renderers on the same frames: an env flying level-5 worlds (random mostly-forward
+// commands, as bench_one), each frame rendered by the ray cast and by the rasteriser from the
+// body pose. The ray cast's per-world BVH build is left out of its time.
+struct RenderBenchRow {
+  std::string preset;
+  int width = 0, height = 0, frames = 0;
+  double raycast_fps = 0, raster_fps = 0, differ_fraction = 0;
+};
+
+RenderBenchRow bench_render(const Config& base, const std::string& preset, int frames) {
+  ConfigSources src;
+  src.preset = preset;
+  const Config preset_cfg = load_config(src);
+  SimConfig sim = base.sim;
+  sim.camera_width = preset_cfg.sim.camera_width;
+  sim.camera_height = preset_cfg.sim.camera_height;
+  sim.level = 5;
+  sim.layout.clear();
+  const EnvParams params = make_env_params(sim);
+  const sim::EmbreeDevice device;
+  Env env(params, device);
+  const sim::DepthCamera ray(device, params.camera, env.camera().mount(),
+                             sim::DepthRenderer::kRayCast);
+  const sim::DepthCamera raster(device, params.camera, env.camera().mount(),
+                                sim::DepthRenderer::kRaster);
+  const std::size_t n = static_cast<std::size_t>(params.camera.width) * params.camera.height;
+  std::vector<float> a(n), b(n);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  std::uint64_t seed = static_cast<std::uint64_t>(base.run.seed), ray_ns = 0, raster_ns = 0;
+  std::size_t differ = 0;
+  env.reset(seed);
+  env.scene().handle();
+  RenderBenchRow row;
+  for (; row.frames < frames && !stop_requested(); ++row.frames) {
+    const float action[3] = {0.5f + 0.5f * u(rng), 0.3f * u(rng), u(rng)};
+    if (env.step(action).end.outcome != sim::Outcome::kNone) {
+      env.reset(++seed);
+      env.scene().handle();
+    }
+    const std::uint64_t t0 = steady_ns();
+    ray.render(env.scene(), env.body().p_WB, env.body().q_WB, a.data());
+    const std::uint64_t t1 = steady_ns();
+    raster.render(env.scene(), env.body().p_WB, env.body().q_WB, b.data());
+    const std::uint64_t t2 = steady_ns();
+    ray_ns += t1 - t0;
+    raster_ns += t2 - t1;
+    for (std::size_t i = 0; i < n; ++i) differ += std::abs(a[i] - b[i]) > 1e-4f ? 1 : 0;
+  }
+  row.preset = preset;
+  row.width = params.camera.width;
+  row.height = params.camera.height;
+  row.raycast_fps = row.frames / (static_cast<double>(ray_ns) * 1e-9);
+  row.raster_fps = row.frames / (static_cast<double>(raster_ns) * 1e-9);
+  row.differ_fraction = static_cast<double>(differ) / (static_cast<double>(n) * row.frames);
+  return row;
+}
+
 int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string& json) {
+  std::vector<RenderBenchRow> renders;
+  for (const char* preset : {"fast", "thesis"}) {
+    std::cerr << "bench sim: render " << preset << " ...\n";
+    renders.push_back(bench_render(cfg, preset, std::max(steps, 50)));
+  }
   std::vector<SimBenchRow> rows;
   for (const char* preset : {"fast", "thesis"}) {
     for (const char* dynamics : {"rigid_body", "kinematic", "first_order"}) {
@@ -128,6 +193,19 @@ int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string&
               << std::setprecision(0) << std::setw(13) << r.render_fps << std::setw(10)
               << r.episodes << "\n";
   }
+  std::cout << "\nrendering, the same level-5 frames by both renderers, one thread\n"
+            << std::left << std::setw(8) << "preset" << std::right << std::setw(10) << "image"
+            << std::setw(8) << "frames" << std::setw(16) << "ray cast fps" << std::setw(14)
+            << "raster fps" << std::setw(10) << "speedup" << std::setw(26)
+            << "pixels differing >1e-4\n";
+  for (const RenderBenchRow& r : renders) {
+    std::cout << std::left << std::setw(8) << r.preset << std::right << std::setw(10)
+              << (std::to_string(r.width) + "x" + std::to_string(r.height)) << std::setw(8)
+              << r.frames << std::setprecision(0) << std::setw(16) << r.raycast_fps << std::setw(14)
+              << r.raster_fps << std::setprecision(2) << std::setw(10)
+              << r.raster_fps / r.raycast_fps << std::scientific << std::setprecision(1)
+              << std::setw(25) << r.differ_fraction << std::fixed << "\n";
+  }
   if (!json.empty()) {
     auto find = [&](const std::string& p, const std::string& d) -> const SimBenchRow& {
       for (const SimBenchRow& r : rows) {
@@ -136,6 +214,13 @@ int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string&
       throw std::logic_error("missing bench row");
     };
     JsonObject js;
+    // render_fps_<preset> is the renderer envs use (the rasteriser), timed inside the pools.
+    for (const RenderBenchRow& r : renders) {
+      js.add("render_raycast_fps_" + r.preset, r.raycast_fps);
+      js.add("render_raster_fps_" + r.preset, r.raster_fps);
+      js.add("render_speedup_" + r.preset, r.raster_fps / r.raycast_fps);
+      js.add("render_differ_fraction_" + r.preset, r.differ_fraction);
+    }
     js.add("render_fps_thesis", find("thesis", "rigid_body").render_fps);
     js.add("render_fps_fast", find("fast", "rigid_body").render_fps);
     js.add("steps_per_s_fast_rigid", find("fast", "rigid_body").steps_per_s);

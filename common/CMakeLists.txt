@@ -41,6 +41,7 @@ add_library(navrl_common STATIC
     sysid/sysid.cpp
     sysid/sysid_log.cpp
     sim/depth_camera.cpp
+    sim/depth_raster.cpp
     nets/vae.cpp
     nets/actor_critic.cpp
     nets/policy.cpp

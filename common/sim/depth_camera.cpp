@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "sim/depth_raster.h"
+
 namespace navrl::sim {
 namespace {
 
@@ -31,47 +33,56 @@ EmbreeDevice::EmbreeDevice() {
 
 EmbreeDevice::~EmbreeDevice() { rtcReleaseDevice(static_cast<RTCDevice>(device_)); }
 
-DepthScene::DepthScene(const EmbreeDevice& device) : device_(device) {
-  scene_ = rtcNewScene(dev(device_));
-  rtcCommitScene(static_cast<RTCScene>(scene_));
+DepthScene::DepthScene(const EmbreeDevice& device) : device_(device) {}
+
+DepthScene::~DepthScene() {
+  if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
 }
 
-DepthScene::~DepthScene() { rtcReleaseScene(static_cast<RTCScene>(scene_)); }
-
 void DepthScene::set_mesh(const TriangleMesh& mesh_W) {
-  rtcReleaseScene(static_cast<RTCScene>(scene_));
+  const std::lock_guard<std::mutex> lock(build_mutex_);
+  mesh_ = mesh_W;
+  if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
+  scene_ = nullptr;
+}
+
+void* DepthScene::handle() const {
+  const std::lock_guard<std::mutex> lock(build_mutex_);
+  if (scene_) return scene_;
   RTCScene scene = rtcNewScene(dev(device_));
   rtcSetSceneFlags(scene, RTC_SCENE_FLAG_NONE);
   rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);  // static per episode: trace fast
-  if (!mesh_W.triangles.empty()) {
+  if (!mesh_.triangles.empty()) {
     RTCGeometry geom = rtcNewGeometry(dev(device_), RTC_GEOMETRY_TYPE_TRIANGLE);
     // Embree may read 16 bytes at the last vertex: allocate one float3 extra.
     auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
                                                           RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                          mesh_W.vertices.size() + 1));
-    for (std::size_t i = 0; i < mesh_W.vertices.size(); ++i) {
-      v[3 * i + 0] = mesh_W.vertices[i].x();
-      v[3 * i + 1] = mesh_W.vertices[i].y();
-      v[3 * i + 2] = mesh_W.vertices[i].z();
+                                                          mesh_.vertices.size() + 1));
+    for (std::size_t i = 0; i < mesh_.vertices.size(); ++i) {
+      v[3 * i + 0] = mesh_.vertices[i].x();
+      v[3 * i + 1] = mesh_.vertices[i].y();
+      v[3 * i + 2] = mesh_.vertices[i].z();
     }
     auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0,
                                                              RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                                                             mesh_W.triangles.size()));
-    for (std::size_t i = 0; i < mesh_W.triangles.size(); ++i) {
-      for (int k = 0; k < 3; ++k) t[3 * i + k] = static_cast<unsigned>(mesh_W.triangles[i][k]);
+                                                             mesh_.triangles.size()));
+    for (std::size_t i = 0; i < mesh_.triangles.size(); ++i) {
+      for (int k = 0; k < 3; ++k) t[3 * i + k] = static_cast<unsigned>(mesh_.triangles[i][k]);
     }
     rtcCommitGeometry(geom);
     rtcAttachGeometry(scene, geom);
     rtcReleaseGeometry(geom);
   }
   rtcCommitScene(scene);
-  scene_ = scene;
   // Errors only reach the callback (which may not throw); a failed build would render an
   // empty world, so check and fail here instead.
   if (const RTCError e = rtcGetDeviceError(dev(device_)); e != RTC_ERROR_NONE) {
+    rtcReleaseScene(scene);
     throw std::runtime_error("Embree: building the depth scene failed (error " +
                              std::to_string(static_cast<int>(e)) + ")");
   }
+  scene_ = scene;
+  return scene_;
 }
 
 Eigen::Quaterniond CameraMount::q_BC() const {
@@ -80,8 +91,8 @@ Eigen::Quaterniond CameraMount::q_BC() const {
 }
 
 DepthCamera::DepthCamera(const EmbreeDevice& device, const CameraModel& model,
-                         const CameraMount& mount)
-    : device_(device), model_(model), mount_(mount) {
+                         const CameraMount& mount, DepthRenderer renderer)
+    : device_(device), model_(model), mount_(mount), renderer_(renderer) {
   rays_C_.resize(static_cast<std::size_t>(model.width) * model.height);
   for (int r = 0; r < model.height; ++r) {
     for (int c = 0; c < model.width; ++c) {
@@ -98,6 +109,15 @@ void DepthCamera::render(const DepthScene& scene, const Eigen::Vector3d& p_WB,
 
 void DepthCamera::render_from(const DepthScene& scene, const Eigen::Vector3d& p_WC,
                               const Eigen::Quaterniond& q_WC, float* out) const {
+  if (renderer_ == DepthRenderer::kRaster) {
+    rasterize_depth(scene.mesh(), model_, p_WC, q_WC, out);
+  } else {
+    ray_cast(scene, p_WC, q_WC, out);
+  }
+}
+
+void DepthCamera::ray_cast(const DepthScene& scene, const Eigen::Vector3d& p_WC,
+                           const Eigen::Quaterniond& q_WC, float* out) const {
   auto* rtc_scene = static_cast<RTCScene>(scene.handle());
   const Eigen::Matrix3f R = q_WC.toRotationMatrix().cast<float>();
   const Eigen::Vector3f o = p_WC.cast<float>();

@@ -1,16 +1,23 @@
-// Embree depth camera against analytic ranges (plane, box, cylinder), FOV and mounting.
+// The depth camera against analytic ranges (plane, box, cylinder), FOV and mounting, for
+// both renderers; and the rasteriser against the Embree ray cast pixel by pixel in random
+// worlds of every curriculum level.
 #include "sim/depth_camera.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+
+#include "sim/depth_raster.h"
+#include "sim/layout.h"
+#include "sim/scene.h"
 
 namespace navrl::sim {
 namespace {
 
 constexpr double kTol = 0.01;  // 1 cm, the bound
 
-class DepthCameraTest : public ::testing::Test {
+class DepthCameraTest : public ::testing::TestWithParam<DepthRenderer> {
  protected:
   CameraModel model(int w = 128, int h = 72) {
     CameraModel m;
@@ -24,7 +31,7 @@ class DepthCameraTest : public ::testing::Test {
                             const Eigen::Vector3d& p_WB = Eigen::Vector3d::Zero()) {
     DepthScene scene(device_);
     scene.set_mesh(mesh);
-    DepthCamera cam(device_, m, mount);
+    DepthCamera cam(device_, m, mount, GetParam());
     std::vector<float> out(static_cast<std::size_t>(m.width) * m.height);
     cam.render(scene, p_WB, Eigen::Quaterniond::Identity(), out.data());
     return out;
@@ -37,7 +44,7 @@ class DepthCameraTest : public ::testing::Test {
   CameraMount origin_mount_{Eigen::Vector3d::Zero(), 0.0};
 };
 
-TEST_F(DepthCameraTest, PlaneAtKnownDistanceHasConstantZDepth) {
+TEST_P(DepthCameraTest, PlaneAtKnownDistanceHasConstantZDepth) {
   // A wall whose near face is x = 5 m: z-depth is 5 m at every pixel, centre and edges.
   const CameraModel m = model(480, 270);
   const auto img = render(make_box({5, -50, -50}, {5.2f, 50, 50}), m, origin_mount_);
@@ -46,7 +53,7 @@ TEST_F(DepthCameraTest, PlaneAtKnownDistanceHasConstantZDepth) {
   }
 }
 
-TEST_F(DepthCameraTest, BoxFrontFaceAtCentre) {
+TEST_P(DepthCameraTest, BoxFrontFaceAtCentre) {
   const CameraModel m = model();
   const auto img = render(make_box({3, -0.5f, -0.5f}, {4, 0.5f, 0.5f}), m, origin_mount_);
   EXPECT_NEAR(z_at(img, m, 36, 64), 3.0, kTol);
@@ -55,7 +62,7 @@ TEST_F(DepthCameraTest, BoxFrontFaceAtCentre) {
   EXPECT_FLOAT_EQ(img[0], 1.0f);
 }
 
-TEST_F(DepthCameraTest, CylinderMatchesRayCircleIntersection) {
+TEST_P(DepthCameraTest, CylinderMatchesRayCircleIntersection) {
   // Vertical cylinder of radius 0.5 m at (4, 0.3): for pixel (r, c) with ray direction d,
   // solve |o + t d - c|_xy = R, z-depth = t d.x. Facets (128) deviate < 0.2 mm.
   const CameraModel m = model();
@@ -77,7 +84,7 @@ TEST_F(DepthCameraTest, CylinderMatchesRayCircleIntersection) {
   EXPECT_GT(checked, 5);
 }
 
-TEST_F(DepthCameraTest, LeftOfTheImageIsLeftOfTheBody) {
+TEST_P(DepthCameraTest, LeftOfTheImageIsLeftOfTheBody) {
   // A box at +y (left of a drone looking along +x) appears in the left columns.
   const CameraModel m = model();
   const auto img = render(make_box({3, 0.5f, -0.3f}, {3.5f, 1.5f, 0.3f}), m, origin_mount_);
@@ -85,7 +92,7 @@ TEST_F(DepthCameraTest, LeftOfTheImageIsLeftOfTheBody) {
   EXPECT_FLOAT_EQ(img[36 * m.width + 88], 1.0f);  // the mirror ray, y = -1.0
 }
 
-TEST_F(DepthCameraTest, FieldOfViewEdgesAreHalfHfov) {
+TEST_P(DepthCameraTest, FieldOfViewEdgesAreHalfHfov) {
   // A thin wall at x = 2 extending to y = 2 tan(0.75) - 0.01 is just inside the left FOV edge
   // and one column of it shows; the outermost column centre is at atan((w/2-0.5)/f).
   const CameraModel m = model();
@@ -99,7 +106,7 @@ TEST_F(DepthCameraTest, FieldOfViewEdgesAreHalfHfov) {
   EXPECT_FLOAT_EQ(img[36 * m.width + 5], 1.0f);  // passes the box's far corner
 }
 
-TEST_F(DepthCameraTest, RangeLimitsReadZeroAndOne) {
+TEST_P(DepthCameraTest, RangeLimitsReadZeroAndOne) {
   const CameraModel m = model();
   // Nearer than 0.2 m reads 0; beyond 10 m reads 1.
   EXPECT_FLOAT_EQ(render(make_box({0.1f, -5, -5}, {0.15f, 5, 5}), m, origin_mount_)[36 * 128 + 64],
@@ -108,7 +115,7 @@ TEST_F(DepthCameraTest, RangeLimitsReadZeroAndOne) {
       render(make_box({10.5f, -50, -50}, {11, 50, 50}), m, origin_mount_)[36 * 128 + 64], 1.0f);
 }
 
-TEST_F(DepthCameraTest, PitchedMountSeesTheGroundAtTheExpectedRange) {
+TEST_P(DepthCameraTest, PitchedMountSeesTheGroundAtTheExpectedRange) {
   // Camera 1.5 m above the ground, pitched down 0.3 rad: the optical axis meets the ground
   // at range 1.5 / sin(0.3) = 5.076 m, and along the axis z-depth equals range.
   const CameraModel m = model(129, 73);  // odd size: a pixel on the axis
@@ -116,6 +123,95 @@ TEST_F(DepthCameraTest, PitchedMountSeesTheGroundAtTheExpectedRange) {
   const auto img =
       render(make_box({-50, -50, -1}, {50, 50, 0}), m, mount, Eigen::Vector3d(0, 0, 1.5));
   EXPECT_NEAR(z_at(img, m, 36, 64), 1.5 / std::sin(0.3), kTol);
+}
+
+TEST_P(DepthCameraTest, NothingBehindTheCameraShows) {
+  // A wall 3 m behind and one crossing the camera plane beside it: neither is in view.
+  const CameraModel m = model();
+  TriangleMesh mesh = make_box({-3.2f, -50, -50}, {-3, 50, 50});
+  mesh.append(make_box({-5, 20, -5}, {5, 20.2f, 5}));  // y = 20 at x <= 5: outside the FOV
+  for (float d : render(mesh, m, origin_mount_)) ASSERT_FLOAT_EQ(d, 1.0f);
+}
+
+INSTANTIATE_TEST_SUITE_P(Renderers, DepthCameraTest,
+                         ::testing::Values(DepthRenderer::kRaster, DepthRenderer::kRayCast),
+                         [](const ::testing::TestParamInfo<DepthRenderer>& info) {
+                           return info.param == DepthRenderer::kRaster ? "Raster" : "RayCast";
+                         });
+
+// Renders random poses in random worlds of every level with both renderers. Pixels may differ
+// only where a pixel centre ray grazes a silhouette edge (one renderer sees the surface, the
+// other what is behind it: the same value as a neighbouring pixel's) or sits on the min-range
+// threshold; a wrong depth anywhere else fails.
+void expect_raster_matches_ray_cast(int width, int height, int poses_per_world) {
+  CameraModel m;
+  m.width = width;
+  m.height = height;
+  const EmbreeDevice device;
+  const DepthCamera ray(device, m, CameraMount{}, DepthRenderer::kRayCast);
+  const DepthCamera raster(device, m, CameraMount{}, DepthRenderer::kRaster);
+  std::mt19937_64 rng(11);
+  const std::size_t n = static_cast<std::size_t>(width) * height;
+  std::vector<float> a(n), b(n);
+  std::size_t pixels = 0, differ = 0;
+  double sum_abs = 0;
+  for (int level = 0; level <= 7; ++level) {
+    for (int world = 0; world < 2; ++world) {
+      const WorldLayout layout = generate_level(level, rng);
+      DepthScene scene(device);
+      scene.set_mesh(build_scene_mesh(layout));
+      std::uniform_real_distribution<double> ux(-layout.size_x_m / 2, layout.size_x_m / 2);
+      std::uniform_real_distribution<double> uy(-layout.size_y_m / 2, layout.size_y_m / 2);
+      std::uniform_real_distribution<double> uz(0.3, 2.7), yaw(-M_PI, M_PI), tilt(-0.3, 0.3);
+      for (int k = 0; k < poses_per_world; ++k) {
+        const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng));
+        const Eigen::Quaterniond q = Eigen::AngleAxisd(yaw(rng), Eigen::Vector3d::UnitZ()) *
+                                     Eigen::AngleAxisd(tilt(rng), Eigen::Vector3d::UnitY()) *
+                                     Eigen::AngleAxisd(tilt(rng), Eigen::Vector3d::UnitX());
+        ray.render(scene, p, q, a.data());
+        raster.render(scene, p, q, b.data());
+        for (std::size_t i = 0; i < n; ++i) {
+          const double d = std::abs(a[i] - b[i]);
+          ++pixels;
+          sum_abs += d;
+          if (d <= 1e-4) continue;
+          ++differ;
+          const int r = static_cast<int>(i) / width, c = static_cast<int>(i) % width;
+          const double min_range = m.min_range_m / m.max_range_m;
+          bool explained = std::max(a[i], b[i]) <= min_range + 1e-4;  // at the min range
+          for (int dr = -1; dr <= 1 && !explained; ++dr) {
+            for (int dc = -1; dc <= 1 && !explained; ++dc) {
+              const int rr = r + dr, cc = c + dc;
+              if (rr < 0 || rr >= height || cc < 0 || cc >= width) continue;
+              const std::size_t j = static_cast<std::size_t>(rr) * width + cc;
+              explained = std::abs(b[i] - a[j]) < 2e-3;  // what a neighbour's ray saw
+            }
+          }
+          EXPECT_TRUE(explained) << "level " << level << " pixel (" << r << ", " << c
+                                 << "): ray cast " << a[i] << ", raster " << b[i];
+        }
+      }
+    }
+  }
+  // Measured: 1.5e-7 of the pixels at 480x270 differ by more than 1e-4.
+  EXPECT_LT(static_cast<double>(differ) / static_cast<double>(pixels), 1e-5);
+  EXPECT_LT(sum_abs / static_cast<double>(pixels), 1e-6);
+}
+
+TEST(DepthRaster, MatchesTheRayCastPixelByPixelAtTheFastPresetSize) {
+  expect_raster_matches_ray_cast(128, 72, 20);
+}
+
+TEST(DepthRaster, MatchesTheRayCastPixelByPixelAtTheThesisSize) {
+  expect_raster_matches_ray_cast(480, 270, 5);
+}
+
+TEST(DepthRaster, EmptyMeshReadsNoReturnEverywhere) {
+  CameraModel m;
+  std::vector<float> out(static_cast<std::size_t>(m.width) * m.height, 0.5f);
+  rasterize_depth(TriangleMesh{}, m, Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity(),
+                  out.data());
+  for (float d : out) ASSERT_FLOAT_EQ(d, 1.0f);
 }
 
 }  // namespace
