@@ -84,40 +84,58 @@ NAVRL_RASTER_CLONES void rasterize(const TriangleMesh& mesh_W, const CameraModel
   const double tan_v = (cy + 1.0) / f;
 
   for (const Eigen::Vector3i& tri : mesh_W.triangles) {
-    const Eigen::Vector3d* v[3] = {&p_C[static_cast<std::size_t>(tri[0])],
-                                   &p_C[static_cast<std::size_t>(tri[1])],
-                                   &p_C[static_cast<std::size_t>(tri[2])]};
-    const Eigen::Vector3d &a = *v[0], &b = *v[1], &c = *v[2];
+    const Eigen::Vector3d& a = p_C[static_cast<std::size_t>(tri[0])];
+    const Eigen::Vector3d& b = p_C[static_cast<std::size_t>(tri[1])];
+    const Eigen::Vector3d& c = p_C[static_cast<std::size_t>(tri[2])];
     const double x_max = std::max({a.x(), b.x(), c.x()});
     const double x_min = std::min({a.x(), b.x(), c.x()});
     if (x_max <= x_near || x_min >= x_far) continue;  // behind the camera, or beyond range
-    // All three vertices beyond the same side plane of the view frustum: out of view.
-    auto beyond = [&](auto side) { return side(a) && side(b) && side(c); };
-    if (beyond([&](const Eigen::Vector3d& p) { return p.y() > tan_u * p.x(); }) ||
-        beyond([&](const Eigen::Vector3d& p) { return -p.y() > tan_u * p.x(); }) ||
-        beyond([&](const Eigen::Vector3d& p) { return p.z() > tan_v * p.x(); }) ||
-        beyond([&](const Eigen::Vector3d& p) { return -p.z() > tan_v * p.x(); })) {
-      continue;
+    // Screen box of the part inside the view volume: the triangle clipped (Sutherland-Hodgman)
+    // by the near plane and the four side planes, then projected. Only the box depends on
+    // the clipping (a loose box costs time, not accuracy: the test below decides).
+    Eigen::Vector3d poly[2][8];
+    int count = 3;
+    poly[0][0] = a;
+    poly[0][1] = b;
+    poly[0][2] = c;
+    int cur = 0;
+    for (int plane = 0; plane < 5 && count > 0; ++plane) {
+      auto dist = [&](const Eigen::Vector3d& p) {  // >= 0 inside
+        switch (plane) {
+          case 0:
+            return p.x() - x_near;
+          case 1:
+            return tan_u * p.x() - p.y();
+          case 2:
+            return tan_u * p.x() + p.y();
+          case 3:
+            return tan_v * p.x() - p.z();
+          default:
+            return tan_v * p.x() + p.z();
+        }
+      };
+      int next = 0;
+      for (int k = 0; k < count; ++k) {
+        const Eigen::Vector3d& p = poly[cur][k];
+        const Eigen::Vector3d& q = poly[cur][(k + 1) % count];
+        const double dp = dist(p), dq = dist(q);
+        if (dp >= 0.0) poly[1 - cur][next++] = p;
+        if ((dp >= 0.0) != (dq >= 0.0)) poly[1 - cur][next++] = p + dp / (dp - dq) * (q - p);
+      }
+      count = next;
+      cur = 1 - cur;
     }
-
-    // Screen box of the part in front of the near plane (vertices and edge crossings).
+    if (count == 0) continue;  // out of view
     double u_lo = std::numeric_limits<double>::infinity(), u_hi = -u_lo;
     double v_lo = u_lo, v_hi = -u_lo;
-    auto extend = [&](const Eigen::Vector3d& p) {
+    for (int k = 0; k < count; ++k) {
+      const Eigen::Vector3d& p = poly[cur][k];
       const double u = cx - f * p.y() / p.x();
       const double w = cy - f * p.z() / p.x();
       u_lo = std::min(u_lo, u);
       u_hi = std::max(u_hi, u);
       v_lo = std::min(v_lo, w);
       v_hi = std::max(v_hi, w);
-    };
-    for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d& p = *v[k];
-      const Eigen::Vector3d& q = *v[(k + 1) % 3];
-      if (p.x() >= x_near) extend(p);
-      if ((p.x() - x_near) * (q.x() - x_near) < 0.0) {
-        extend(p + (x_near - p.x()) / (q.x() - p.x()) * (q - p));
-      }
     }
     // Pixel centres (col + 0.5, row + 0.5) inside the box, one more on each side for
     // rounding (the exact test below decides).
@@ -125,7 +143,6 @@ NAVRL_RASTER_CLONES void rasterize(const TriangleMesh& mesh_W, const CameraModel
     const int col_hi = clamp_to(std::ceil(u_hi - 0.5), 0, width - 1);
     const int row_lo = clamp_to(std::floor(v_lo - 0.5), 0, height - 1);
     const int row_hi = clamp_to(std::ceil(v_hi - 0.5), 0, height - 1);
-    if (u_hi < -1.0 || u_lo > width + 1.0 || v_hi < -1.0 || v_lo > height + 1.0) continue;
 
     // det = a.(b x c) = 6 x the volume of (camera, a, b, c); 0 when the plane holds the
     // camera, where the triangle is seen edge-on and covers no pixel centre.
