@@ -16,7 +16,7 @@ struct TimingStage {
 };
 
 inline constexpr std::array<TimingStage, 8> kTimingStages = {{
-    {"render", "depth rendering (Embree), the renders of resets included"},
+    {"render", "depth rendering (the rasteriser by default), the renders of resets included"},
     {"physics", "ODE step and the controller"},
     {"env_other", "rest of the env step: reward, episode end, resets and world generation"},
     {"encoder", "VAE encoder mu of the batch's images"},
