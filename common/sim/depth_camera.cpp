@@ -42,6 +42,7 @@ DepthScene::~DepthScene() {
 void DepthScene::set_mesh(const TriangleMesh& mesh_W) {
   const std::lock_guard<std::mutex> lock(build_mutex_);
   mesh_ = mesh_W;
+  raster_ = prepare_raster_mesh(mesh_W);
   if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
   scene_ = nullptr;
 }
@@ -110,7 +111,7 @@ void DepthCamera::render(const DepthScene& scene, const Eigen::Vector3d& p_WB,
 void DepthCamera::render_from(const DepthScene& scene, const Eigen::Vector3d& p_WC,
                               const Eigen::Quaterniond& q_WC, float* out) const {
   if (renderer_ == DepthRenderer::kRaster) {
-    rasterize_depth(scene.mesh(), model_, p_WC, q_WC, out);
+    rasterize_depth(scene.raster_mesh(), model_, p_WC, q_WC, out);
   } else {
     ray_cast(scene, p_WC, q_WC, out);
   }

@@ -17,6 +17,7 @@
 #include <mutex>
 #include <vector>
 
+#include "sim/depth_raster.h"
 #include "sim/mesh.h"
 #include "sim/task.h"
 
@@ -46,6 +47,8 @@ class DepthScene {
   // Replaces the geometry with `mesh_W`.
   void set_mesh(const TriangleMesh& mesh_W);
   const TriangleMesh& mesh() const { return mesh_; }
+  // The mesh prepared for the rasteriser (parts, boxes, which back faces may be skipped).
+  const RasterMesh& raster_mesh() const { return raster_; }
   // The committed RTCScene of the mesh, built on the first call after set_mesh (throws
   // std::runtime_error if Embree fails to build it).
   void* handle() const;
@@ -53,6 +56,7 @@ class DepthScene {
  private:
   const EmbreeDevice& device_;
   TriangleMesh mesh_;
+  RasterMesh raster_;
   mutable std::mutex build_mutex_;
   mutable void* scene_ = nullptr;  // RTCScene of mesh_, or nullptr until handle() builds it
 };

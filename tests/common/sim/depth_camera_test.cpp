@@ -133,6 +133,26 @@ TEST_P(DepthCameraTest, NothingBehindTheCameraShows) {
   for (float d : render(mesh, m, origin_mount_)) ASSERT_FLOAT_EQ(d, 1.0f);
 }
 
+// The rasteriser skips the back faces of closed parts only with the camera outside their box:
+// from inside a closed box its inner (back) faces are what the camera sees.
+TEST_P(DepthCameraTest, InsideAClosedBoxItsWallsShow) {
+  const CameraModel m = model();
+  const auto img = render(make_box({-2.0f, -3.0f, -1.0f}, {2.0f, 3.0f, 1.0f}), m, origin_mount_);
+  EXPECT_NEAR(z_at(img, m, m.height / 2, m.width / 2), 2.0, kTol);
+  for (float d : img) ASSERT_LT(d, 1.0f);  // a wall in every direction
+}
+
+// A box with inward normals (a room seen from inside) is not a closed outward part: all of
+// its faces are drawn, from inside and from outside.
+TEST_P(DepthCameraTest, InsideOutBoxShowsFromBothSides) {
+  const CameraModel m = model();
+  TriangleMesh box = make_box({-2.0f, -3.0f, -1.0f}, {2.0f, 3.0f, 1.0f});
+  for (Eigen::Vector3i& t : box.triangles) std::swap(t[1], t[2]);
+  EXPECT_NEAR(z_at(render(box, m, origin_mount_), m, m.height / 2, m.width / 2), 2.0, kTol);
+  const auto outside = render(box, m, origin_mount_, Eigen::Vector3d(-6.0, 0.0, 0.0));
+  EXPECT_NEAR(z_at(outside, m, m.height / 2, m.width / 2), 4.0, kTol);  // the near face
+}
+
 INSTANTIATE_TEST_SUITE_P(Renderers, DepthCameraTest,
                          ::testing::Values(DepthRenderer::kRaster, DepthRenderer::kRayCast),
                          [](const ::testing::TestParamInfo<DepthRenderer>& info) {
@@ -204,6 +224,44 @@ TEST(DepthRaster, MatchesTheRayCastPixelByPixelAtTheFastPresetSize) {
 
 TEST(DepthRaster, MatchesTheRayCastPixelByPixelAtTheThesisSize) {
   expect_raster_matches_ray_cast(480, 270, 5);
+}
+
+// Every built-in asset, and the walls and floor of a world, split into closed outward parts,
+// so that the rasteriser may skip their back faces.
+TEST(DepthRaster, BuiltInAssetsAndWallsAreClosedParts) {
+  for (AssetType type : {AssetType::kFence, AssetType::kPineTree, AssetType::kUArch,
+                         AssetType::kChair, AssetType::kStone, AssetType::kPyramid}) {
+    const RasterMesh r = prepare_raster_mesh(make_asset_mesh(type));
+    ASSERT_FALSE(r.parts.empty()) << asset_name(type);
+    for (const RasterMesh::Part& part : r.parts) EXPECT_TRUE(part.closed) << asset_name(type);
+  }
+  std::mt19937_64 rng(3);
+  const TriangleMesh world = build_scene_mesh(generate_level(7, rng));
+  const RasterMesh r = prepare_raster_mesh(world);
+  std::size_t triangles = 0;
+  for (const RasterMesh::Part& part : r.parts) {
+    EXPECT_TRUE(part.closed);
+    triangles += part.count;
+  }
+  EXPECT_EQ(triangles, world.triangles.size());
+  EXPECT_EQ(r.triangles.size(), world.triangles.size());
+}
+
+// Open or inside-out surfaces are drawn with both faces: a box missing a triangle, a box with
+// inward normals, two triangles back to back.
+TEST(DepthRaster, OpenOrInsideOutPartsAreNotClosed) {
+  const TriangleMesh box = make_box({0.0f, 0.0f, 0.0f}, {1.0f, 2.0f, 3.0f});
+  ASSERT_TRUE(prepare_raster_mesh(box).parts.at(0).closed);
+  TriangleMesh open = box;
+  open.triangles.pop_back();
+  EXPECT_FALSE(prepare_raster_mesh(open).parts.at(0).closed);
+  TriangleMesh inside_out = box;
+  for (Eigen::Vector3i& t : inside_out.triangles) std::swap(t[1], t[2]);
+  EXPECT_FALSE(prepare_raster_mesh(inside_out).parts.at(0).closed);
+  TriangleMesh sheet;
+  sheet.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  sheet.triangles = {{0, 1, 2}, {0, 2, 1}};
+  EXPECT_FALSE(prepare_raster_mesh(sheet).parts.at(0).closed);
 }
 
 TEST(DepthRaster, EmptyMeshReadsNoReturnEverywhere) {
