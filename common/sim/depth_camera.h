@@ -5,7 +5,7 @@
 // height x width floats, row 0 at the top.
 //
 // Two renderers make the same image: the rasteriser of sim/depth_raster.h (the default:
-// 5-8x faster at 480x270, no BVH build per world) and the reference, one Embree ray per
+// ~10x faster at 480x270, no BVH build per world) and the reference, one Embree ray per
 // pixel. They agree pixel by pixel but for ties on silhouette edges (~1e-7 of the pixels;
 // tests/common/sim/depth_camera_test.cpp, `navrl bench sim`).
 //
