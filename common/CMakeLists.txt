@@ -18,6 +18,7 @@ add_library(navrl_common STATIC
     config/fields.cpp
     config/config_io.cpp
     config/config.cpp
+    config/resume.cpp
     dds/topics.cpp
     dds/participant.cpp
     dds/security.cpp

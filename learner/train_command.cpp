@@ -24,6 +24,7 @@
 #include <thread>
 
 #include "cli/app.h"
+#include "config/resume.h"
 #include "learner/learner.h"
 #include "util/cpu_affinity.h"
 #include "util/json.h"
@@ -121,6 +122,16 @@ int run_train(Config cfg, const TrainOptions& o) {
         "run from a policy");
   }
   const fs::path dir(cfg.run.run_dir);
+  if (o.resume && fs::exists(dir / "config.yaml")) {
+    // The run goes on with the settings it was started with (config/resume.h).
+    std::vector<std::string> restored;
+    cfg = merge_saved_config(cfg, (dir / "config.yaml").string(), &restored);
+    std::cerr << "train: --resume keeps " << restored.size()
+              << " setting(s) of the run's config.yaml that this command line leaves at "
+                 "their defaults";
+    for (const std::string& r : restored) std::cerr << "\n  " << r;
+    std::cerr << "\n";
+  }
   fs::create_directories(dir / "logs");
   const std::string exe = cli::self_executable();
 
@@ -384,7 +395,9 @@ void register_train_command(cli::CommandRegistry& registry) {
       ->check(CLI::Range(-1, 7));
   cmd.add_option("--actors", o->actors, "actor processes (train.actors, 0: one per free core)")
       ->check(CLI::Range(0, 1024));
-  cmd.add_flag("--resume", o->resume, "continue the run in --run-dir from its checkpoint");
+  cmd.add_flag("--resume", o->resume,
+               "continue the run in --run-dir from its checkpoint, with the settings of its "
+               "config.yaml for every key this command line leaves at its default");
   cmd.add_option("--init-from", o->init_from,
                  "start a new run from a policy file or checkpoint, e.g. "
                  "deploy/models/policy_128x72.ckpt (learner.init_from)")

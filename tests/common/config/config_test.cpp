@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "config/config_io.h"
+#include "config/resume.h"
 
 namespace navrl {
 namespace {
@@ -246,6 +247,40 @@ TEST_F(ConfigTest, FastDdsEnvironmentVariableSelectsProfileFile) {
   src.dds_profile = "builtin";  // --dds-profile wins
   EXPECT_EQ(load_config(src).dds.profile, "builtin");
   unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+}
+
+}  // namespace
+}  // namespace navrl
+
+namespace navrl {
+namespace {
+
+// A resumed run keeps its saved settings where the new command line leaves the default, and
+// the command line wins where it sets something else.
+TEST(ResumeConfig, SavedSettingsSurviveWhereTheCommandLineLeavesTheDefault) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("navrl-resume" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  ConfigSources started;
+  started.overrides = {"ppo.mini_epochs=4", "ppo.entropy_coef=0.005",
+                       "learner.validate_episodes=128", "train.max_minutes=33"};
+  save_config(load_config(started), (dir / "config.yaml").string());
+
+  ConfigSources resuming;
+  resuming.overrides = {"ppo.entropy_coef=0.01", "train.max_minutes=25"};
+  std::vector<std::string> restored;
+  const Config merged =
+      merge_saved_config(load_config(resuming), (dir / "config.yaml").string(), &restored);
+  EXPECT_EQ(merged.ppo.mini_epochs, 4);                 // saved, left at the default now
+  EXPECT_EQ(merged.learner.validate_episodes, 128);     // saved
+  EXPECT_DOUBLE_EQ(merged.ppo.entropy_coef, 0.01);      // the command line wins
+  EXPECT_DOUBLE_EQ(merged.train.max_minutes, 25.0);     // the command line wins
+  EXPECT_EQ(merged.ppo.horizon, Config{}.ppo.horizon);  // never changed
+  EXPECT_EQ(restored.size(), 2u);
+
+  EXPECT_THROW(merge_saved_config(load_config(resuming), (dir / "missing.yaml").string()),
+               config::ConfigError);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
