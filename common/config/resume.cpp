@@ -2,10 +2,6 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <filesystem>
-#include <fstream>
-#include <sstream>
-
 #include "config/config_io.h"
 
 namespace navrl {
@@ -53,18 +49,14 @@ Config merge_saved_config(const Config& current, const std::string& saved_path,
   merge(now, defaults, saved, "", keys);
   if (restored) *restored = keys;
   if (keys.empty()) return current;
-  // Applied over the same preset, so the result is the merged document, validated.
-  const std::filesystem::path merged =
-      std::filesystem::path(saved_path).parent_path() / "resume_config.yaml";
-  {
-    std::ofstream out(merged);
-    out << YAML::Dump(now) << "\n";
-    if (!out) throw config::ConfigError("cannot write '" + merged.string() + "'");
-  }
-  ConfigSources sources;
-  sources.preset = current.run.preset;
-  sources.files = {merged.string()};
-  return load_config(sources);
+  // The merged document over the current values, then the usual checks.
+  Config merged = current;
+  config::Fields fields;
+  merged.describe(fields);
+  config::apply_yaml_text(YAML::Dump(now), "the merged configuration of '" + saved_path + "'",
+                          fields);
+  merged.validate();
+  return merged;
 }
 
 }  // namespace navrl
