@@ -24,6 +24,7 @@ add_library(navrl_learner STATIC
     learner_command.cpp
     log_feed.cpp
     train_command.cpp
+    seeds_report.cpp
     commands.cpp)
 target_include_directories(navrl_learner PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(navrl_learner PUBLIC navrl_common PRIVATE navrl_warnings)

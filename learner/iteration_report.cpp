@@ -62,7 +62,11 @@ const std::vector<std::string>& metrics_columns() {
                                                    "mean_policy_lag",
                                                    "depth_frames",
                                                    "vae_loss",
-                                                   "vae_anchor"};
+                                                   "vae_anchor",
+                                                   "demotions",
+                                                   "val_goal_reached",
+                                                   "val_iteration",
+                                                   "val_best"};
   return columns;
 }
 

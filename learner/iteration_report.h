@@ -43,7 +43,9 @@ struct IterationReport {
 
 // The metrics.csv columns, in order.
 const std::vector<std::string>& metrics_columns();
-// The row for metrics.csv (vae_loss and vae_anchor only after a round).
+// The row for metrics.csv (vae_loss and vae_anchor only after a fine-tuning round, val_*
+// only in the iteration a validation round finished; val_iteration is the iteration of the
+// policy it flew). Every key is one of metrics_columns().
 std::map<std::string, double> metrics_row(const IterationReport& r);
 // "it 12 | 25k steps 3400/s | level 1 success 93.0% (300 ep) | goal ... | left 14m".
 std::string status_line(const IterationReport& r);

@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "cli/app.h"
+#include "config/resume.h"
 #include "learner/log_feed.h"
 #include "learner/vae_trainer.h"
 #include "log/recorder.h"
@@ -52,7 +53,9 @@ int run_learner(const Config& cfg, const LearnerOptions& options) {
   if (options.cpu >= 0) pin_to_core(options.cpu, "learner --cpu");
   VaeTrainer::set_threads(cfg.learner.threads);
   std::unique_ptr<LogFeed> feed;
-  Config c = cfg;
+  // A learner resumed by hand (e.g. on its own host) keeps the run's settings as train does;
+  // under `navrl train` its config is already merged and this changes nothing.
+  Config c = options.resume ? resume_run_config(cfg, "learner", std::cerr) : cfg;
   if (!options.from_log.empty()) {
     if (options.resume) {
       throw std::invalid_argument("learner: --from-log and --resume exclude each other");

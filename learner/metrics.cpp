@@ -71,6 +71,12 @@ MetricsLog::MetricsLog(std::string csv_path, std::vector<std::string> columns, d
 }
 
 void MetricsLog::add(const std::map<std::string, double>& values) {
+  for (const auto& [key, value] : values) {
+    if (std::find(columns_.begin(), columns_.end(), key) == columns_.end()) {
+      throw std::logic_error("metrics: '" + key + "' is not a column of '" + path_ +
+                             "' (add it to the column list)");
+    }
+  }
   std::vector<double> row(columns_.size(), std::numeric_limits<double>::quiet_NaN());
   for (std::size_t i = 0; i < columns_.size(); ++i) {
     const auto it = values.find(columns_[i]);
@@ -113,7 +119,8 @@ void MetricsLog::plot(const std::string& png_path) const {
   const cv::Mat outcomes = plot::line_plot(
       "episode ends over the last episodes", "env steps",
       {series("timeout_rate", "timeout"), series("collision_rate", "collision"),
-       series("out_of_bounds_rate", "out of bounds"), series("goal_reached_rate", "goal reached")},
+       series("out_of_bounds_rate", "out of bounds"), series("goal_reached_rate", "goal reached"),
+       series("val_goal_reached", "validation: goal reached")},
       640, 400);
   const cv::Mat level = plot::line_plot(
       "curriculum", "env steps",

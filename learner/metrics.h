@@ -15,7 +15,8 @@ class MetricsLog {
   // afresh, truncating the file).
   MetricsLog(std::string csv_path, std::vector<std::string> columns, double keep_up_to = -1);
 
-  // Appends one row; missing columns are written empty (NaN in memory).
+  // Appends one row; missing columns are written empty (NaN in memory). A key that is not
+  // one of the columns throws std::logic_error (it would be lost without a trace).
   void add(const std::map<std::string, double>& row);
   // Redraws the training curves (return, outcome rates, level, losses) into `png_path`.
   void plot(const std::string& png_path) const;

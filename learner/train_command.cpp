@@ -10,12 +10,10 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -26,6 +24,7 @@
 #include "cli/app.h"
 #include "config/resume.h"
 #include "learner/learner.h"
+#include "learner/seeds_report.h"
 #include "util/cpu_affinity.h"
 #include "util/json.h"
 #include "util/stop.h"
@@ -122,16 +121,8 @@ int run_train(Config cfg, const TrainOptions& o) {
         "run from a policy");
   }
   const fs::path dir(cfg.run.run_dir);
-  if (o.resume && fs::exists(dir / "config.yaml")) {
-    // The run goes on with the settings it was started with (config/resume.h).
-    std::vector<std::string> restored;
-    cfg = merge_saved_config(cfg, (dir / "config.yaml").string(), &restored);
-    std::cerr << "train: --resume keeps " << restored.size()
-              << " setting(s) of the run's config.yaml that this command line leaves at "
-                 "their defaults";
-    for (const std::string& r : restored) std::cerr << "\n  " << r;
-    std::cerr << "\n";
-  }
+  // The run goes on with the settings it was started with (config/resume.h).
+  if (o.resume) cfg = resume_run_config(cfg, "train", std::cerr);
   fs::create_directories(dir / "logs");
   const std::string exe = cli::self_executable();
 
@@ -287,9 +278,8 @@ int run_train(Config cfg, const TrainOptions& o) {
   return *learner_code;
 }
 
-// --seeds: one run per seed in <run-dir>/seed-<S> (run id <run_id>-s<S>), then the median
-// and range over the seeds of the wall clock and env steps at which each level passed, as
-// seeds.md and seeds.json in <run-dir>.
+// --seeds: one run per seed in <run-dir>/seed-<S> (run id <run_id>-s<S>), then seeds.md and
+// seeds.json in <run-dir>: when each level passed, over the seeds (learner/seeds_report.h).
 int run_train_seeds(Config cfg, TrainOptions o) {
   const fs::path base(o.run_dir.empty() ? cfg.run.run_dir : o.run_dir);
   const std::string run_id = cfg.run.run_id;
@@ -308,51 +298,11 @@ int run_train_seeds(Config cfg, TrainOptions o) {
     code = std::max(code, run_train(c, one));
     runs.push_back(one.run_dir);
   }
-  JsonObject all;
-  std::ostringstream md;
-  md << "# navrl train over " << runs.size() << " seeds\n\n"
-     << "Wall clock and env steps at which each curriculum level passed its promotion rule ("
-     << cfg.learner.promote_metric << " >= " << cfg.learner.promote_threshold << " over "
-     << cfg.learner.promote_window << " episodes), median [min, max] over the seeds that "
-     << "passed it.\n\n| level | passed | wall clock [min] | env steps [M] "
-        "|\n|---|---:|---:|---:|\n";
-  auto stats = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const std::size_t n = v.size();
-    const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-    return std::array<double, 3>{median, v.front(), v.back()};
-  };
-  for (int level = 0; level <= 7; ++level) {
-    std::vector<double> wall, steps;
-    for (const fs::path& r : runs) {
-      const std::string summary = (r / "summary.json").string();
-      const std::string key = "level" + std::to_string(level) + "_passed_";
-      const auto w = read_json_number(summary, {key + "wall_s"});
-      const auto e = read_json_number(summary, {key + "env_steps"});
-      if (w && e) {
-        wall.push_back(*w / 60);
-        steps.push_back(*e / 1e6);
-      }
-    }
-    JsonObject j;
-    j.add("runs", static_cast<int>(runs.size())).add("passed", static_cast<int>(wall.size()));
-    md << "| " << level << " | " << wall.size() << "/" << runs.size() << " | ";
-    if (!wall.empty()) {
-      const auto ws = stats(wall), es = stats(steps);
-      j.add("wall_min_median", ws[0]).add("wall_min_min", ws[1]).add("wall_min_max", ws[2]);
-      j.add("env_steps_m_median", es[0])
-          .add("env_steps_m_min", es[1])
-          .add("env_steps_m_max", es[2]);
-      md << std::fixed << std::setprecision(1) << ws[0] << " [" << ws[1] << ", " << ws[2] << "] | "
-         << std::setprecision(2) << es[0] << " [" << es[1] << ", " << es[2] << "] |\n";
-    } else {
-      md << "- | - |\n";
-    }
-    all.add("level" + std::to_string(level), std::move(j));
-  }
-  all.write((base / "seeds.json").string());
-  std::ofstream((base / "seeds.md").string()) << md.str();
-  std::cout << md.str() << "train: seeds summary in " << (base / "seeds.md").string() << "\n";
+  const SeedsReport report = seeds_report(runs, o.seeds, cfg.learner);
+  report.json.write((base / "seeds.json").string());
+  std::ofstream((base / "seeds.md").string()) << report.markdown;
+  std::cout << report.markdown << "train: seeds summary in " << (base / "seeds.md").string()
+            << "\n";
   return code;
 }
 

@@ -42,7 +42,8 @@ gtest_discover_tests(navrl_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 
 add_executable(navrl_learner_tests learner/vae_trainer_test.cpp learner/encoder_rendered_test.cpp
     learner/ppo_test.cpp learner/experience_test.cpp learner/depth_reservoir_test.cpp
     learner/checkpoint_test.cpp learner/iteration_assembler_test.cpp learner/run_progress_test.cpp
-    learner/training_state_test.cpp)
+    learner/training_state_test.cpp learner/metrics_test.cpp
+    learner/seeds_report_test.cpp)
 target_link_libraries(navrl_learner_tests PRIVATE navrl_learner navrl_actors navrl_warnings
                       GTest::gtest_main)
 target_include_directories(navrl_learner_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -2,6 +2,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <filesystem>
+#include <ostream>
+
 #include "config/config_io.h"
 
 namespace navrl {
@@ -56,6 +59,18 @@ Config merge_saved_config(const Config& current, const std::string& saved_path,
   config::apply_yaml_text(YAML::Dump(now), "the merged configuration of '" + saved_path + "'",
                           fields);
   merged.validate();
+  return merged;
+}
+
+Config resume_run_config(const Config& current, const std::string& who, std::ostream& log) {
+  const std::filesystem::path saved = std::filesystem::path(current.run.run_dir) / "config.yaml";
+  if (!std::filesystem::exists(saved)) return current;
+  std::vector<std::string> restored;
+  Config merged = merge_saved_config(current, saved.string(), &restored);
+  log << who << ": --resume keeps " << restored.size() << " setting(s) of " << saved.string()
+      << " that this command line leaves at their defaults";
+  for (const std::string& r : restored) log << "\n  " << r;
+  log << "\n";
   return merged;
 }
 

@@ -6,6 +6,7 @@
 // saved cfg.json. A key set back to its default on the resuming command line cannot be told
 // from one left alone: edit the saved config.yaml for that.
 
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -19,5 +20,10 @@ namespace navrl {
 // saved file cannot be read or holds a key or value that is not allowed.
 Config merge_saved_config(const Config& current, const std::string& saved_path,
                           std::vector<std::string>* restored = nullptr);
+
+// What `navrl train --resume` and `navrl learner --resume` both do: when the run directory
+// (`current.run.run_dir`) holds a config.yaml, merge it as above and print the keys taken
+// from it to `log`, prefixed by `who`. Without a saved config.yaml, `current` is returned.
+Config resume_run_config(const Config& current, const std::string& who, std::ostream& log);
 
 }  // namespace navrl

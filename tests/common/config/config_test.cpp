@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "config/config_io.h"
 #include "config/resume.h"
@@ -262,7 +263,7 @@ TEST(ResumeConfig, SavedSettingsSurviveWhereTheCommandLineLeavesTheDefault) {
       std::filesystem::temp_directory_path() / ("navrl-resume" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   ConfigSources started;
-  started.overrides = {"ppo.mini_epochs=4", "ppo.entropy_coef=0.005",
+  started.overrides = {"ppo.mini_epochs=3", "ppo.entropy_coef=0.002",
                        "learner.validate_episodes=128", "train.max_minutes=33"};
   save_config(load_config(started), (dir / "config.yaml").string());
 
@@ -271,7 +272,7 @@ TEST(ResumeConfig, SavedSettingsSurviveWhereTheCommandLineLeavesTheDefault) {
   std::vector<std::string> restored;
   const Config merged =
       merge_saved_config(load_config(resuming), (dir / "config.yaml").string(), &restored);
-  EXPECT_EQ(merged.ppo.mini_epochs, 4);                 // saved, left at the default now
+  EXPECT_EQ(merged.ppo.mini_epochs, 3);                 // saved, left at the default now
   EXPECT_EQ(merged.learner.validate_episodes, 128);     // saved
   EXPECT_DOUBLE_EQ(merged.ppo.entropy_coef, 0.01);      // the command line wins
   EXPECT_DOUBLE_EQ(merged.train.max_minutes, 25.0);     // the command line wins
@@ -280,6 +281,21 @@ TEST(ResumeConfig, SavedSettingsSurviveWhereTheCommandLineLeavesTheDefault) {
 
   EXPECT_THROW(merge_saved_config(load_config(resuming), (dir / "missing.yaml").string()),
                config::ConfigError);
+
+  // What train --resume and learner --resume call: the run directory's config.yaml, and a
+  // line per key taken from it.
+  Config in_run = load_config(resuming);
+  in_run.run.run_dir = dir.string();
+  std::ostringstream log;
+  const Config resumed = resume_run_config(in_run, "learner", log);
+  EXPECT_EQ(resumed.ppo.mini_epochs, 3);
+  EXPECT_NE(log.str().find("learner: --resume keeps 2 setting(s)"), std::string::npos) << log.str();
+  EXPECT_NE(log.str().find("ppo.mini_epochs: 3"), std::string::npos) << log.str();
+  in_run.run.run_dir = (dir / "never-ran").string();  // no saved config: nothing changes
+  std::ostringstream quiet;
+  EXPECT_EQ(resume_run_config(in_run, "learner", quiet).ppo.mini_epochs,
+            load_config(resuming).ppo.mini_epochs);
+  EXPECT_TRUE(quiet.str().empty());
   std::filesystem::remove_all(dir);
 }
 
