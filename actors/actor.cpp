@@ -495,7 +495,8 @@ class Actor {
       frame_.curriculum_level(static_cast<std::uint32_t>(level_));
       frame_.stamp_ns(steady_ns());
       frame_.max_range_mm(static_cast<std::uint16_t>(max_mm));
-      const float* d = pool_.depth() + env * px;
+      // The VAE's reservoir gets the rendered image; a denoising VAE adds the noise itself.
+      const float* d = pool_.clean_depth() + env * px;
       for (std::size_t i = 0; i < px; ++i) {
         frame_.depth_mm()[i] =
             static_cast<std::uint16_t>(std::lround(std::clamp(d[i], 0.f, 1.f) * max_mm));

@@ -72,7 +72,7 @@ int run_worker(const Config& cfg, const DatasetOptions& o) {
     const int level = o.levels[pick_level(rng)];
     env.set_level(level);
     env.reset(rng());
-    keep(env.depth(), level);
+    keep(env.clean_depth(), level);
     float action[3] = {0, 0, 0};
     int held = 0;
     while (static_cast<std::int64_t>(writer.frames()) < o.frames && !stop_requested()) {
@@ -83,7 +83,7 @@ int run_worker(const Config& cfg, const DatasetOptions& o) {
         held = hold(rng);
       }
       const StepInfo& info = env.step(action);
-      keep(env.depth(), level);
+      keep(env.clean_depth(), level);
       if (!o.progress_file.empty() &&
           std::chrono::steady_clock::now() - last_report > std::chrono::milliseconds(500)) {
         std::ofstream(o.progress_file) << writer.frames() << "\n";

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "config/config_io.h"
+#include "config/depth_sensor_config.h"
 #include "sim/scene.h"
 #include "util/clock.h"
 #include "util/paths.h"
@@ -50,7 +51,7 @@ EnvParams make_env_params(const SimConfig& s) {
   p.world_check.resolution_m = s.world_check_resolution_m;
   p.normalize_position = s.normalize_position;
   p.state_action_noise_std = s.state_action_noise_std;
-  p.depth_noise_std = s.depth_noise_std;
+  p.sensor = depth_sensor_params(s);
   p.level = s.level;
   p.layout_jitter_m = s.layout_jitter_m;
   if (!s.layout.empty()) {
@@ -75,7 +76,10 @@ Env::Env(const EnvParams& params, const sim::EmbreeDevice& device)
       world_(params.quad, params.gains),
       scene_(device),
       camera_(device, params.camera, params.mount),
-      depth_(static_cast<std::size_t>(params.camera.width) * params.camera.height, 1.0f) {}
+      sensor_(params.sensor, params.camera),
+      depth_(static_cast<std::size_t>(params.camera.width) * params.camera.height, 1.0f) {
+  if (!sensor_.identity()) clean_.assign(depth_.size(), 1.0f);
+}
 
 double Env::position_scale() const {
   // DESIGN.md §4: positions scaled by the environment size relative to the 16 m first level.
@@ -127,8 +131,9 @@ void Env::reset(std::uint64_t seed) {
   episode_return_ = 0;
   trajectory_.clear();
   trajectory_.push_back(body_.p_WB.cast<float>());
+  sensor_.reset();
   const std::uint64_t t0 = steady_ns();
-  camera_.render(scene_, body_.p_WB, body_.q_WB, depth_.data());
+  camera_.render(scene_, body_.p_WB, body_.q_WB, render_target());
   render_ns_ += steady_ns() - t0;
   observe();
 }
@@ -140,11 +145,7 @@ void Env::observe() {
     std::normal_distribution<float> n(1.0f, static_cast<float>(params_.state_action_noise_std));
     for (float& x : state_obs_) x *= n(rng_);
   }
-  if (params_.depth_noise_std > 0) {
-    // Thesis §7.2.3: additive N(0, sigma) on the normalised depth, kept in [0, 1].
-    std::normal_distribution<float> n(0.0f, static_cast<float>(params_.depth_noise_std));
-    for (float& d : depth_) d = std::clamp(d + n(rng_), 0.0f, 1.0f);
-  }
+  if (!sensor_.identity()) sensor_.observe(clean_.data(), depth_.data(), rng_);
 }
 
 const StepInfo& Env::step(const float* action3) {
@@ -159,16 +160,17 @@ const StepInfo& Env::step(const float* action3) {
   const bool contact = world_.step(cmd, params_.physics);
   body_ = world_.state();
   const std::uint64_t t1 = steady_ns();
-  camera_.render(scene_, body_.p_WB, body_.q_WB, depth_.data());
+  camera_.render(scene_, body_.p_WB, body_.q_WB, render_target());
   const std::uint64_t t2 = steady_ns();
   physics_ns_ += t1 - t0;
   render_ns_ += t2 - t1;
 
   // d_obst and the clearance from the clean image: noise models corrupt the observation, not
   // the physics.
-  const double d_obst = sim::min_obstacle_distance(depth_.data(), params_.camera);
+  const float* clean = clean_depth().data();
+  const double d_obst = sim::min_obstacle_distance(clean, params_.camera);
   const double clearance =
-      sim::min_body_clearance(depth_.data(), params_.camera, params_.mount.p_BC,
+      sim::min_body_clearance(clean, params_.camera, params_.mount.p_BC,
                               params_.mount.q_BC().toRotationMatrix(), params_.quad.body);
   info_.reward =
       sim::compute_reward(body_, layout_.p_WG, d_obst, clearance, contact, params_.reward);

@@ -16,6 +16,7 @@
 
 #include "config/config.h"
 #include "sim/depth_camera.h"
+#include "sim/depth_sensor.h"
 #include "sim/layout.h"
 #include "sim/observation_layout.h"
 #include "sim/ode_world.h"
@@ -37,7 +38,7 @@ struct EnvParams {
   sim::CurriculumParams curriculum;
   bool normalize_position = true;
   double state_action_noise_std = 0.0;
-  double depth_noise_std = 0.0;
+  sim::DepthSensorParams sensor;  // what the camera reports (noise, latency)
   int level = 0;
   // Curriculum review (mixed-level sampling): this fraction of resets draws a level below
   // `level`, uniformly, so earlier skills keep being practised.
@@ -73,7 +74,10 @@ class Env {
   void set_review_fraction(double f) { params_.review_fraction = f; }
 
   const std::array<float, kStateDim>& state_obs() const { return state_obs_; }
+  // The observed depth (after the sensor model) and the rendered one; the same image when
+  // the sensor is ideal.
   const std::vector<float>& depth() const { return depth_; }
+  const std::vector<float>& clean_depth() const { return sensor_.identity() ? depth_ : clean_; }
   const sim::BodyState& body() const { return body_; }
   const sim::WorldLayout& layout() const { return layout_; }
   const StepInfo& info() const { return info_; }
@@ -97,6 +101,7 @@ class Env {
 
  private:
   void observe();
+  float* render_target() { return sensor_.identity() ? depth_.data() : clean_.data(); }
 
   EnvParams params_;
   sim::OdeWorld world_;
@@ -106,7 +111,9 @@ class Env {
   std::mt19937_64 rng_;
   sim::BodyState body_;
   std::array<float, kStateDim> state_obs_{};
+  sim::DepthSensor sensor_;
   std::vector<float> depth_;
+  std::vector<float> clean_;  // the rendered image, unless the sensor is ideal
   StepInfo info_;
   double episode_return_ = 0;
   std::vector<Eigen::Vector3f> trajectory_;

@@ -33,6 +33,9 @@ EnvPool::EnvPool(const EnvParams& params, int num_envs, std::uint64_t run_seed,
   }
   state_obs_.assign(b * kStateDim, 0.f);
   depth_.assign(b * static_cast<std::size_t>(width_) * height_, 1.f);
+  if (!envs_.empty() && &envs_[0]->clean_depth() != &envs_[0]->depth()) {
+    clean_depth_.assign(depth_.size(), 1.f);
+  }
   reward_.assign(b, 0.f);
   terminated_.assign(b, 0);
   truncated_.assign(b, 0);
@@ -44,6 +47,10 @@ void EnvPool::copy_obs(std::size_t i) {
   std::copy(s.begin(), s.end(), state_obs_.begin() + static_cast<std::ptrdiff_t>(i * kStateDim));
   const auto& d = envs_[i]->depth();
   std::copy(d.begin(), d.end(), depth_.begin() + static_cast<std::ptrdiff_t>(i * d.size()));
+  if (!clean_depth_.empty()) {
+    const auto& c = envs_[i]->clean_depth();
+    std::copy(c.begin(), c.end(), clean_depth_.begin() + static_cast<std::ptrdiff_t>(i * c.size()));
+  }
 }
 
 void EnvPool::reset_env(std::size_t i) {

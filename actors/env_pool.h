@@ -3,7 +3,9 @@
 // style), with auto-reset. The buffers are what the actor hands to inference and to the
 // experience chunk without copies:
 //   state_obs  [B][13]          float, sim/task.h layout (after any observation noise)
-//   depth      [B][H][W]        float, normalised depth (sim/depth_camera.h)
+//   depth      [B][H][W]        float, normalised depth as observed (sim/depth_sensor.h)
+//   clean_depth [B][H][W]       float, as rendered (the VAE's frames); depth when the sensor
+//                               is ideal
 //   reward     [B]              float, reward of the last step
 //   terminated [B], truncated [B]  uint8, episode ended at the last step (collision/out of
 //                                  bounds, or timeout)
@@ -50,6 +52,9 @@ class EnvPool {
   int image_height() const { return height_; }
   const float* state_obs() const { return state_obs_.data(); }
   const float* depth() const { return depth_.data(); }
+  const float* clean_depth() const {
+    return clean_depth_.empty() ? depth_.data() : clean_depth_.data();
+  }
   const float* reward() const { return reward_.data(); }
   const std::uint8_t* terminated() const { return terminated_.data(); }
   const std::uint8_t* truncated() const { return truncated_.data(); }
@@ -71,7 +76,7 @@ class EnvPool {
   std::vector<std::unique_ptr<Env>> envs_;  // Env owns C handles: not movable
   std::vector<std::mt19937_64> seed_rngs_;
   int width_, height_;
-  std::vector<float> state_obs_, depth_, reward_;
+  std::vector<float> state_obs_, depth_, clean_depth_, reward_;
   std::vector<std::uint8_t> terminated_, truncated_;
   std::vector<StepInfo> infos_;
   std::vector<FinishedEpisode> finished_;

@@ -73,21 +73,26 @@ struct WorkerOptions {
 };
 
 // Thesis §7.2.2: multiplicative N(1, 0.2) on states and actions; §7.2.3: additive N(0, 0.05)
-// on depth plus the state/action noise.
+// on depth plus the state/action noise. sensor_noise: the stereo camera model of
+// sim/depth_sensor.h (its sim.stereo_* settings) plus the same state/action noise.
 SimConfig study_sim(SimConfig sim, const std::string& study, const std::string& layout,
                     double jitter) {
+  sim.depth_noise = "none";
+  sim.depth_noise_std = 0;
   if (study == "nominal") {
     sim.state_action_noise_std = 0;
-    sim.depth_noise_std = 0;
   } else if (study == "state_noise") {
     sim.state_action_noise_std = 0.2;
-    sim.depth_noise_std = 0;
   } else if (study == "depth_noise") {
     sim.state_action_noise_std = 0.2;
+    sim.depth_noise = "gaussian";
     sim.depth_noise_std = 0.05;
+  } else if (study == "sensor_noise") {
+    sim.state_action_noise_std = 0.2;
+    sim.depth_noise = "stereo";
   } else {
     throw std::runtime_error("eval: unknown study '" + study +
-                             "'; expected nominal, state_noise or depth_noise");
+                             "'; expected nominal, state_noise, depth_noise or sensor_noise");
   }
   if (layout.rfind("level", 0) == 0 && layout.size() == 6 && std::isdigit(layout[5])) {
     sim.layout.clear();
@@ -612,7 +617,9 @@ int run_eval(const Config& cfg, EvalOptions o) {
          << "mu latent), seed " << o.seed << ", spawn/goal jitter ±" << o.jitter << " m\n"
          << "- studies: nominal; state_noise = multiplicative N(1, 0.2) on states and actions "
             "(thesis §7.2.2); depth_noise = additive N(0, 0.05) on depth plus the state noise "
-            "(§7.2.3)\n"
+            "(§7.2.3); sensor_noise = the stereo camera model of sim/depth_sensor.h (sim.stereo_*: "
+            "range error, quantisation, occlusion shadows, dropout, holes, speckle) plus the "
+            "state noise\n"
          << "- beside every row: the baselines' goal-reached rates on the same (nominal) "
             "episodes (straight: the scripted straight-to-goal flight; ceres: the receding-horizon "
             "planner of actors/ceres_planner.h, with its compute time per step), and the shortest "
@@ -729,7 +736,8 @@ void register_eval_command(cli::CommandRegistry& registry) {
   cmd.add_option("--layouts", o->layouts,
                  "layouts: easy, medium, hard, hard-swapped, large, levelN or a YAML file")
       ->delimiter(',');
-  cmd.add_option("--studies", o->studies, "nominal, state_noise, depth_noise")->delimiter(',');
+  cmd.add_option("--studies", o->studies, "nominal, state_noise, depth_noise, sensor_noise")
+      ->delimiter(',');
   cmd.add_option("--episodes", o->episodes, "episodes per layout")->check(CLI::Range(1, 10000000));
   cmd.add_option("--workers", o->workers, "worker processes (0: one per core)")
       ->check(CLI::Range(0, 1024));

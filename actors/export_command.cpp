@@ -45,7 +45,9 @@ ExportSamples record_export_samples(const EvalPolicy& p, int count, int level, s
   sim.level = level;
   sim.layout.clear();
   sim.state_action_noise_std = 0;
+  sim.depth_noise = "none";
   sim.depth_noise_std = 0;
+  sim.depth_latency_steps = 0;
   EnvParams params = make_env_params(sim);
   static const sim::EmbreeDevice device;
   Env env(params, device);

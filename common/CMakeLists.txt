@@ -19,6 +19,7 @@ add_library(navrl_common STATIC
     config/config_io.cpp
     config/config.cpp
     config/resume.cpp
+    config/depth_sensor_config.cpp
     dds/topics.cpp
     dds/participant.cpp
     dds/security.cpp
@@ -43,6 +44,7 @@ add_library(navrl_common STATIC
     sysid/sysid_log.cpp
     sim/depth_camera.cpp
     sim/depth_raster.cpp
+    sim/depth_sensor.cpp
     nets/vae.cpp
     nets/actor_critic.cpp
     nets/policy.cpp

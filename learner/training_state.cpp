@@ -44,7 +44,11 @@ TrainingState::TrainingState(const Config& cfg)
                   cfg.learner.promote_threshold,
                   static_cast<std::size_t>(cfg.learner.promote_window)),
       progress_(cfg.train, cfg.learner, std::cerr),
-      rng_(static_cast<std::uint64_t>(cfg.run.seed) ^ 0x1EA7E5ULL) {}
+      rng_(static_cast<std::uint64_t>(cfg.run.seed) ^ 0x1EA7E5ULL) {
+  // Fine-tuning of a denoising VAE noises the reservoir's clean frames the same way.
+  configure_denoising(vae_, cfg, cfg.sim.camera_max_range_m,
+                      static_cast<std::uint64_t>(cfg.run.seed) ^ 0xD15EA5EULL);
+}
 
 void TrainingState::load_vae() {
   const std::string path = cfg_.learner.vae.empty() ? reference_vae_path(cfg_) : cfg_.learner.vae;

@@ -195,6 +195,11 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
   VaeTrainer::set_threads(cfg.vae.threads);
   VaeTrainer trainer(frames.height, frames.width, cfg.vae, static_cast<std::uint64_t>(cfg.run.seed),
                      frames.max_range_m);
+  if (configure_denoising(trainer, cfg, frames.max_range_m,
+                          static_cast<std::uint64_t>(cfg.run.seed) ^ 0xD15EA5EULL)) {
+    std::cerr << "vae-train: denoising: inputs through sim.depth_noise=" << cfg.sim.depth_noise
+              << ", targets IP-Basic of the clean frames\n";
+  }
   std::vector<EpochRow> rows;
   const fs::path ck_path = dir / "vae_checkpoint.bin";
   if (o.resume) {

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <thread>
 
+#include "config/depth_sensor_config.h"
 #include "nets/depth_filter.h"
 #include "nets/net_blob.h"
 #include "nets/vae.h"
@@ -30,6 +31,24 @@ struct VaeTrainer::Impl {
   nets::IpBasicParams filter;
   std::int64_t steps = 0;
   std::vector<float> targets, masks;  // scratch, reused between batches
+  // Denoising: the noise model, its generator and the noisy copy of the current batch.
+  bool noisy_inputs = false;
+  sim::DepthSensorParams noise;
+  sim::CameraModel camera;
+  std::mt19937_64 noise_rng;
+  std::vector<float> noisy;
+  std::vector<std::uint8_t> noise_scratch;
+
+  // The network's input for a batch: the images, or their noisy copies when denoising.
+  const float* inputs(const float* depth, int n, int h, int w) {
+    if (!noisy_inputs) return depth;
+    const std::size_t px = static_cast<std::size_t>(h) * w;
+    noisy.assign(depth, depth + n * px);
+    for (int i = 0; i < n; ++i) {
+      sim::apply_depth_noise(noise, camera, noise_rng, noisy.data() + i * px, noise_scratch);
+    }
+    return noisy.data();
+  }
 
   // Builds the IP-Basic targets (and edge masks) of a batch into the scratch buffers.
   void prepare(const float* depth, int n, int h, int w, bool need_masks) {
@@ -42,11 +61,15 @@ struct VaeTrainer::Impl {
     }
   }
 
-  // Targets for the batch, the forward pass (z sampled or mu) and the configured loss.
-  nets::VaeLossTerms loss_of(const float* depth, int n, int h, int w, bool sample) {
+  // Targets for the batch (from the clean images), the forward pass on the inputs (z sampled
+  // or mu) and the configured loss; `x` is the input tensor the loss saw.
+  nets::VaeLossTerms loss_of(const float* depth, int n, int h, int w, bool sample,
+                             torch::Tensor* x_out = nullptr) {
     prepare(depth, n, h, w, loss.edge);
     const auto opts = torch::TensorOptions().dtype(torch::kFloat32);
-    const torch::Tensor x = torch::from_blob(const_cast<float*>(depth), {n, 1, h, w}, opts);
+    const torch::Tensor x =
+        torch::from_blob(const_cast<float*>(inputs(depth, n, h, w)), {n, 1, h, w}, opts);
+    if (x_out) *x_out = x;
     const torch::Tensor target = torch::from_blob(targets.data(), {n, 1, h, w}, opts);
     const torch::Tensor mask =
         loss.edge ? torch::from_blob(masks.data(), {n, 1, h, w}, opts) : torch::Tensor();
@@ -79,6 +102,21 @@ VaeTrainer::VaeTrainer(int height, int width, const VaeConfig& config, std::uint
 
 VaeTrainer::~VaeTrainer() = default;
 
+void VaeTrainer::set_input_noise(const sim::DepthSensorParams& noise,
+                                 const sim::CameraModel& camera, std::uint64_t seed) {
+  if (camera.width != width_ || camera.height != height_) {
+    throw std::invalid_argument("VaeTrainer::set_input_noise: camera " +
+                                std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                                " does not match the VAE's " + std::to_string(width_) + "x" +
+                                std::to_string(height_));
+  }
+  Impl& m = *impl_;
+  m.noisy_inputs = noise.model != sim::DepthNoiseModel::kNone;
+  m.noise = noise;
+  m.camera = camera;
+  m.noise_rng.seed(seed);
+}
+
 VaeLossValues VaeTrainer::train_step(const float* depth, int n) {
   Impl& m = *impl_;
   m.vae->train();
@@ -103,11 +141,10 @@ VaeLossValues VaeTrainer::finetune_step(const float* depth, int n, double anchor
   Impl& m = *impl_;
   if (!m.anchor) set_anchor();
   m.vae->train();
-  nets::VaeLossTerms t = m.loss_of(depth, n, height_, width_, /*sample=*/true);
+  torch::Tensor x;  // what the encoder saw (noisy when denoising), anchored below
+  nets::VaeLossTerms t = m.loss_of(depth, n, height_, width_, /*sample=*/true, &x);
   torch::Tensor anchor_term;
   {
-    const torch::Tensor x = torch::from_blob(const_cast<float*>(depth), {n, 1, height_, width_},
-                                             torch::TensorOptions().dtype(torch::kFloat32));
     torch::Tensor mu_old;
     {
       torch::NoGradGuard no_grad;
@@ -144,8 +181,9 @@ void VaeTrainer::reconstruct(const float* depth, int n, float* filtered, float* 
   std::copy(m.targets.begin(), m.targets.end(), filtered);
   torch::NoGradGuard no_grad;
   m.vae->eval();
-  const torch::Tensor x = torch::from_blob(const_cast<float*>(depth), {n, 1, height_, width_},
-                                           torch::TensorOptions().dtype(torch::kFloat32));
+  const torch::Tensor x =
+      torch::from_blob(const_cast<float*>(m.inputs(depth, n, height_, width_)),
+                       {n, 1, height_, width_}, torch::TensorOptions().dtype(torch::kFloat32));
   const torch::Tensor r = m.vae->forward(x, false).reconstruction.contiguous();
   std::copy(r.data_ptr<float>(), r.data_ptr<float>() + r.numel(), recon);
 }
@@ -211,6 +249,19 @@ void VaeTrainer::set_global_rng_state(const std::vector<std::uint8_t>& bytes) {
 void VaeTrainer::set_threads(int threads) {
   const int n = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
   at::set_num_threads(std::max(1, n));
+}
+
+bool configure_denoising(VaeTrainer& trainer, const Config& cfg, double max_range_m,
+                         std::uint64_t seed) {
+  if (!cfg.vae.denoise) return false;
+  sim::CameraModel camera;
+  camera.width = trainer.width();
+  camera.height = trainer.height();
+  camera.hfov_rad = cfg.sim.camera_hfov_rad;
+  camera.min_range_m = cfg.sim.camera_min_range_m;
+  camera.max_range_m = max_range_m;
+  trainer.set_input_noise(depth_sensor_params(cfg.sim), camera, seed);
+  return true;
 }
 
 }  // namespace navrl::learner

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "config/config.h"
+#include "sim/depth_sensor.h"
 
 namespace navrl::learner {
 
@@ -26,6 +27,12 @@ class VaeTrainer {
   ~VaeTrainer();
   VaeTrainer(const VaeTrainer&) = delete;
   VaeTrainer& operator=(const VaeTrainer&) = delete;
+
+  // Denoising (VaeConfig::denoise): from now on every input image passes through this noise
+  // model (drawn from a generator seeded by `seed`) while its target stays IP-Basic of the
+  // clean image. The camera must match the trainer's image size.
+  void set_input_noise(const sim::DepthSensorParams& noise, const sim::CameraModel& camera,
+                       std::uint64_t seed);
 
   // One Adam step on `n` images depth[n][H][W] (normalised); returns the batch's losses.
   VaeLossValues train_step(const float* depth, int n);
@@ -69,5 +76,10 @@ class VaeTrainer {
   std::unique_ptr<Impl> impl_;
   int height_, width_;
 };
+
+// vae.denoise: makes `trainer` denoise with the sim.depth_noise model of `cfg` over a camera
+// of the trainer's size reaching `max_range_m`. Returns whether denoising is on.
+bool configure_denoising(VaeTrainer& trainer, const Config& cfg, double max_range_m,
+                         std::uint64_t seed);
 
 }  // namespace navrl::learner

@@ -15,6 +15,7 @@ add_executable(navrl_common_tests
     common/sim/layout_test.cpp
     common/sim/solvability_test.cpp
     common/sim/depth_camera_test.cpp
+    common/sim/depth_sensor_test.cpp
     common/sysid/sysid_test.cpp
     common/nets/vae_test.cpp
     common/nets/depth_filter_test.cpp

@@ -81,7 +81,32 @@ void SimConfig::describe(config::Fields& f) {
   f.add("normalize_position", normalize_position, "scale p_GB_B by X/16 (DESIGN.md §4)");
   f.add("state_action_noise_std", state_action_noise_std, range(0, 1),
         "multiplicative N(1, std) noise on states and actions");
-  f.add("depth_noise_std", depth_noise_std, range(0, 1), "additive N(0, std) depth noise");
+  f.add("depth_noise_std", depth_noise_std, range(0, 1),
+        "gaussian depth noise: additive N(0, std) on normalised depth (thesis 7.2.3: 0.05)");
+  f.add("depth_noise", depth_noise, config::one_of({"none", "gaussian", "stereo"}),
+        "depth sensor model (sim/depth_sensor.h): none, gaussian (depth_noise_std) or stereo "
+        "(stereo_*); the observation only, reward and VAE targets use the clean image");
+  f.add("stereo_edge_jump", stereo_edge_jump, range(0.01, 10),
+        "stereo: relative depth step between neighbours that makes an occlusion edge");
+  f.add("stereo_edge_dropout", stereo_edge_dropout, range(0, 1),
+        "stereo: probability the far side of an occlusion edge reads no return");
+  f.add("stereo_range_k", stereo_range_k, range(0, 1),
+        "stereo: range error sigma_z = k z^2 [1/m] (RealSense D435: < 2 % at 2 m = 0.01)");
+  f.add("stereo_inverse_depth_step", stereo_inverse_depth_step, range(0, 1),
+        "stereo: disparity quantisation as a quantum of 1/z [1/m] (0: none)");
+  f.add("stereo_speckle", stereo_speckle, range(0, 1),
+        "stereo: probability per pixel of a false match, uniform between min range and depth");
+  f.add("stereo_dropout", stereo_dropout, range(0, 1),
+        "stereo: probability per pixel of no return");
+  f.add("stereo_holes", stereo_holes, range(0, 1000),
+        "stereo: mean number (Poisson) of no-return discs per frame");
+  f.add("stereo_hole_radius", stereo_hole_radius, range(0, 1),
+        "stereo: radius of a no-return disc [fraction of the image width]");
+  f.add("stereo_no_return", stereo_no_return, range(0, 1),
+        "stereo: normalised reading of a pixel without depth (1: far, as IP-Basic expects; 0: "
+        "a raw driver's zeros)");
+  f.add("depth_latency_steps", depth_latency_steps, range(0, 50),
+        "the observed depth is the frame of this many RL steps (0.2 s each) ago");
   f.add("level", level, range(0, 7), "curriculum level");
   f.add("layout", layout, config::any(),
         "fixed layout name (easy, medium, hard, hard-swapped, large) or YAML file");
@@ -118,6 +143,9 @@ void VaeConfig::describe(config::Fields& f) {
   f.add("max_memory_mb", max_memory_mb, range(16, 1048576),
         "largest dataset loaded into memory [MiB]");
   f.add("threads", threads, range(0, 1024), "libtorch threads for vae-train (0: all cores)");
+  f.add("denoise", denoise,
+        "train a denoising VAE: inputs through the sim.depth_noise model, targets IP-Basic of "
+        "the clean image (thesis ch. 10)");
 }
 
 void PpoConfig::describe(config::Fields& f) {
@@ -385,6 +413,18 @@ void Config::validate() const {
                       sim.level_obstacle_height +
                       "' is not allowed; expected asset or ceiling, once or 8 times "
                       "comma-separated (levels 0-7)");
+  }
+  if (vae.denoise && sim.depth_noise == "none") {
+    throw ConfigError(
+        "config error: key 'vae.denoise': value 'true' needs a noise model; "
+        "expected sim.depth_noise=gaussian or stereo (its inputs are noised with "
+        "it)");
+  }
+  if (sim.depth_noise_std > 0 && sim.depth_noise != "gaussian") {
+    throw ConfigError("config error: key 'sim.depth_noise_std': value '" +
+                      std::to_string(sim.depth_noise_std) +
+                      "' has no effect with sim.depth_noise '" + sim.depth_noise +
+                      "'; expected sim.depth_noise=gaussian, or 0");
   }
   if (sim.world_check_resolution_m > 0 && sim.world_check_resolution_m < 0.05) {
     throw ConfigError("config error: key 'sim.world_check_resolution_m': value '" +

@@ -73,6 +73,19 @@ struct SimConfig {
   bool normalize_position = true;        // p_GB_B / (X / 16), DESIGN.md §4
   double state_action_noise_std = 0.0;   // multiplicative N(1, std) (thesis §7.2.2: 0.2)
   double depth_noise_std = 0.0;          // additive N(0, std) on depth (thesis §7.2.3: 0.05)
+  // What the camera reports (sim/depth_sensor.h): none, gaussian (depth_noise_std) or stereo
+  // (a D435-class active-stereo model, the stereo_* keys); reward and VAE targets stay clean.
+  std::string depth_noise = "none";
+  double stereo_edge_jump = 0.1;              // relative depth step of an occlusion edge
+  double stereo_edge_dropout = 0.5;           // P(far side of such an edge reads no return)
+  double stereo_range_k = 0.01;               // sigma_z = k z^2 [1/m] (D435: < 2 % at 2 m)
+  double stereo_inverse_depth_step = 0.0047;  // quantum of 1/z [1/m] (0.1 px disparity)
+  double stereo_speckle = 0.002;              // P(false nearer match) per pixel
+  double stereo_dropout = 0.01;               // P(no return) per pixel
+  double stereo_holes = 2.0;                  // mean no-return discs per frame
+  double stereo_hole_radius = 0.03;           // their radius [fraction of the image width]
+  double stereo_no_return = 1.0;              // normalised reading of a pixel without depth
+  int depth_latency_steps = 0;                // observation = frame of this many steps ago
   int level = 0;                         // curriculum level 0-7
   std::string layout;                    // a layout name or YAML file; "" = curriculum level
   std::string envs_dir = "deploy/envs";  // where named layouts live
@@ -105,6 +118,9 @@ struct VaeConfig {
   double test_fraction = 0.1;
   std::int64_t max_memory_mb = 4096;  // datasets are loaded into memory up to this size
   int threads = 0;                    // libtorch intra-op threads in vae-train; 0 = all cores
+  // Denoising VAE (thesis ch. 10): inputs pass through the sim.depth_noise model, targets
+  // stay IP-Basic of the clean image.
+  bool denoise = false;
 
   void describe(config::Fields& f);
 };

@@ -231,6 +231,34 @@ TEST(Env, PostsSeenWithinTheMarginOfTheRotorsEndTheEpisodeBeforeContact) {
   EXPECT_GT(info.d_obst_m, info.clearance_m);  // measured from the camera inside the body
 }
 
+TEST(Env, ASensorModelCorruptsTheObservationButNotTheTask) {
+  // The same episode with an ideal and a stereo sensor: identical physics, rewards and
+  // clearances (they come from the rendered image), different observed depth.
+  SimConfig s;
+  s.level = 3;
+  Env ideal(make_env_params(s), device());
+  s.depth_noise = "stereo";
+  Env noisy(make_env_params(s), device());
+  ideal.reset(5);
+  noisy.reset(5);
+  EXPECT_EQ(&ideal.clean_depth(), &ideal.depth());
+  for (int t = 0; t < 20; ++t) {
+    const std::vector<float> a = actions_for(t, 1);
+    const StepInfo& i = ideal.step(a.data());
+    const StepInfo& n = noisy.step(a.data());
+    ASSERT_EQ(i.reward.total, n.reward.total) << "step " << t;
+    ASSERT_EQ(i.clearance_m, n.clearance_m) << "step " << t;
+    ASSERT_EQ(ideal.depth(), noisy.clean_depth()) << "step " << t;
+    ASSERT_NE(noisy.depth(), noisy.clean_depth()) << "step " << t;
+    if (i.end.outcome != sim::Outcome::kNone) break;
+  }
+  EnvPool pool(make_env_params(s), 2, 1, 0);
+  pool.reset_all();
+  EXPECT_NE(pool.clean_depth(), pool.depth());
+  EXPECT_EQ(std::vector<float>(pool.clean_depth(), pool.clean_depth() + noisy.depth().size()),
+            pool.env(0).clean_depth());
+}
+
 TEST(Env, CurriculumWorldsAreCountedWithTheirRegenerations) {
   EnvParams p = params_for(3);
   Env env(p, device());

@@ -175,6 +175,7 @@ TEST(EvalNoise, DepthNoiseIsAdditiveZeroMeanStd005) {
   // both bounds, where the clamp never acts (5 sigma).
   SimConfig s;
   s.level = 5;
+  s.depth_noise = "gaussian";
   s.depth_noise_std = 0.05;
   Env env(make_env_params(s), device());
   std::vector<float> clean(env.depth().size());
@@ -185,6 +186,7 @@ TEST(EvalNoise, DepthNoiseIsAdditiveZeroMeanStd005) {
     for (std::size_t i = 0; i < clean.size(); ++i) {
       if (clean[i] > 0.3f && clean[i] < 0.7f) d.push_back(env.depth()[i] - clean[i]);
     }
+    EXPECT_EQ(env.clean_depth(), clean);
   }
   ASSERT_GT(d.size(), 5000u);
   double mean = 0, var = 0;

@@ -78,5 +78,44 @@ TEST(VaeTrainer, CheckpointRestoresExactly) {
   EXPECT_THROW(other.restore(ck), std::runtime_error);
 }
 
+TEST(VaeTrainer, DenoisingNoisesTheInputsAndKeepsTheCleanTargets) {
+  // With vae.denoise the targets are IP-Basic of the clean frames (the same as a plain
+  // trainer's), the encoder sees stereo-noised ones (so the same step from the same weights
+  // and generator gives another loss), and the training loss against the clean targets
+  // falls (train mode, fresh noise every step; measured 4597 -> 2727 in 40 steps, 0.59x).
+  const std::vector<float> images = rendered_images();
+  Config cfg;
+  cfg.vae.denoise = true;
+  cfg.vae.reconstruction = "mse";  // falls fastest (VaeTrainer.OverfitsThirtyTwoRenderedImages)
+  cfg.vae.edge = false;
+  cfg.sim.depth_noise = "stereo";
+  cfg.sim.stereo_dropout = 0.05;  // stronger than the default, so the inputs surely differ
+  VaeTrainer plain(72, 128, cfg.vae, 1), denoising(72, 128, cfg.vae, 1);
+  EXPECT_TRUE(configure_denoising(denoising, cfg, 10.0, 5));
+  const std::size_t px = 72 * 128;
+  std::vector<float> f_plain(8 * px), f_noisy(8 * px), r(8 * px);
+  plain.reconstruct(images.data(), 8, f_plain.data(), r.data());
+  denoising.reconstruct(images.data(), 8, f_noisy.data(), r.data());
+  EXPECT_EQ(f_plain, f_noisy);
+  torch_seed_for_test(3);
+  const double first_plain = plain.train_step(images.data(), 8).total;
+  torch_seed_for_test(3);
+  const double first = denoising.train_step(images.data(), 8).total;
+  EXPECT_NE(first_plain, first);
+  double last = 0;
+  for (int step = 0; step < 40; ++step) {
+    const double loss = denoising.train_step(images.data(), 8).total;
+    if (step >= 35) last += loss / 5;
+  }
+  std::cout << "denoising VAE: training loss " << first << " -> " << last << " in 40 steps\n";
+  EXPECT_LT(last, 0.8 * first);
+
+  Config off;
+  EXPECT_FALSE(configure_denoising(plain, off, 10.0, 5));
+  sim::CameraModel wrong;
+  wrong.width = 64;
+  EXPECT_THROW(denoising.set_input_noise({}, wrong, 1), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace navrl::learner
