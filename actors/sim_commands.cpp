@@ -38,13 +38,17 @@ int run_render(const Config& cfg, std::uint64_t seed, const std::string& out_dir
   const std::string stem =
       params.fixed_layout ? layout.name
                           : "level" + std::to_string(params.level) + "_seed" + std::to_string(seed);
-  cv::Mat depth =
-      plot::colorize_depth(env.depth().data(), params.camera.width, params.camera.height);
-  // Small presets are upscaled so a person can see them; nearest keeps pixels honest.
-  if (depth.cols < 480) {
-    cv::resize(depth, depth, cv::Size(), 480.0 / depth.cols, 480.0 / depth.cols, cv::INTER_NEAREST);
-  }
-  write_png((std::filesystem::path(out_dir) / (stem + "_depth.png")).string(), depth);
+  // The observed image (after sim.depth_noise), and the rendered one beside it if they differ.
+  const auto depth_png = [&](const std::vector<float>& d, const std::string& suffix) {
+    cv::Mat img = plot::colorize_depth(d.data(), params.camera.width, params.camera.height);
+    // Small presets are upscaled so a person can see them; nearest keeps pixels honest.
+    if (img.cols < 480) {
+      cv::resize(img, img, cv::Size(), 480.0 / img.cols, 480.0 / img.cols, cv::INTER_NEAREST);
+    }
+    write_png((std::filesystem::path(out_dir) / (stem + suffix)).string(), img);
+  };
+  depth_png(env.depth(), "_depth.png");
+  if (&env.depth() != &env.clean_depth()) depth_png(env.clean_depth(), "_depth_clean.png");
   write_png((std::filesystem::path(out_dir) / (stem + "_topdown.png")).string(),
             draw_topdown(layout));
   save_config(cfg, (std::filesystem::path(out_dir) / "config.yaml").string());
@@ -52,7 +56,7 @@ int run_render(const Config& cfg, std::uint64_t seed, const std::string& out_dir
             << layout.size_x_m << " x " << layout.size_y_m << " m, spawn ("
             << layout.p_WB_spawn.transpose() << "), goal (" << layout.p_WG.transpose()
             << "), d_obst at spawn "
-            << sim::min_obstacle_distance(env.depth().data(), params.camera) << " m\n";
+            << sim::min_obstacle_distance(env.clean_depth().data(), params.camera) << " m\n";
   return 0;
 }
 
