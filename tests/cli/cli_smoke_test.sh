@@ -89,6 +89,9 @@ expect_output "policy-file garbage named" "bad.blob"
 check "eval the reference policy" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" --episodes 2 \
   --layouts level5 --workers 1 --no-baseline -o "$tmp/evref" --json "$tmp/evref.json"
 check "reference eval json" 0 json_holds "$tmp/evref.json" "r['level5']['episodes'] == 2"
+check "eval the sensor-noise study" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" --episodes 2 \
+  --layouts level5 --studies sensor_noise --workers 1 --no-baseline -o "$tmp/evsensor"
+check "sensor-noise table" 0 test -s "$tmp/evsensor/sensor_noise/table.md"
 
 # Evaluation: the scripted policy needs no checkpoint; bad input is named.
 check "eval without checkpoint" 1 "$navrl" eval
@@ -220,7 +223,10 @@ done
 # navrl render writes a depth PNG and a top-down PNG for a level and for a named layout.
 check "render level" 0 "$navrl" render --set sim.level=3 --seed 2 -o "$tmp/render"
 check "render layout" 0 "$navrl" render --preset thesis --set sim.layout=hard -o "$tmp/render"
-for png in level3_seed2_depth.png level3_seed2_topdown.png hard_depth.png hard_topdown.png; do
+check "render stereo" 0 "$navrl" render --set sim.layout=easy --set sim.depth_noise=stereo \
+  -o "$tmp/render"
+for png in level3_seed2_depth.png level3_seed2_topdown.png hard_depth.png hard_topdown.png \
+  easy_depth.png easy_depth_clean.png; do
   if [ -s "$tmp/render/$png" ] && head -c 8 "$tmp/render/$png" | grep -q PNG; then
     passes=$((passes + 1))
   else
@@ -228,6 +234,10 @@ for png in level3_seed2_depth.png level3_seed2_topdown.png hard_depth.png hard_t
     failures=$((failures + 1))
   fi
 done
+check "render gaussian std without its model" 2 "$navrl" render --set sim.depth_noise_std=0.05
+expect_output "depth noise std message" "sim.depth_noise=gaussian"
+check "render unknown noise model" 2 "$navrl" render --set sim.depth_noise=kinect
+expect_output "noise model message" "stereo"
 check "render unknown layout" 2 "$navrl" render --set sim.layout=nowhere
 expect_output "unknown layout lists names" "easy"
 check "bad level" 2 "$navrl" render --set sim.level=8
