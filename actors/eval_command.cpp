@@ -162,6 +162,18 @@ Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoi
   }
   // Both obstacle-height variants of the same worlds, whatever the run was trained on.
   if (!o.obstacle_height.empty()) l.sim.obstacle_height = o.obstacle_height;
+  // The sensor describes the study, not the policy: the stereo parameters and the latency
+  // come from this command line (--set sim.stereo_*=...), the model from the study.
+  l.sim.stereo_edge_jump = cfg.sim.stereo_edge_jump;
+  l.sim.stereo_edge_dropout = cfg.sim.stereo_edge_dropout;
+  l.sim.stereo_range_k = cfg.sim.stereo_range_k;
+  l.sim.stereo_inverse_depth_step = cfg.sim.stereo_inverse_depth_step;
+  l.sim.stereo_speckle = cfg.sim.stereo_speckle;
+  l.sim.stereo_dropout = cfg.sim.stereo_dropout;
+  l.sim.stereo_holes = cfg.sim.stereo_holes;
+  l.sim.stereo_hole_radius = cfg.sim.stereo_hole_radius;
+  l.sim.stereo_no_return = cfg.sim.stereo_no_return;
+  l.sim.depth_latency_steps = cfg.sim.depth_latency_steps;
   return l;
 }
 
