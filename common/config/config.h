@@ -69,10 +69,10 @@ struct SimConfig {
   double camera_max_range_m = 10.0;
   double camera_x_m = 0.10;  // p_BC, camera position in B
   double camera_z_m = 0.03;
-  double camera_pitch_rad = 0.0;         // positive looks down
-  bool normalize_position = true;        // p_GB_B / (X / 16), DESIGN.md §4
-  double state_action_noise_std = 0.0;   // multiplicative N(1, std) (thesis §7.2.2: 0.2)
-  double depth_noise_std = 0.0;          // additive N(0, std) on depth (thesis §7.2.3: 0.05)
+  double camera_pitch_rad = 0.0;        // positive looks down
+  bool normalize_position = true;       // p_GB_B / (X / 16), DESIGN.md §4
+  double state_action_noise_std = 0.0;  // multiplicative N(1, std) (thesis §7.2.2: 0.2)
+  double depth_noise_std = 0.0;         // gaussian model: N(0, std) (thesis §7.2.3: 0.05)
   // What the camera reports (sim/depth_sensor.h): none, gaussian (depth_noise_std) or stereo
   // (a D435-class active-stereo model, the stereo_* keys); reward and VAE targets stay clean.
   std::string depth_noise = "none";
@@ -86,11 +86,11 @@ struct SimConfig {
   double stereo_hole_radius = 0.03;           // their radius [fraction of the image width]
   double stereo_no_return = 1.0;              // normalised reading of a pixel without depth
   int depth_latency_steps = 0;                // observation = frame of this many steps ago
-  int level = 0;                         // curriculum level 0-7
-  std::string layout;                    // a layout name or YAML file; "" = curriculum level
-  std::string envs_dir = "deploy/envs";  // where named layouts live
-  double layout_jitter_m = 0.0;          // fixed layouts: spawn/goal y, z drawn per episode
-  double spawn_z_min_m = 1.0;            // spawn/goal heights (thesis §9.2.1)
+  int level = 0;                              // curriculum level 0-7
+  std::string layout;                         // a layout name or YAML file; "" = curriculum level
+  std::string envs_dir = "deploy/envs";       // where named layouts live
+  double layout_jitter_m = 0.0;               // fixed layouts: spawn/goal y, z drawn per episode
+  double spawn_z_min_m = 1.0;                 // spawn/goal heights (thesis §9.2.1)
   double spawn_z_max_m = 2.0;
   // asset: obstacles at their asset height (thesis-like); ceiling: stretched up to the
   // enclosure top so the way is around or through an opening. auto: what the layout file
