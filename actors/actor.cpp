@@ -70,7 +70,8 @@ class Actor {
                        static_cast<std::uint64_t>(cfg.dds.weights_max_bytes)}),
         follower_(cfg.actor.reconnect_after_s),
         rng_(mix_seed(static_cast<std::uint64_t>(cfg.run.seed), o.id, 0xAC7105ULL)),
-        level_(cfg.sim.level) {
+        level_(cfg.sim.level),
+        encoder_precision_(nets::encoder_precision(cfg.actor.encoder_precision)) {
     B_ = pool_.num_envs();
     obs_.assign(static_cast<std::size_t>(B_) * kObsDim, 0.f);
     mean_.resize(static_cast<std::size_t>(B_) * kActionDim);
@@ -88,8 +89,8 @@ class Actor {
 
   int run() {
     std::cerr << "actor " << opt_.id << ": " << B_ << " envs " << pool_.image_width() << "x"
-              << pool_.image_height() << ", " << participant_->description() << ", run '"
-              << cfg_.run.run_id << "'\n";
+              << pool_.image_height() << ", " << nets::to_string(encoder_precision_) << " encoder, "
+              << participant_->description() << ", run '" << cfg_.run.run_id << "'\n";
     pool_.set_level(level_);
     pool_.reset_all();
     const auto start = Clock::now();
@@ -273,7 +274,7 @@ class Actor {
         sent_this_version_ = 0;
       } else {
         encoder_ = nets::make_fast_encoder(slot.current().blob(), pool_.image_height(),
-                                           pool_.image_width());
+                                           pool_.image_width(), encoder_precision_);
         encoder_version_ = slot.version();
         obs_encoder_version_ = 0;  // re-encode the current observation
       }
@@ -620,6 +621,7 @@ class Actor {
   std::mt19937_64 rng_;
   int B_ = 0;
   int level_ = 0;
+  nets::EncoderPrecision encoder_precision_;  // actor.encoder_precision, resolved for this CPU
   float review_fraction_ = 0.f;
   std::uint64_t controls_rejected_ = 0;  // malformed control samples ignored
   std::string hostname_;

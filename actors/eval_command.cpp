@@ -181,7 +181,9 @@ std::unique_ptr<EvalController> controller(const EvalOptions& o, const Config& c
                                            const SimConfig& sim) {
   if (o.planner == "straight") return make_straight_controller();
   if (o.planner == "ceres") return make_ceres_planner(make_env_params(sim), cfg.planner);
-  return make_policy_controller(l.policy, l.sim.camera_height, l.sim.camera_width);
+  // The encoder's arithmetic is this machine's (--set actor.encoder_precision), not the run's.
+  return make_policy_controller(l.policy, l.sim.camera_height, l.sim.camera_width,
+                                nets::encoder_precision(cfg.actor.encoder_precision));
 }
 
 // --straight is --planner straight.

@@ -48,8 +48,8 @@ namespace {
 
 class PolicyController : public EvalController {
  public:
-  PolicyController(const EvalPolicy& p, int h, int w)
-      : encoder_(nets::make_fast_encoder(p.encoder, h, w)), policy_(p.policy) {}
+  PolicyController(const EvalPolicy& p, int h, int w, nets::EncoderPrecision precision)
+      : encoder_(nets::make_fast_encoder(p.encoder, h, w, precision)), policy_(p.policy) {}
   void act(const float* state, const float* depth, int n, float* actions) override {
     latent_.resize(static_cast<std::size_t>(n) * kLatentDim);
     obs_.resize(static_cast<std::size_t>(n) * kObsDim);
@@ -83,8 +83,9 @@ class StraightController : public EvalController {
 
 }  // namespace
 
-std::unique_ptr<EvalController> make_policy_controller(const EvalPolicy& p, int height, int width) {
-  return std::make_unique<PolicyController>(p, height, width);
+std::unique_ptr<EvalController> make_policy_controller(const EvalPolicy& p, int height, int width,
+                                                       nets::EncoderPrecision precision) {
+  return std::make_unique<PolicyController>(p, height, width, precision);
 }
 
 std::unique_ptr<EvalController> make_straight_controller() {

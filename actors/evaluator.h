@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "config/config.h"
+#include "nets/encoder_inference.h"
 #include "sim/task.h"
 
 namespace navrl::actors {
@@ -60,7 +61,10 @@ class EvalController {
 };
 
 // The checkpoint's policy: fast encoder mu, then the policy mean.
-std::unique_ptr<EvalController> make_policy_controller(const EvalPolicy& p, int height, int width);
+// precision: the fast encoder's arithmetic (the machine's choice, not the checkpoint's).
+std::unique_ptr<EvalController> make_policy_controller(
+    const EvalPolicy& p, int height, int width,
+    nets::EncoderPrecision precision = nets::EncoderPrecision::kFp32);
 // Flies straight at the goal (turns towards it, climbs/sinks to its height): a reference
 // policy for tests and sanity checks.
 std::unique_ptr<EvalController> make_straight_controller();

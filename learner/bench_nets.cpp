@@ -46,8 +46,11 @@ int run_bench_nets(double seconds, const std::string& json) {
   std::cout << "one core, pinned; images/s (higher is better)\n"
             << std::left << std::setw(16) << "what" << std::setw(10) << "image" << std::right
             << std::setw(7) << "batch" << std::setw(12) << "libtorch" << std::setw(12) << "fast"
-            << std::setw(10) << "ratio"
+            << std::setw(10) << "ratio" << std::setw(12) << "fast bf16" << std::setw(10)
+            << "bf16/fp32"
             << "\n";
+  // The bf16 column only where the CPU has AVX512-BF16 (actor.encoder_precision auto = bf16).
+  const bool bf16 = nets::encoder_precision("auto") == nets::EncoderPrecision::kBf16;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<float> u(0.f, 1.f);
   for (auto [preset, h, w] : {std::tuple{"thesis", 270, 480}, std::tuple{"fast", 72, 128}}) {
@@ -56,22 +59,32 @@ int run_bench_nets(double seconds, const std::string& json) {
     const auto blob = nets::save_module(*enc, enc->architecture());
     auto ref = nets::make_torch_encoder(blob, h, w);
     auto fast = nets::make_fast_encoder(blob, h, w);
+    auto fast_bf16 =
+        bf16 ? nets::make_fast_encoder(blob, h, w, nets::EncoderPrecision::kBf16) : nullptr;
     for (int batch : {1, 8, 32}) {
       std::vector<float> depth(static_cast<std::size_t>(batch) * h * w);
       for (float& v : depth) v = u(rng);
       std::vector<float> mu(static_cast<std::size_t>(batch) * kLatentDim);
       const double t = rate([&] { ref->mu(depth.data(), batch, mu.data()); }, batch, seconds);
       const double f = rate([&] { fast->mu(depth.data(), batch, mu.data()); }, batch, seconds);
+      const double fb =
+          bf16 ? rate([&] { fast_bf16->mu(depth.data(), batch, mu.data()); }, batch, seconds) : 0;
       std::cout << std::left << std::setw(16) << "encoder mu" << std::setw(10)
                 << (std::to_string(w) + "x" + std::to_string(h)) << std::right << std::setw(7)
                 << batch << std::fixed << std::setprecision(1) << std::setw(12) << t
-                << std::setw(12) << f << std::setprecision(2) << std::setw(9) << f / t << "x  ("
-                << fast->name() << ")\n"
-                << std::flush;
+                << std::setw(12) << f << std::setprecision(2) << std::setw(9) << f / t << "x";
+      if (bf16) {
+        std::cout << std::setprecision(1) << std::setw(12) << fb << std::setprecision(2)
+                  << std::setw(9) << fb / f << "x";
+      } else {
+        std::cout << std::setw(12) << "-" << std::setw(10) << "-";
+      }
+      std::cout << "  (" << fast->name() << ")\n" << std::flush;
       const std::string sfx =
           std::string("_") + preset + (batch == 1 ? "" : "_b" + std::to_string(batch));
       js.add("encoder_torch_img_per_s" + sfx, t);
       js.add("encoder_fast_img_per_s" + sfx, f);
+      if (bf16) js.add("encoder_bf16_img_per_s" + sfx, fb);
     }
   }
   // VAE training, fast preset, batch 32, the default loss (BCE, depth-weighted, edge, KL).

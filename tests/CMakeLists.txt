@@ -48,6 +48,7 @@ add_executable(navrl_learner_tests learner/vae_trainer_test.cpp learner/encoder_
 target_link_libraries(navrl_learner_tests PRIVATE navrl_learner navrl_actors navrl_warnings
                       GTest::gtest_main)
 target_include_directories(navrl_learner_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(navrl_learner_tests PRIVATE NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(navrl_learner_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # The actor side of the two-process transport test.

@@ -205,6 +205,9 @@ void ActorConfig::describe(config::Fields& f) {
         "before its first chunk, wait (up to 10 s) until this many experience readers have "
         "matched: 1 = the learner; 2 when a recorder must see every chunk (navrl train --record "
         "sets it)");
+  f.add("encoder_precision", encoder_precision, config::one_of({"auto", "fp32", "bf16"}),
+        "the fast encoder's arithmetic: fp32, or bf16 inputs and weights with fp32 sums "
+        "(AVX512-BF16 CPUs; bf16 elsewhere is an error); auto = bf16 where the CPU has it");
 }
 
 void LearnerConfig::describe(config::Fields& f) {

@@ -161,13 +161,14 @@ struct PpoConfig {
 
 // One actor process (`navrl actor`).
 struct ActorConfig {
-  int num_envs = 32;                // B, envs stepped in lockstep
-  int depth_every = 32;             // one DepthFrame per this many env steps (0: none)
-  int heartbeat_ms = 1000;          // ActorStatus period [ms]
-  bool stochastic = true;           // sample actions (training); false: policy mean
-  double wait_log_s = 10.0;         // "waiting for weights" reminder period [s]
-  double reconnect_after_s = 10.0;  // learner unreachable this long: new DDS participant
-  int wait_readers = 1;             // experience readers to wait for before the first chunk
+  int num_envs = 32;                       // B, envs stepped in lockstep
+  int depth_every = 32;                    // one DepthFrame per this many env steps (0: none)
+  int heartbeat_ms = 1000;                 // ActorStatus period [ms]
+  bool stochastic = true;                  // sample actions (training); false: policy mean
+  double wait_log_s = 10.0;                // "waiting for weights" reminder period [s]
+  double reconnect_after_s = 10.0;         // learner unreachable this long: new DDS participant
+  int wait_readers = 1;                    // experience readers to wait for before the first chunk
+  std::string encoder_precision = "auto";  // fp32 | bf16 | auto (bf16 where the CPU has it)
 
   void describe(config::Fields& f);
 };

@@ -13,19 +13,32 @@
 //
 // The kernels are compiled for AVX-512 by function attribute (the project builds for plain
 // x86-64); make_avx512_encoder is only called where the CPU has it.
+//
+// bf16 variant (make_avx512_encoder(w, true), CPUs with AVX512-BF16): the planes that only
+// convolutions read (conv1's output, each block's relu(bn1(x)) and relu(conv1(.))) are stored
+// as bf16, and the convolutions reading them use bf16 weights: one vdpbf16ps adds the products
+// of two consecutive (kx, ic) pairs into fp32 accumulators, twice the multiply-adds of an FMA.
+// Sums, biases, the residual stream (conv2 and block outputs), BatchNorm, the shortcuts, conv1
+// (one input channel) and the linear layers stay fp32. Rounding to bf16 (8-bit mantissa,
+// relative error <= 2^-9 per value) is the only difference from the fp32 kernels.
 #include <immintrin.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "nets/folded_encoder.h"
 
 #define NAVRL_AVX512 __attribute__((target("avx512f")))
+#define NAVRL_AVX512_BF16 __attribute__((target("avx512f,avx512bf16")))
 
 namespace navrl::nets {
 namespace {
@@ -39,32 +52,70 @@ NAVRL_AVX512 inline __m512 relu16(__m512 v) {
   return _mm512_maskz_max_ps(0xFFFF, _mm512_setzero_ps(), v);
 }
 
+// bf16 values are kept as their bit patterns (the upper half of an fp32).
+using Bf16 = std::uint16_t;
+
+// fp32 -> bf16, rounded to nearest even as vcvtneps2bf16 does, NaN kept a (quiet) NaN. Scalar,
+// for packing weights.
+Bf16 to_bf16(float f) {
+  std::uint32_t bits = 0;
+  std::memcpy(&bits, &f, sizeof bits);
+  if (std::isnan(f)) return 0x7FC0;
+  bits += 0x7FFF + ((bits >> 16) & 1);
+  return static_cast<Bf16>(bits >> 16);
+}
+
+// 16 lanes of the same, with AVX-512F only, so that fp32 kernels can write bf16 planes. The
+// zero-masked forms for the reason given at relu16 (same instructions).
+NAVRL_AVX512 inline __m256i to_bf16(__m512 v) {
+  constexpr __mmask16 kAll = 0xFFFF;
+  const __m512i bits = _mm512_castps_si512(v);
+  const __m512i lsb =
+      _mm512_and_si512(_mm512_maskz_srli_epi32(kAll, bits, 16), _mm512_set1_epi32(1));
+  __m512i r = _mm512_maskz_srli_epi32(
+      kAll, _mm512_add_epi32(bits, _mm512_add_epi32(lsb, _mm512_set1_epi32(0x7FFF))), 16);
+  r = _mm512_mask_mov_epi32(r, _mm512_cmp_ps_mask(v, v, _CMP_UNORD_Q), _mm512_set1_epi32(0x7FC0));
+  return _mm512_maskz_cvtepi32_epi16(kAll, r);
+}
+
+// 16 output values into a plane of either element type.
+NAVRL_AVX512 inline void store16(float* dst, __m512 v) { _mm512_storeu_ps(dst, v); }
+NAVRL_AVX512 inline void store16(Bf16* dst, __m512 v) {
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst), to_bf16(v));
+}
+
+template <typename T>
 struct FreeDeleter {
-  void operator()(float* p) const { std::free(p); }
+  void operator()(T* p) const { std::free(p); }
 };
-using Buffer = std::unique_ptr<float[], FreeDeleter>;
+template <typename T>
+using BufferOf = std::unique_ptr<T[], FreeDeleter<T>>;
+using Buffer = BufferOf<float>;
 
 // Zero-filled, 64-byte aligned (one cache line, one zmm).
-Buffer make_buffer(std::size_t floats) {
-  const std::size_t bytes = (floats * sizeof(float) + 63) / 64 * 64;
+template <typename T = float>
+BufferOf<T> make_buffer(std::size_t count) {
+  const std::size_t bytes = (count * sizeof(T) + 63) / 64 * 64;
   void* p = std::aligned_alloc(64, std::max<std::size_t>(bytes, 64));
   if (p == nullptr) throw std::bad_alloc();
   std::memset(p, 0, std::max<std::size_t>(bytes, 64));
-  return Buffer(static_cast<float*>(p));
+  return BufferOf<T>(static_cast<T*>(p));
 }
 
-// One image's feature map, HWC, with a zero border of `pad` pixels on every side.
-class Plane {
+// One image's feature map, HWC, with a zero border of `pad` pixels on every side; elements
+// fp32 or bf16.
+template <typename T>
+class PlaneOf {
  public:
-  Plane() = default;
-  Plane(int h, int w, int c, int pad)
+  PlaneOf() = default;
+  PlaneOf(int h, int w, int c, int pad)
       : h_(h),
         w_(w),
         c_(c),
         pad_(pad),
-        data_(make_buffer(static_cast<std::size_t>(h + 2 * pad) * (w + 2 * pad) * c)) {}
+        data_(make_buffer<T>(static_cast<std::size_t>(h + 2 * pad) * (w + 2 * pad) * c)) {}
   // Pixel (y, x); -pad <= y < h + pad and -pad <= x < w + pad reach the border.
-  float* at(int y, int x) const {
+  T* at(int y, int x) const {
     return data_.get() + (static_cast<std::ptrdiff_t>(y + pad_) * (w_ + 2 * pad_) + x + pad_) * c_;
   }
   std::ptrdiff_t row_stride() const { return static_cast<std::ptrdiff_t>(w_ + 2 * pad_) * c_; }
@@ -74,8 +125,9 @@ class Plane {
 
  private:
   int h_ = 0, w_ = 0, c_ = 0, pad_ = 0;
-  Buffer data_;
+  BufferOf<T> data_;
 };
+using Plane = PlaneOf<float>;
 
 // ---------------------------------------------------------------------------------------------
 // Convolution.
@@ -85,10 +137,11 @@ class Plane {
 //   kc = K * C: one kernel row's (kx, ic) pairs, contiguous in both input and weights
 //   w: this channel group's weights [K][K * C][NB * 16]; bias: [NB * 16]
 //   out: output pixel (oy, ox) at this group's first channel; out_px = output channels
-//   accumulate adds what out already holds (the residual); relu clamps the result at 0.
-template <int R, int NB>
+//   accumulate adds what out already holds (the residual; fp32 outputs only); relu clamps the
+//   result at 0.
+template <int R, int NB, typename Out>
 NAVRL_AVX512 void conv_tile(const float* in, std::ptrdiff_t row_stride, int px_step, int kc, int k,
-                            const float* w, const float* bias, float* out, int out_px,
+                            const float* w, const float* bias, Out* out, int out_px,
                             bool accumulate, bool relu) {
   __m512 acc[R][NB];
 #pragma GCC unroll 16
@@ -96,7 +149,12 @@ NAVRL_AVX512 void conv_tile(const float* in, std::ptrdiff_t row_stride, int px_s
     const __m512 b = _mm512_load_ps(bias + j * kLanes);
 #pragma GCC unroll 16
     for (int r = 0; r < R; ++r) {
-      acc[r][j] = accumulate ? _mm512_add_ps(b, _mm512_loadu_ps(out + r * out_px + j * kLanes)) : b;
+      if constexpr (std::is_same_v<Out, float>) {
+        acc[r][j] =
+            accumulate ? _mm512_add_ps(b, _mm512_loadu_ps(out + r * out_px + j * kLanes)) : b;
+      } else {
+        acc[r][j] = b;
+      }
     }
   }
   for (int ky = 0; ky < k; ++ky) {
@@ -118,33 +176,99 @@ NAVRL_AVX512 void conv_tile(const float* in, std::ptrdiff_t row_stride, int px_s
   for (int r = 0; r < R; ++r) {
 #pragma GCC unroll 16
     for (int j = 0; j < NB; ++j) {
-      _mm512_storeu_ps(out + r * out_px + j * kLanes, relu ? relu16(acc[r][j]) : acc[r][j]);
+      store16(out + r * out_px + j * kLanes, relu ? relu16(acc[r][j]) : acc[r][j]);
     }
   }
 }
 
-using ConvTile = void (*)(const float*, std::ptrdiff_t, int, int, int, const float*, const float*,
-                          float*, int, bool, bool);
+// The same tile on a bf16 input plane with bf16 weights: each step takes the pair (q, q + 1)
+// of a kernel row's (kx, ic) values (kc even), broadcasts it as one 32-bit word and adds both
+// products per lane with vdpbf16ps.
+//   w: [K][kc / 2][NB * 16][2] bf16: the pair's two weights of each output channel side by side
+template <int R, int NB, typename Out>
+NAVRL_AVX512_BF16 void conv_tile_bf16(const Bf16* in, std::ptrdiff_t row_stride, int px_step,
+                                      int kc, int k, const Bf16* w, const float* bias, Out* out,
+                                      int out_px, bool accumulate, bool relu) {
+  __m512 acc[R][NB];
+#pragma GCC unroll 16
+  for (int j = 0; j < NB; ++j) {
+    const __m512 b = _mm512_load_ps(bias + j * kLanes);
+#pragma GCC unroll 16
+    for (int r = 0; r < R; ++r) {
+      if constexpr (std::is_same_v<Out, float>) {
+        acc[r][j] =
+            accumulate ? _mm512_add_ps(b, _mm512_loadu_ps(out + r * out_px + j * kLanes)) : b;
+      } else {
+        acc[r][j] = b;
+      }
+    }
+  }
+  for (int ky = 0; ky < k; ++ky) {
+    const Bf16* row = in + ky * row_stride;
+    const Bf16* wrow = w + static_cast<std::ptrdiff_t>(ky) * kc * NB * kLanes;
+    for (int q = 0; q < kc; q += 2) {
+      __m512bh wv[NB];
+#pragma GCC unroll 16
+      for (int j = 0; j < NB; ++j) {
+        wv[j] = reinterpret_cast<const __m512bh*>(wrow + (q * NB + 2 * j) * kLanes)[0];
+      }
+#pragma GCC unroll 16
+      for (int r = 0; r < R; ++r) {
+        std::int32_t pair = 0;
+        std::memcpy(&pair, row + r * px_step + q, sizeof pair);
+        const __m512bh x = reinterpret_cast<__m512bh>(_mm512_set1_epi32(pair));
+#pragma GCC unroll 16
+        for (int j = 0; j < NB; ++j) acc[r][j] = _mm512_dpbf16_ps(acc[r][j], x, wv[j]);
+      }
+    }
+  }
+#pragma GCC unroll 16
+  for (int r = 0; r < R; ++r) {
+#pragma GCC unroll 16
+    for (int j = 0; j < NB; ++j) {
+      store16(out + r * out_px + j * kLanes, relu ? relu16(acc[r][j]) : acc[r][j]);
+    }
+  }
+}
+
+template <typename In, typename Out>
+using ConvTile = void (*)(const In*, std::ptrdiff_t, int, int, int, const In*, const float*, Out*,
+                          int, bool, bool);
 
 // Tiles of 1..kMaxR pixels: R * NB accumulators + NB weights + 1 broadcast fit the 32 zmm.
 template <int NB>
 constexpr int kMaxR = NB == 2 ? 12 : 6;
 
-template <int NB, int... I>
-constexpr std::array<ConvTile, sizeof...(I) + 1> make_tiles(std::integer_sequence<int, I...>) {
-  return {nullptr, &conv_tile<I + 1, NB>...};
+// The tile of R pixels for an input element type: fp32 FMA or bf16 dot products.
+template <int R, int NB, typename In, typename Out>
+constexpr ConvTile<In, Out> tile() {
+  if constexpr (std::is_same_v<In, Bf16>) {
+    return &conv_tile_bf16<R, NB, Out>;
+  } else {
+    return &conv_tile<R, NB, Out>;
+  }
 }
-template <int NB>
-constexpr auto kTiles = make_tiles<NB>(std::make_integer_sequence<int, kMaxR<NB>>{});
+
+template <int NB, typename In, typename Out, int... I>
+constexpr std::array<ConvTile<In, Out>, sizeof...(I) + 1> make_tiles(
+    std::integer_sequence<int, I...>) {
+  return {nullptr, tile<I + 1, NB, In, Out>()...};
+}
+template <int NB, typename In, typename Out>
+constexpr auto kTiles = make_tiles<NB, In, Out>(std::make_integer_sequence<int, kMaxR<NB>>{});
 
 struct PackedConv {
   int out = 0, in = 0, k = 0, stride = 1, pad = 0;
   int nb = 0;                  // zmm blocks of output channels per group: 2 (32 channels) or 4 (64)
-  Buffer w, b;                 // w: [group][K][K][C][nb * 16], b: [out]
-  std::size_t group_size = 0;  // floats of w per group
+  Buffer w, b;                 // fp32 w: [group][K][K][C][nb * 16], b: [out]
+  BufferOf<Bf16> w16;          // bf16 w: [group][K][K * C / 2][nb * 16][2] (bf16 packing only)
+  std::size_t group_size = 0;  // weights per group
+  const float* weights(float) const { return w.get(); }
+  const Bf16* weights(Bf16) const { return w16.get(); }
 };
 
-PackedConv pack(const FoldedConv& c) {
+// bf16 = true packs the weights for conv_tile_bf16 (the input plane must then be bf16).
+PackedConv pack(const FoldedConv& c, bool bf16 = false) {
   PackedConv p;
   p.out = c.out_channels;
   p.in = c.in_channels;
@@ -155,19 +279,35 @@ PackedConv pack(const FoldedConv& c) {
     throw std::invalid_argument("avx512 encoder: " + std::to_string(p.out) +
                                 " output channels, need a multiple of 32");
   }
+  if (bf16 && p.in % 2 != 0) {
+    throw std::invalid_argument(
+        "avx512 encoder: a bf16 convolution needs an even number of "
+        "input channels, got " +
+        std::to_string(p.in));
+  }
   p.nb = p.out % (4 * kLanes) == 0 ? 4 : 2;
   const int width = p.nb * kLanes;
   p.group_size = static_cast<std::size_t>(p.k) * p.k * p.in * width;
-  p.w = make_buffer(p.group_size * (p.out / width));
+  const std::size_t groups = p.out / width;
+  if (bf16) {
+    p.w16 = make_buffer<Bf16>(p.group_size * groups);
+  } else {
+    p.w = make_buffer(p.group_size * groups);
+  }
   p.b = make_buffer(p.out);
   for (int o = 0; o < p.out; ++o) {
     p.b[o] = c.bias[o];
-    float* group = p.w.get() + (o / width) * p.group_size;
+    const std::size_t group = (o / width) * p.group_size;
     for (int ic = 0; ic < p.in; ++ic) {
       for (int ky = 0; ky < p.k; ++ky) {
         for (int kx = 0; kx < p.k; ++kx) {
           const std::size_t q = (static_cast<std::size_t>(ky) * p.k + kx) * p.in + ic;
-          group[q * width + o % width] = c.weight[((o * p.in + ic) * p.k + ky) * p.k + kx];
+          const float v = c.weight[((o * p.in + ic) * p.k + ky) * p.k + kx];
+          if (bf16) {
+            p.w16[group + ((q / 2) * width + o % width) * 2 + q % 2] = to_bf16(v);
+          } else {
+            p.w[group + q * width + o % width] = v;
+          }
         }
       }
     }
@@ -175,31 +315,40 @@ PackedConv pack(const FoldedConv& c) {
   return p;
 }
 
-template <int NB>
-void conv_rows(const PackedConv& c, const Plane& in, const Plane& out, bool accumulate, bool relu) {
+template <int NB, typename In, typename Out>
+void conv_rows(const PackedConv& c, const PlaneOf<In>& in, const PlaneOf<Out>& out, bool accumulate,
+               bool relu) {
   constexpr int R = kMaxR<NB>;
+  constexpr auto full = tile<R, NB, In, Out>();
   const int kc = c.k * in.c(), px_step = c.stride * in.c();
+  const In* weights = c.weights(In{});
   for (int oy = 0; oy < out.h(); ++oy) {
-    const float* in_row = in.at(oy * c.stride - c.pad, -c.pad);
+    const In* in_row = in.at(oy * c.stride - c.pad, -c.pad);
     for (int g = 0; g < c.out / (NB * kLanes); ++g) {
-      const float* w = c.w.get() + g * c.group_size;
+      const In* w = weights + g * c.group_size;
       const float* b = c.b.get() + g * NB * kLanes;
-      float* out_row = out.at(oy, 0) + g * NB * kLanes;
+      Out* out_row = out.at(oy, 0) + g * NB * kLanes;
       int ox = 0;
       for (; ox + R <= out.w(); ox += R) {
-        conv_tile<R, NB>(in_row + ox * px_step, in.row_stride(), px_step, kc, c.k, w, b,
-                         out_row + ox * c.out, c.out, accumulate, relu);
+        full(in_row + ox * px_step, in.row_stride(), px_step, kc, c.k, w, b, out_row + ox * c.out,
+             c.out, accumulate, relu);
       }
       if (ox < out.w()) {
-        kTiles<NB>[out.w() - ox](in_row + ox * px_step, in.row_stride(), px_step, kc, c.k, w, b,
-                                 out_row + ox * c.out, c.out, accumulate, relu);
+        kTiles<NB, In, Out>[out.w() - ox](in_row + ox * px_step, in.row_stride(), px_step, kc, c.k,
+                                          w, b, out_row + ox * c.out, c.out, accumulate, relu);
       }
     }
   }
 }
 
-// out (= or +=) conv(in), optionally ReLU'd. in's border must be at least c.pad wide.
-void conv(const PackedConv& c, const Plane& in, const Plane& out, bool accumulate, bool relu) {
+// out (= or +=) conv(in), optionally ReLU'd. in's border must be at least c.pad wide; a bf16
+// input needs c packed for bf16.
+template <typename In, typename Out>
+void conv(const PackedConv& c, const PlaneOf<In>& in, const PlaneOf<Out>& out, bool accumulate,
+          bool relu) {
+  if (c.weights(In{}) == nullptr) {
+    throw std::logic_error("avx512 encoder: convolution packed for another input type");
+  }
   if (c.nb == 4) {
     conv_rows<4>(c, in, out, accumulate, relu);
   } else {
@@ -208,17 +357,18 @@ void conv(const PackedConv& c, const Plane& in, const Plane& out, bool accumulat
 }
 
 // out = max(0, scale * in + shift) per channel, interior pixels only (borders stay zero).
-NAVRL_AVX512 void affine_relu(const ChannelAffine& a, const Plane& in, const Plane& out) {
+template <typename Out>
+NAVRL_AVX512 void affine_relu(const ChannelAffine& a, const Plane& in, const PlaneOf<Out>& out) {
   const int c = in.c();
   for (int y = 0; y < in.h(); ++y) {
     const float* src = in.at(y, 0);
-    float* dst = out.at(y, 0);
+    Out* dst = out.at(y, 0);
     for (int x = 0; x < in.w(); ++x) {
       for (int ch = 0; ch < c; ch += kLanes) {
         const __m512 v =
             _mm512_fmadd_ps(_mm512_loadu_ps(src + x * c + ch), _mm512_loadu_ps(a.scale.data() + ch),
                             _mm512_loadu_ps(a.shift.data() + ch));
-        _mm512_storeu_ps(dst + x * c + ch, relu16(v));
+        store16(dst + x * c + ch, relu16(v));
       }
     }
   }
@@ -315,36 +465,43 @@ void linear(const PackedLinear& l, int images, const float* const* x, float* con
 
 // ---------------------------------------------------------------------------------------------
 
+// Act: the element type of the planes only convolutions read (fp32, or bf16).
+template <typename Act>
 struct Block {
   ChannelAffine bn1;
   PackedConv conv1, conv2, shortcut;
-  Plane activated, hidden, out;  // relu(bn1(x)), relu(conv1(.)), shortcut(x) + conv2(hidden)
+  PlaneOf<Act> activated, hidden;  // relu(bn1(x)), relu(conv1(.))
+  Plane out;                       // shortcut(x) + conv2(hidden)
 };
 
-// Owns its scratch planes: one instance per thread.
+// Owns its scratch planes: one instance per thread. Act = Bf16 is the bf16 variant (file
+// comment); its convolutions reading Act planes are packed for bf16.
+template <typename Act>
 class Avx512Encoder final : public EncoderInference {
  public:
+  static constexpr bool kBf16 = std::is_same_v<Act, Bf16>;
+
   explicit Avx512Encoder(const FoldedEncoder& f) : height_(f.height), width_(f.width) {
     conv1_ = pack(f.conv1);
-    conv2_ = pack(f.conv2);
+    conv2_ = pack(f.conv2, kBf16);
     // Each plane's border is the padding of the convolution that reads it.
     image_ = Plane(height_, width_, 1, conv1_.pad);
     int h = out_size(height_, conv1_), w = out_size(width_, conv1_);
-    c1_ = Plane(h, w, conv1_.out, conv2_.pad);
+    c1_ = PlaneOf<Act>(h, w, conv1_.out, conv2_.pad);
     h = out_size(h, conv2_);
     w = out_size(w, conv2_);
     c2_ = Plane(h, w, conv2_.out, 0);
     for (std::size_t i = 0; i < blocks_.size(); ++i) {
       const FoldedResBlock& fb = f.blocks[i];
-      Block& b = blocks_[i];
+      Block<Act>& b = blocks_[i];
       b.bn1 = fb.bn1;
-      b.conv1 = pack(fb.conv1);
-      b.conv2 = pack(fb.conv2);
+      b.conv1 = pack(fb.conv1, kBf16);
+      b.conv2 = pack(fb.conv2, kBf16);
       b.shortcut = pack(fb.shortcut);
-      b.activated = Plane(h, w, b.conv1.in, b.conv1.pad);
+      b.activated = PlaneOf<Act>(h, w, b.conv1.in, b.conv1.pad);
       h = out_size(h, b.conv1);
       w = out_size(w, b.conv1);
-      b.hidden = Plane(h, w, b.conv1.out, b.conv2.pad);
+      b.hidden = PlaneOf<Act>(h, w, b.conv1.out, b.conv2.pad);
       b.out = Plane(h, w, b.conv2.out, 0);
     }
     if (h != f.final_height || w != f.final_width || blocks_.back().out.c() != f.final_channels ||
@@ -380,7 +537,7 @@ class Avx512Encoder final : public EncoderInference {
     }
   }
 
-  const char* name() const override { return "avx512_direct"; }
+  const char* name() const override { return kBf16 ? "avx512_bf16" : "avx512_direct"; }
   int height() const override { return height_; }
   int width() const override { return width_; }
 
@@ -397,7 +554,7 @@ class Avx512Encoder final : public EncoderInference {
     conv(conv2_, c1_, c2_, false, false);
     const Plane* x = &c2_;
     for (std::size_t i = 0; i < blocks_.size(); ++i) {
-      Block& b = blocks_[i];
+      Block<Act>& b = blocks_[i];
       const bool last = i + 1 == blocks_.size();  // the encoder's ReLU before flatten
       affine_relu(b.bn1, *x, b.activated);
       conv(b.conv1, b.activated, b.hidden, false, /*relu=*/true);
@@ -410,9 +567,11 @@ class Avx512Encoder final : public EncoderInference {
 
   int height_, width_;
   PackedConv conv1_, conv2_;
-  std::array<Block, 3> blocks_;
+  std::array<Block<Act>, 3> blocks_;
   PackedLinear fc1_, fc2_;
-  Plane image_, c1_, c2_;
+  Plane image_;
+  PlaneOf<Act> c1_;
+  Plane c2_;
   Buffer features_, hidden_;  // [kFcImages][fc1 in], [kFcImages][fc1 out]
   float* features_ptr_[kFcImages] = {};
   float* hidden_ptr_[kFcImages] = {};
@@ -422,9 +581,15 @@ class Avx512Encoder final : public EncoderInference {
 
 bool cpu_has_avx512() { return __builtin_cpu_supports("avx512f"); }
 
-std::unique_ptr<EncoderInference> make_avx512_encoder(const FoldedEncoder& weights) {
+bool cpu_has_avx512_bf16() { return cpu_has_avx512() && __builtin_cpu_supports("avx512bf16"); }
+
+std::unique_ptr<EncoderInference> make_avx512_encoder(const FoldedEncoder& weights, bool bf16) {
   if (!cpu_has_avx512()) throw std::runtime_error("avx512 encoder: this CPU has no AVX-512F");
-  return std::make_unique<Avx512Encoder>(weights);
+  if (!bf16) return std::make_unique<Avx512Encoder<float>>(weights);
+  if (!cpu_has_avx512_bf16()) {
+    throw std::runtime_error("avx512 encoder: bf16 asked for, but this CPU has no AVX512-BF16");
+  }
+  return std::make_unique<Avx512Encoder<Bf16>>(weights);
 }
 
 }  // namespace navrl::nets

@@ -4,6 +4,8 @@
 
 #include <cstring>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 
 #include "nets/folded_encoder.h"
 #include "nets/net_blob.h"
@@ -143,10 +145,31 @@ std::unique_ptr<EncoderInference> make_torch_encoder(const std::vector<std::uint
 // On one core at 270x480 the AVX-512 kernels run ~280 images/s, OpenCV's graph 65-110 and
 // libtorch 14-150 (tests/common/nets/encoder_speed_main.cpp); OpenCV covers CPUs without
 // AVX-512.
+// bf16 runs the same kernels at ~2x the multiply-adds per instruction.
 std::unique_ptr<EncoderInference> make_fast_encoder(const std::vector<std::uint8_t>& blob,
-                                                    int height, int width) {
+                                                    int height, int width,
+                                                    EncoderPrecision precision) {
   const FoldedEncoder weights = fold_encoder(blob, height, width);
+  if (precision == EncoderPrecision::kBf16) return make_avx512_encoder(weights, /*bf16=*/true);
   return cpu_has_avx512() ? make_avx512_encoder(weights) : make_opencv_encoder(weights);
 }
+
+EncoderPrecision encoder_precision(const std::string& name) {
+  if (name == "fp32") return EncoderPrecision::kFp32;
+  if (name == "auto") {
+    return cpu_has_avx512_bf16() ? EncoderPrecision::kBf16 : EncoderPrecision::kFp32;
+  }
+  if (name == "bf16") {
+    if (!cpu_has_avx512_bf16()) {
+      throw std::invalid_argument(
+          "actor.encoder_precision = bf16, but this CPU has no AVX512-BF16; use fp32 or auto");
+    }
+    return EncoderPrecision::kBf16;
+  }
+  throw std::invalid_argument("actor.encoder_precision '" + name +
+                              "' is not allowed; expected auto, fp32 or bf16");
+}
+
+const char* to_string(EncoderPrecision p) { return p == EncoderPrecision::kBf16 ? "bf16" : "fp32"; }
 
 }  // namespace navrl::nets

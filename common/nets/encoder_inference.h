@@ -29,7 +29,17 @@ std::string encoder_architecture(int height, int width);
 // (one intra-op thread, as an actor pinned to one core).
 std::unique_ptr<EncoderInference> make_torch_encoder(const std::vector<std::uint8_t>& blob,
                                                      int height, int width);
-std::unique_ptr<EncoderInference> make_fast_encoder(const std::vector<std::uint8_t>& blob,
-                                                    int height, int width);
+// The fast path's arithmetic. kBf16 rounds the convolutions' inputs and weights to bf16 and
+// sums in fp32 (AVX512-BF16 CPUs only); kFp32 reproduces libtorch to fp32 rounding.
+enum class EncoderPrecision { kFp32, kBf16 };
+
+// actor.encoder_precision: "fp32", "bf16", or "auto" (bf16 where this CPU has AVX512-BF16).
+// Throws std::invalid_argument for another name, and for "bf16" on a CPU without it.
+EncoderPrecision encoder_precision(const std::string& name);
+const char* to_string(EncoderPrecision p);
+
+std::unique_ptr<EncoderInference> make_fast_encoder(
+    const std::vector<std::uint8_t>& blob, int height, int width,
+    EncoderPrecision precision = EncoderPrecision::kFp32);
 
 }  // namespace navrl::nets

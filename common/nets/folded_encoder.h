@@ -55,7 +55,11 @@ FoldedEncoder fold_encoder(const std::vector<std::uint8_t>& blob, int height, in
 std::unique_ptr<EncoderInference> make_opencv_encoder(const FoldedEncoder& weights);
 
 // Direct convolutions with AVX-512 register tiles; only where cpu_has_avx512() is true.
+// bf16 = true: bf16 activations and weights with fp32 sums for the convolutions that allow it
+// (avx512_encoder.cpp); only where cpu_has_avx512_bf16() is true.
 bool cpu_has_avx512();
-std::unique_ptr<EncoderInference> make_avx512_encoder(const FoldedEncoder& weights);
+bool cpu_has_avx512_bf16();
+std::unique_ptr<EncoderInference> make_avx512_encoder(const FoldedEncoder& weights,
+                                                      bool bf16 = false);
 
 }  // namespace navrl::nets

@@ -45,7 +45,9 @@ TEST(TrainingState, InitFromAPolicyFileTakesItsTrainerVaeLevelAndCounters) {
   const Sections tb = unpack_sections(b.policy_file(0).trainer, "b");
   for (const auto& [name, bytes] : ta) {
     // Adam's archive is not byte-stable across a load; its state shows in the next update.
-    if (name != "adam") EXPECT_EQ(tb.at(name), bytes) << name;
+    if (name != "adam") {
+      EXPECT_EQ(tb.at(name), bytes) << name;
+    }
   }
   EXPECT_EQ(b.level(), 3);
   EXPECT_EQ(b.iteration(), 1u);

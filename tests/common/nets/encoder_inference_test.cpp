@@ -1,5 +1,6 @@
-// Actor-side encoder inference: both fast paths (AVX-512 kernels, OpenCV graph) reproduce
-// libtorch's mu, batching changes nothing, and blobs of another architecture are refused.
+// Actor-side encoder inference: the fast fp32 paths (AVX-512 kernels, OpenCV graph) reproduce
+// libtorch's mu, the bf16 kernels stay within bf16 rounding of them, batching changes nothing,
+// and blobs of another architecture are refused.
 #include "nets/encoder_inference.h"
 
 #include <gtest/gtest.h>
@@ -131,6 +132,17 @@ std::vector<std::unique_ptr<EncoderInference>> fast_paths(const std::vector<std:
   return paths;
 }
 
+// fast_paths plus the bf16 kernels where this CPU has AVX512-BF16 (they match fp32 only to
+// bf16 rounding, below).
+std::vector<std::unique_ptr<EncoderInference>> all_fast_paths(const std::vector<std::uint8_t>& blob,
+                                                              int height, int width) {
+  auto paths = fast_paths(blob, height, width);
+  if (cpu_has_avx512_bf16()) {
+    paths.push_back(make_avx512_encoder(fold_encoder(blob, height, width), /*bf16=*/true));
+  }
+  return paths;
+}
+
 void expect_fast_matches_torch(int height, int width, const Images& images,
                                std::uint64_t model_seed) {
   const auto blob = random_encoder_blob(height, width, model_seed);
@@ -163,7 +175,7 @@ TEST(EncoderInference, FastMatchesTorchAtThesisPreset) {
 TEST(EncoderInference, BatchesGiveTheSameMuAsOneByOne) {
   const auto blob = random_encoder_blob(kFastH, kFastW, 14);
   const Images images = structured_images(16, kFastH, kFastW, 5);
-  auto encoders = fast_paths(blob, kFastH, kFastW);
+  auto encoders = all_fast_paths(blob, kFastH, kFastW);
   encoders.push_back(make_torch_encoder(blob, kFastH, kFastW));
   for (const auto& e : encoders) {
     const auto one_by_one = run(*e, images, 1);
@@ -186,7 +198,7 @@ TEST(EncoderInference, RefusesBlobOfAnotherArchitecture) {
 
 TEST(EncoderInference, ReportsItsShapeAndADistinctName) {
   const auto blob = random_encoder_blob(kFastH, kFastW, 16);
-  auto encoders = fast_paths(blob, kFastH, kFastW);
+  auto encoders = all_fast_paths(blob, kFastH, kFastW);
   encoders.push_back(make_torch_encoder(blob, kFastH, kFastW));
   for (std::size_t i = 0; i < encoders.size(); ++i) {
     EXPECT_EQ(encoders[i]->height(), kFastH);
@@ -199,6 +211,61 @@ TEST(EncoderInference, FastEncoderIsTheFastestPathThisCpuRuns) {
   const auto blob = random_encoder_blob(kFastH, kFastW, 17);
   EXPECT_STREQ(make_fast_encoder(blob, kFastH, kFastW)->name(),
                cpu_has_avx512() ? "avx512_direct" : "opencv_dnn");
+}
+
+// bf16 rounds each convolution input and weight to an 8-bit mantissa (relative error
+// <= 2^-9) and sums in fp32. Through seven convolutions the error in mu stays a small fraction
+// of mu's own scale; a packing or pairing error (a pair's two weights swapped, a channel
+// shifted) moves mu by its own scale (a pair's weights swapped: 105-128 %). Measured on
+// Zen 5 with these random encoders: 0.6-0.9 % of max |mu|.
+constexpr float kBf16RelativeTolerance = 0.02f;
+
+void expect_bf16_close_to_fp32(int height, int width, const Images& images,
+                               std::uint64_t model_seed) {
+  if (!cpu_has_avx512_bf16()) GTEST_SKIP() << "this CPU has no AVX512-BF16";
+  const auto blob = random_encoder_blob(height, width, model_seed);
+  const auto fp32 =
+      run(*make_fast_encoder(blob, height, width, EncoderPrecision::kFp32), images, 4);
+  auto bf16 = make_fast_encoder(blob, height, width, EncoderPrecision::kBf16);
+  EXPECT_STREQ(bf16->name(), "avx512_bf16");
+  const auto mu = run(*bf16, images, 4);
+  const float scale = max_abs(fp32), diff = max_abs_diff(fp32, mu);
+  EXPECT_GT(scale, 0.05f);
+  EXPECT_LE(diff, kBf16RelativeTolerance * scale);
+  EXPECT_GT(diff, 0.f) << "bf16 gave fp32's exact mu: the bf16 kernels did not run";
+  std::printf("[          ] bf16 %dx%d, %zu images: max |mu| %.4f, max |dmu| %.3g (%.2f %%)\n",
+              height, width, mu.size() / kLatentDim, scale, diff, 100.0 * diff / scale);
+}
+
+TEST(EncoderInference, Bf16IsCloseToFp32AtFastPreset) {
+  expect_bf16_close_to_fp32(kFastH, kFastW, structured_images(60, kFastH, kFastW, 6), 18);
+}
+
+TEST(EncoderInference, Bf16IsCloseToFp32AtThesisPreset) {
+  Images images = random_images(3, kThesisH, kThesisW, 7);
+  const Images structured = structured_images(5, kThesisH, kThesisW, 8);
+  images.insert(images.end(), structured.begin(), structured.end());
+  expect_bf16_close_to_fp32(kThesisH, kThesisW, images, 19);
+}
+
+TEST(EncoderPrecision, ParsesTheConfigValueForThisCpu) {
+  EXPECT_EQ(encoder_precision("fp32"), EncoderPrecision::kFp32);
+  EXPECT_EQ(encoder_precision("auto"),
+            cpu_has_avx512_bf16() ? EncoderPrecision::kBf16 : EncoderPrecision::kFp32);
+  if (cpu_has_avx512_bf16()) {
+    EXPECT_EQ(encoder_precision("bf16"), EncoderPrecision::kBf16);
+  } else {
+    EXPECT_THROW(encoder_precision("bf16"), std::invalid_argument);
+  }
+  try {
+    encoder_precision("fp16");
+    ADD_FAILURE() << "fp16 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("expected auto, fp32 or bf16"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_STREQ(to_string(EncoderPrecision::kBf16), "bf16");
+  EXPECT_STREQ(to_string(EncoderPrecision::kFp32), "fp32");
 }
 
 }  // namespace
