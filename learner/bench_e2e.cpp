@@ -25,6 +25,7 @@
 #include "learner/learner.h"
 #include "learner/train_command.h"
 #include "learner/vae_trainer.h"
+#include "nets/encoder_inference.h"
 #include "util/json.h"
 #include "util/sections.h"
 #include "util/stop.h"
@@ -230,13 +231,15 @@ int run_bench_e2e(Config cfg, const E2eOptions& o) {
   const double learner_share = update_s / wall_s;
   const double actor_ms = a.env_steps > 0 ? 1e3 / a.env_steps : std::nan("");
   const double update_ms = 1e3 * update_s / steps;
+  const char* precision = nets::to_string(nets::encoder_precision(cfg.actor.encoder_precision));
 
   std::cout << "navrl train, " << cfg.run.preset << " preset (" << cfg.sim.camera_width << "x"
             << cfg.sim.camera_height << "), " << n_actors << " actor(s) x " << cfg.actor.num_envs
             << " envs + learner on " << cores.size() << " core(s), level " << o.level << ", "
-            << cfg.ppo.mode << "; iterations " << w + 1 << "-" << rows << " of " << rows << " ("
-            << o.warmup << " warm-up), " << std::fixed << std::setprecision(1) << wall_s << " s, "
-            << std::setprecision(0) << steps << " accepted env steps\n"
+            << cfg.ppo.mode << ", " << precision << " encoder; iterations " << w + 1 << "-" << rows
+            << " of " << rows << " (" << o.warmup << " warm-up), " << std::fixed
+            << std::setprecision(1) << wall_s << " s, " << std::setprecision(0) << steps
+            << " accepted env steps\n"
             << std::left << std::setw(28) << "accepted env-steps/s" << std::right << std::setw(10)
             << rate << "\n"
             << std::left << std::setw(28) << "  per core" << std::right << std::setw(10) << per_core
@@ -248,6 +251,7 @@ int run_bench_e2e(Config cfg, const E2eOptions& o) {
   JsonObject js;
   js.add("preset", cfg.run.preset);
   js.add("actors", n_actors);
+  js.add("encoder_precision", precision);
   js.add("envs_per_actor", cfg.actor.num_envs);
   js.add("cores", static_cast<int>(cores.size()));
   js.add("iterations_measured", static_cast<int>(rows - w));

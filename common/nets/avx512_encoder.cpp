@@ -2,7 +2,7 @@
 // buffers allocated once. Why not a library: on one core of the development machine (fp32 FMA
 // peak ~230 GFLOP/s, 0.67 GFLOP per 270x480 image) OpenCV's dnn kernels reach ~28% of the peak
 // and libtorch's module forward ~45% at batch 1 but ~6% batched (its fresh activations page-fault
-// on every call); these kernels reach ~83% (encoder_speed_main.cpp).
+// on every call); these kernels reach ~83% (`navrl bench nets`).
 //
 // Layout: each feature map is one image in HWC order (channels fastest) with a zero border as
 // wide as the padding of the convolution that reads it, so the inner loops never test bounds.

@@ -143,7 +143,7 @@ std::unique_ptr<EncoderInference> make_torch_encoder(const std::vector<std::uint
 }
 
 // On one core at 270x480 the AVX-512 kernels run ~280 images/s, OpenCV's graph 65-110 and
-// libtorch 14-150 (tests/common/nets/encoder_speed_main.cpp); OpenCV covers CPUs without
+// libtorch 14-150 (`navrl bench nets`); OpenCV covers CPUs without
 // AVX-512.
 // bf16 runs the same kernels at ~2x the multiply-adds per instruction.
 std::unique_ptr<EncoderInference> make_fast_encoder(const std::vector<std::uint8_t>& blob,
