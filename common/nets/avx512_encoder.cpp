@@ -84,6 +84,13 @@ NAVRL_AVX512 inline void store16(Bf16* dst, __m512 v) {
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst), to_bf16(v));
 }
 
+// The same with vcvtneps2bf16, for kernels compiled for AVX512-BF16.
+NAVRL_AVX512_BF16 inline void store16_bf16(float* dst, __m512 v) { _mm512_storeu_ps(dst, v); }
+NAVRL_AVX512_BF16 inline void store16_bf16(Bf16* dst, __m512 v) {
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst),
+                      reinterpret_cast<__m256i>(_mm512_cvtneps_pbh(v)));
+}
+
 template <typename T>
 struct FreeDeleter {
   void operator()(T* p) const { std::free(p); }
@@ -226,7 +233,7 @@ NAVRL_AVX512_BF16 void conv_tile_bf16(const Bf16* in, std::ptrdiff_t row_stride,
   for (int r = 0; r < R; ++r) {
 #pragma GCC unroll 16
     for (int j = 0; j < NB; ++j) {
-      store16(out + r * out_px + j * kLanes, relu ? relu16(acc[r][j]) : acc[r][j]);
+      store16_bf16(out + r * out_px + j * kLanes, relu ? relu16(acc[r][j]) : acc[r][j]);
     }
   }
 }
