@@ -26,6 +26,7 @@
 #include "actors/evaluator.h"
 #include "actors/topdown.h"
 #include "cli/app.h"
+#include "nets/encoder_inference.h"
 #include "nets/vae_inference.h"
 #include "plot/plot.h"
 #include "sim/solvability.h"
@@ -159,6 +160,8 @@ Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoi
     }
     l.policy = load_eval_policy(checkpoint);
     l.sim = l.policy.config.sim;
+    // Refused here, before any worker starts, on a CPU without bf16.
+    nets::encoder_precision(cfg.actor.encoder_precision);
   }
   // Both obstacle-height variants of the same worlds, whatever the run was trained on.
   if (!o.obstacle_height.empty()) l.sim.obstacle_height = o.obstacle_height;

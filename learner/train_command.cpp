@@ -25,6 +25,7 @@
 #include "config/resume.h"
 #include "learner/learner.h"
 #include "learner/seeds_report.h"
+#include "nets/encoder_inference.h"
 #include "util/cpu_affinity.h"
 #include "util/json.h"
 #include "util/stop.h"
@@ -109,6 +110,9 @@ int run_stage(const std::vector<std::string>& argv, const std::string& what) {
 }
 
 int run_train(Config cfg, const TrainOptions& o) {
+  // The actors run on this machine: refuse actor.encoder_precision=bf16 here, once, rather
+  // than in every actor the supervisor would restart.
+  nets::encoder_precision(cfg.actor.encoder_precision);
   if (!o.run_dir.empty()) cfg.run.run_dir = o.run_dir;
   if (o.max_minutes >= 0) cfg.train.max_minutes = o.max_minutes;
   if (o.until_level >= -1) cfg.train.until_level = o.until_level;

@@ -92,6 +92,22 @@ check "reference eval json" 0 json_holds "$tmp/evref.json" "r['level5']['episode
 check "eval the sensor-noise study" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" --episodes 2 \
   --layouts level5 --studies sensor_noise --workers 1 --no-baseline -o "$tmp/evsensor"
 check "sensor-noise table" 0 test -s "$tmp/evsensor/sensor_noise/table.md"
+# The encoder's arithmetic: fp32 everywhere; bf16 only where the CPU has AVX512-BF16.
+check "eval with the fp32 encoder" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" --episodes 2 \
+  --layouts level5 --workers 1 --no-baseline -o "$tmp/evfp32" --set actor.encoder_precision=fp32
+if grep -qw avx512_bf16 /proc/cpuinfo; then
+  check "eval with the bf16 encoder" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" \
+    --episodes 2 --layouts level5 --workers 1 --no-baseline -o "$tmp/evbf16" \
+    --set actor.encoder_precision=bf16
+else
+  check "eval with bf16 on a CPU without it" 1 "$navrl" eval --checkpoint "$tmp/policy.ckpt" \
+    --episodes 2 --layouts level5 --workers 1 --no-baseline -o "$tmp/evbf16" \
+    --set actor.encoder_precision=bf16
+  expect_output "bf16 refusal names the instructions" "AVX512-BF16"
+fi
+check "eval with an unknown encoder precision" 2 "$navrl" eval --checkpoint "$tmp/policy.ckpt" \
+  --set actor.encoder_precision=fp16
+expect_output "encoder precision choices" "auto, fp32, bf16"
 
 # Evaluation: the scripted policy needs no checkpoint; bad input is named.
 check "eval without checkpoint" 1 "$navrl" eval
