@@ -99,6 +99,18 @@ int run_bench_nets(double seconds, const std::string& json) {
               << "   (images/s, IP-Basic targets included)\n";
     js.add("vae_train_img_per_s_fast", r);
   }
+  // The same at 480x270, batch 8 (issue #19 part 5), on this one core.
+  {
+    VaeConfig cfg;
+    VaeTrainer trainer(270, 480, cfg, 1);
+    std::vector<float> depth(8 * 270 * 480);
+    for (float& v : depth) v = u(rng);
+    const double r = rate([&] { trainer.train_step(depth.data(), 8); }, 8, seconds);
+    std::cout << std::left << std::setw(16) << "VAE train step" << std::setw(10) << "480x270"
+              << std::right << std::setw(7) << 8 << std::setprecision(1) << std::setw(12) << r
+              << "   (images/s, one core)\n";
+    js.add("vae_train_img_per_s_thesis", r);
+  }
   // Actor-critic: inference for an actor (batch 64) and a PPO minibatch step (1024).
   {
     nets::ActorCritic ac;

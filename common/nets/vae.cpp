@@ -7,6 +7,50 @@ namespace {
 
 namespace nn = torch::nn;
 
+// The transposed convolution y = C^T x, with C = conv2d(., W, stride, padding): C^T is conv2d's
+// input gradient, so forward = backward-data of C with x as the output gradient; then
+// dL/dx = C dL/dy (a conv2d forward) and dL/dW = conv2d's weight gradient with input dL/dy and
+// output gradient x (<dL/dy, C_W^T x> = <C_W dL/dy, x>).
+class DeconvByConvGrad : public torch::autograd::Function<DeconvByConvGrad> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               const torch::Tensor& w, const torch::Tensor& b,
+                               std::vector<std::int64_t> stride, std::vector<std::int64_t> padding,
+                               std::vector<std::int64_t> output_padding) {
+    const std::int64_t h =
+        (x.size(2) - 1) * stride[0] - 2 * padding[0] + w.size(2) + output_padding[0];
+    const std::int64_t wd =
+        (x.size(3) - 1) * stride[1] - 2 * padding[1] + w.size(3) + output_padding[1];
+    // conv2d's "input": only its shape and options are read by the input gradient.
+    const torch::Tensor shape = torch::empty({x.size(0), w.size(1), h, wd}, x.options());
+    torch::Tensor y =
+        std::get<0>(at::convolution_backward(x, shape, w, c10::nullopt, stride, padding, {1, 1},
+                                             false, {0, 0}, 1, {true, false, false}));
+    if (b.defined()) y.add_(b.view({1, -1, 1, 1}));
+    ctx->save_for_backward({x, w});
+    ctx->saved_data["stride"] = stride;
+    ctx->saved_data["padding"] = padding;
+    ctx->saved_data["has_bias"] = b.defined();
+    return y;
+  }
+
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor& x = saved[0];
+    const torch::Tensor& w = saved[1];
+    const std::vector<std::int64_t> stride = ctx->saved_data["stride"].toIntVector();
+    const std::vector<std::int64_t> padding = ctx->saved_data["padding"].toIntVector();
+    const torch::Tensor gy = grads[0].contiguous();
+    const torch::Tensor gx = torch::conv2d(gy, w, {}, stride, padding);
+    const torch::Tensor gw = std::get<1>(at::convolution_backward(
+        x, gy, w, c10::nullopt, stride, padding, {1, 1}, false, {0, 0}, 1, {false, true, false}));
+    const torch::Tensor gb =
+        ctx->saved_data["has_bias"].toBool() ? gy.sum({0, 2, 3}) : torch::Tensor();
+    return {gx, gw, gb, torch::Tensor(), torch::Tensor(), torch::Tensor()};
+  }
+};
+
 // Output size of a stride-2 convolution with padding p and kernel k.
 int conv_out(int in, int kernel, int stride, int padding) {
   return (in + 2 * padding - kernel) / stride + 1;
@@ -109,8 +153,19 @@ VaeDecoderImpl::VaeDecoderImpl(int h, int w) : height(h), width(w) {
 }
 
 torch::Tensor VaeDecoderImpl::forward(const torch::Tensor& z) {
-  torch::Tensor y = torch::relu(fc2(torch::relu(fc1(z))));
-  return deconv->forward(y.view({-1, 128, last_h, last_w}));
+  torch::Tensor y = torch::relu(fc2(torch::relu(fc1(z)))).view({-1, 128, last_h, last_w});
+  // deconv's modules hold the parameters (and so the blob layout); the transposed convs run
+  // through conv_transpose2d_by_conv, the activations as they are.
+  for (auto& layer : *deconv) {
+    if (const auto* d = layer.ptr()->as<nn::ConvTranspose2dImpl>()) {
+      y = conv_transpose2d_by_conv(y, d->weight, d->bias, d->options.stride(),
+                                   c10::get<torch::ExpandingArray<2>>(d->options.padding()),
+                                   d->options.output_padding());
+    } else {
+      y = layer.forward(y);
+    }
+  }
+  return y;
 }
 
 VaeImpl::VaeImpl(int height, int width) {
@@ -137,6 +192,20 @@ std::int64_t parameter_count(const torch::nn::Module& m) {
   std::int64_t n = 0;
   for (const auto& p : m.parameters()) n += p.numel();
   return n;
+}
+
+torch::Tensor conv_transpose2d_by_conv(const torch::Tensor& x, const torch::Tensor& weight,
+                                       const torch::Tensor& bias, torch::IntArrayRef stride,
+                                       torch::IntArrayRef padding,
+                                       torch::IntArrayRef output_padding) {
+  if (x.dim() != 4 || weight.dim() != 4 || x.size(1) != weight.size(0) || stride.size() != 2 ||
+      padding.size() != 2 || output_padding.size() != 2) {
+    throw std::invalid_argument(
+        "conv_transpose2d_by_conv: expected x [N, C, H, W], weight [C, out, kh, kw] and 2-D "
+        "stride, padding and output padding");
+  }
+  return DeconvByConvGrad::apply(x.contiguous(), weight, bias, stride.vec(), padding.vec(),
+                                 output_padding.vec());
 }
 
 }  // namespace navrl::nets

@@ -76,4 +76,15 @@ TORCH_MODULE(Vae);
 
 std::int64_t parameter_count(const torch::nn::Module& m);
 
+// torch::conv_transpose2d(x, weight, bias, stride, padding, output_padding) (dilation 1, one
+// group) computed with a convolution's own kernels: the forward is conv2d's input gradient,
+// the backward a conv2d forward (dx) and conv2d's weight gradient (dW). On CPU libtorch 1.13
+// runs transposed convolutions through its slow im2col path ("SlowTranspose2d") but
+// convolutions and their gradients through oneDNN; the values agree to fp32 rounding
+// (tests/common/nets/vae_test.cpp). The decoder uses it for its seven transposed convs.
+torch::Tensor conv_transpose2d_by_conv(const torch::Tensor& x, const torch::Tensor& weight,
+                                       const torch::Tensor& bias, torch::IntArrayRef stride,
+                                       torch::IntArrayRef padding,
+                                       torch::IntArrayRef output_padding);
+
 }  // namespace navrl::nets

@@ -1,4 +1,5 @@
-// Networks: appendix-B parameter counts and shapes, the fast preset, blobs.
+// Networks: appendix-B parameter counts and shapes, the fast preset, blobs, and the decoder's
+// transposed convolutions through conv2d's kernels.
 #include "nets/vae.h"
 
 #include <gtest/gtest.h>
@@ -154,6 +155,67 @@ TEST(NetBlob, OptimizerStateRoundTrips) {
   torch::optim::Adam adam2(ac->parameters(), torch::optim::AdamOptions(1e-3));
   load_optimizer(adam2, blob);
   EXPECT_EQ(save_optimizer(adam2), blob);
+}
+
+double relative_diff(const torch::Tensor& a, const torch::Tensor& b) {
+  return ((a - b).abs().max() / a.abs().max()).item<double>();
+}
+
+// Every transposed conv of both presets' decoders: conv_transpose2d_by_conv gives libtorch's
+// values and gradients (x, weight, bias) to fp32 rounding. Measured ~1e-7 forward and up to
+// ~7e-5 for the 16 -> 1 layer's weight gradient (sums over 130k pixels per weight; prototype in
+// PyTorch 1.13); a wrong stride, padding, flip or transposition gives O(1).
+TEST(Vae, DecoderTransposedConvsEqualLibtorchsWithGradients) {
+  for (auto [h, w] : {std::pair{72, 128}, std::pair{270, 480}}) {
+    torch::manual_seed(5);
+    Vae vae(h, w);
+    torch::Tensor x =
+        torch::relu(torch::randn({2, 128, vae->decoder->last_h, vae->decoder->last_w}));
+    int layers = 0;
+    for (auto& layer : *vae->decoder->deconv) {
+      const auto* d = layer.ptr()->as<torch::nn::ConvTranspose2dImpl>();
+      if (d == nullptr) continue;
+      ++layers;
+      const auto& o = d->options;
+      const torch::Tensor xa = x.detach().requires_grad_(), xb = x.detach().requires_grad_();
+      const torch::Tensor ref = torch::conv_transpose2d(
+          xa, d->weight, d->bias, o.stride(), c10::get<torch::ExpandingArray<2>>(o.padding()),
+          o.output_padding());
+      const torch::Tensor got = conv_transpose2d_by_conv(
+          xb, d->weight, d->bias, o.stride(), c10::get<torch::ExpandingArray<2>>(o.padding()),
+          o.output_padding());
+      ASSERT_EQ(shape(got), shape(ref)) << h << "x" << w << " layer " << layers;
+      EXPECT_LE(relative_diff(ref, got), 1e-5) << h << "x" << w << " layer " << layers;
+      const torch::Tensor g = torch::randn_like(ref);
+      const auto ga = torch::autograd::grad({ref}, {xa, d->weight, d->bias}, {g});
+      const auto gb = torch::autograd::grad({got}, {xb, d->weight, d->bias}, {g});
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_LE(relative_diff(ga[k], gb[k]), 2e-4)
+            << h << "x" << w << " layer " << layers << " gradient " << k;
+      }
+      x = torch::relu(ref.detach());
+    }
+    EXPECT_EQ(layers, 7);
+  }
+}
+
+TEST(Vae, DecoderForwardEqualsItsModulesSequence) {
+  torch::manual_seed(6);
+  Vae vae(72, 128);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor z = torch::randn({3, kLatentDim});
+  const torch::Tensor y = torch::relu(vae->decoder->fc2(torch::relu(vae->decoder->fc1(z))));
+  const torch::Tensor ref =
+      vae->decoder->deconv->forward(y.view({-1, 128, vae->decoder->last_h, vae->decoder->last_w}));
+  EXPECT_LE(relative_diff(ref, vae->decoder->forward(z)), 1e-5);
+}
+
+TEST(Vae, TransposedConvByConvRefusesOtherShapes) {
+  const torch::Tensor w = torch::randn({4, 2, 3, 3});
+  EXPECT_THROW(conv_transpose2d_by_conv(torch::randn({1, 3, 5, 5}), w, {}, {2, 2}, {1, 1}, {0, 0}),
+               std::invalid_argument);
+  EXPECT_THROW(conv_transpose2d_by_conv(torch::randn({4, 5, 5}), w, {}, {2, 2}, {1, 1}, {0, 0}),
+               std::invalid_argument);
 }
 
 }  // namespace
