@@ -25,8 +25,8 @@ class ReferencePolicy(unittest.TestCase):
         self.assertEqual(self.pf.encoder.architecture, "vae_encoder/72x128/latent64")
         self.assertEqual(self.pf.policy.architecture, nets.POLICY_ARCHITECTURE)
         self.assertEqual(self.pf.config["run"]["preset"], "fast")
-        # deploy/models/README.md: the reference policy is the checkpoint of iteration 676.
-        self.assertEqual(self.pf.counters["iteration"], 676.0)
+        # deploy/models/README.md: the reference policy is the checkpoint of iteration 5000.
+        self.assertEqual(self.pf.counters["iteration"], 5000.0)
         self.assertFalse(self.pf.encoder.training)  # BatchNorm on running statistics
         self.assertFalse(self.pf.policy.training)
 
