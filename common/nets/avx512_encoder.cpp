@@ -139,18 +139,12 @@ using Plane = PlaneOf<float>;
 // ---------------------------------------------------------------------------------------------
 // Convolution.
 
-// Output pixels [ox, ox + R) of one row, output channels [16 g NB, 16 (g + 1) NB).
-//   in: input pixel (oy s - p, ox s - p); row_stride and px_step = s * C in floats
-//   kc = K * C: one kernel row's (kx, ic) pairs, contiguous in both input and weights
-//   w: this channel group's weights [K][K * C][NB * 16]; bias: [NB * 16]
-//   out: output pixel (oy, ox) at this group's first channel; out_px = output channels
-//   accumulate adds what out already holds (the residual; fp32 outputs only); relu clamps the
-//   result at 0.
+// A tile's accumulators start at the bias, plus what out holds when accumulating (the
+// residual; fp32 outputs only). Shared by the fp32 and bf16 tiles.
 template <int R, int NB, typename Out>
-NAVRL_AVX512 void conv_tile(const float* in, std::ptrdiff_t row_stride, int px_step, int kc, int k,
-                            const float* w, const float* bias, Out* out, int out_px,
-                            bool accumulate, bool relu) {
-  __m512 acc[R][NB];
+NAVRL_AVX512 __attribute__((always_inline)) inline void start_tile(__m512 (&acc)[R][NB],
+                                                                   const float* bias, Out* out,
+                                                                   int out_px, bool accumulate) {
 #pragma GCC unroll 16
   for (int j = 0; j < NB; ++j) {
     const __m512 b = _mm512_load_ps(bias + j * kLanes);
@@ -164,6 +158,21 @@ NAVRL_AVX512 void conv_tile(const float* in, std::ptrdiff_t row_stride, int px_s
       }
     }
   }
+}
+
+// Output pixels [ox, ox + R) of one row, output channels [16 g NB, 16 (g + 1) NB).
+//   in: input pixel (oy s - p, ox s - p); row_stride and px_step = s * C in floats
+//   kc = K * C: one kernel row's (kx, ic) pairs, contiguous in both input and weights
+//   w: this channel group's weights [K][K * C][NB * 16]; bias: [NB * 16]
+//   out: output pixel (oy, ox) at this group's first channel; out_px = output channels
+//   accumulate adds what out already holds (the residual; fp32 outputs only); relu clamps the
+//   result at 0.
+template <int R, int NB, typename Out>
+NAVRL_AVX512 void conv_tile(const float* in, std::ptrdiff_t row_stride, int px_step, int kc, int k,
+                            const float* w, const float* bias, Out* out, int out_px,
+                            bool accumulate, bool relu) {
+  __m512 acc[R][NB];
+  start_tile<R, NB>(acc, bias, out, out_px, accumulate);
   for (int ky = 0; ky < k; ++ky) {
     const float* row = in + ky * row_stride;
     const float* wrow = w + static_cast<std::ptrdiff_t>(ky) * kc * NB * kLanes;
@@ -197,19 +206,7 @@ NAVRL_AVX512_BF16 void conv_tile_bf16(const Bf16* in, std::ptrdiff_t row_stride,
                                       int kc, int k, const Bf16* w, const float* bias, Out* out,
                                       int out_px, bool accumulate, bool relu) {
   __m512 acc[R][NB];
-#pragma GCC unroll 16
-  for (int j = 0; j < NB; ++j) {
-    const __m512 b = _mm512_load_ps(bias + j * kLanes);
-#pragma GCC unroll 16
-    for (int r = 0; r < R; ++r) {
-      if constexpr (std::is_same_v<Out, float>) {
-        acc[r][j] =
-            accumulate ? _mm512_add_ps(b, _mm512_loadu_ps(out + r * out_px + j * kLanes)) : b;
-      } else {
-        acc[r][j] = b;
-      }
-    }
-  }
+  start_tile<R, NB>(acc, bias, out, out_px, accumulate);
   for (int ky = 0; ky < k; ++ky) {
     const Bf16* row = in + ky * row_stride;
     const Bf16* wrow = w + static_cast<std::ptrdiff_t>(ky) * kc * NB * kLanes;
