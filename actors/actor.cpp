@@ -63,7 +63,8 @@ class Actor {
         io_(std::make_unique<ActorEndpoints>(*participant_)),
         pool_(make_env_params(cfg.sim), cfg.actor.num_envs,
               static_cast<std::uint64_t>(cfg.run.seed), o.id),
-        policy_slot_({cfg.run.run_id, msg::POLICY, nets::kPolicyArchitecture,
+        policy_slot_({cfg.run.run_id, msg::POLICY,
+                      nets::policy_architecture(cfg.policy.hidden_units()),
                       static_cast<std::uint64_t>(cfg.dds.weights_max_bytes)}),
         encoder_slot_({cfg.run.run_id, msg::ENCODER,
                        nets::encoder_architecture(cfg.sim.camera_height, cfg.sim.camera_width),
@@ -77,9 +78,12 @@ class Actor {
     mean_.resize(static_cast<std::size_t>(B_) * kActionDim);
     value_.resize(static_cast<std::size_t>(B_));
     actions_.resize(static_cast<std::size_t>(B_) * kActionDim);
-    messages::resize_chunk(
-        chunk_, messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
-                                     static_cast<std::uint32_t>(B_), kObsDim, kActionDim});
+    H_ = cfg.policy.hidden_units();
+    hidden_.assign(static_cast<std::size_t>(B_) * static_cast<std::size_t>(H_), 0.f);
+    messages::resize_chunk(chunk_,
+                           messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
+                                                static_cast<std::uint32_t>(B_), kObsDim, kActionDim,
+                                                static_cast<std::uint32_t>(H_)});
     chunk_.run_id(cfg.run.run_id);
     chunk_.actor_id(o.id);
     char host[256] = {};
@@ -360,12 +364,15 @@ class Actor {
           -log_std[static_cast<std::size_t>(k)] - 0.5f * std::log(2.0f * static_cast<float>(M_PI));
     }
     std::normal_distribution<float> normal(0.f, 1.f);
+    // A recurrent policy's state at the chunk start: the learner replays the chunk from it.
+    std::copy(hidden_.begin(), hidden_.end(), chunk_.rnn_state().begin());
+    float* hidden = H_ > 0 ? hidden_.data() : nullptr;
     for (int t = 0; t < T; ++t) {
       const std::size_t row = static_cast<std::size_t>(t) * B;
       std::copy(obs_.begin(), obs_.end(), chunk_.obs().begin() + static_cast<long>(row * kObsDim));
       {
         ScopedNs p(stage_ns_.policy);
-        policy_->act(obs_.data(), B_, mean_.data(), value_.data());
+        policy_->act(obs_.data(), B_, mean_.data(), value_.data(), hidden);
       }
       for (std::size_t b = 0; b < B; ++b) {
         float lp = log_norm;
@@ -389,6 +396,7 @@ class Actor {
       std::copy_n(pool_.reward(), B, chunk_.reward().begin() + static_cast<long>(row));
       std::copy_n(pool_.terminated(), B, chunk_.terminated().begin() + static_cast<long>(row));
       std::copy_n(pool_.truncated(), B, chunk_.truncated().begin() + static_cast<long>(row));
+      reset_ended_states();
       env_steps_ += B;
       {
         ScopedNs d(stage_ns_.dds);
@@ -402,8 +410,11 @@ class Actor {
     }
     std::copy(obs_.begin(), obs_.end(), chunk_.last_obs().begin());
     {
+      // V(o_T) for GAE; the state stays at h_{T-1}: step 0 of the next chunk acts on o_T.
       ScopedNs p(stage_ns_.policy);
-      policy_->act(obs_.data(), B_, mean_.data(), value_.data());
+      scratch_hidden_ = hidden_;
+      policy_->act(obs_.data(), B_, mean_.data(), value_.data(),
+                   H_ > 0 ? scratch_hidden_.data() : nullptr);
     }
     std::copy(value_.begin(), value_.end(), chunk_.last_value().begin());
     std::copy(log_std.begin(), log_std.end(), chunk_.action_log_std().begin());
@@ -424,6 +435,17 @@ class Actor {
                 << io_->experience.last_error() << "); chunk " << chunk_.sequence_number()
                 << " lost\n";
       if (unreachable_for(last_write_ok_)) reconnect("experience writes failing");
+    }
+  }
+
+  // A new episode starts from a zero recurrent state (rl_games zeroes it on done).
+  void reset_ended_states() {
+    if (H_ == 0) return;
+    const std::size_t H = static_cast<std::size_t>(H_);
+    for (std::size_t b = 0; b < static_cast<std::size_t>(B_); ++b) {
+      if (pool_.terminated()[b] || pool_.truncated()[b]) {
+        std::fill_n(hidden_.begin() + static_cast<long>(b * H), H, 0.f);
+      }
     }
   }
 
@@ -626,7 +648,9 @@ class Actor {
   std::uint64_t controls_rejected_ = 0;  // malformed control samples ignored
   std::string hostname_;
   std::vector<float> obs_, latent_, mean_, value_, actions_;
-  msg::ExperienceChunk chunk_;
+  int H_ = 0;                                   // policy.recurrent's state size (0: MLP)
+  std::vector<float> hidden_, scratch_hidden_;  // [B][H] the policy's state per env
+  msg::ExperienceChunkV2 chunk_;
   msg::DepthFrame frame_;
   msg::ControlCommand command_ = msg::PAUSE;
   bool have_control_ = false;

@@ -16,7 +16,7 @@ namespace navrl::actors {
 struct ActorEndpoints {
   explicit ActorEndpoints(dds::Participant& p);
 
-  dds::Writer<msg::ExperienceChunkPubSubType> experience;
+  dds::Writer<msg::ExperienceChunkV2PubSubType> experience;
   dds::Writer<msg::DepthFramePubSubType> depth;
   dds::Writer<msg::EpisodeEndPubSubType> episode_end;
   dds::Writer<msg::ActorStatusPubSubType> status;

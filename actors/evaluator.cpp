@@ -26,9 +26,10 @@ EvalPolicy load_eval_policy(const std::string& path) {
     nets::PolicyFile f = nets::read_policy_file(path);
     p.policy = std::move(f.policy);
     const std::string arch = nets::blob_architecture(p.policy);
-    if (arch != nets::kPolicyArchitecture) {
+    if (nets::policy_rnn_units(arch) < 0) {
       throw std::runtime_error("its policy is for architecture '" + arch + "', expected '" +
-                               nets::kPolicyArchitecture + "'");
+                               nets::kPolicyArchitecture + "' or a GRU policy's ('" +
+                               nets::policy_architecture(64) + "')");
     }
     config::Fields fields;
     p.config.describe(fields);
@@ -50,19 +51,47 @@ class PolicyController : public EvalController {
  public:
   PolicyController(const EvalPolicy& p, int h, int w, nets::EncoderPrecision precision)
       : encoder_(nets::make_fast_encoder(p.encoder, h, w, precision)), policy_(p.policy) {}
+  // A recurrent policy keeps a state per slot, zeroed when a slot starts an episode.
+  void observe(const EnvView* views, int n) override {
+    const std::size_t H = static_cast<std::size_t>(policy_.rnn_units());
+    if (H == 0) return;
+    slots_.assign(views, views + n);
+    batch_hidden_.resize(static_cast<std::size_t>(n) * H);
+    for (int i = 0; i < n; ++i) {
+      const std::size_t slot = static_cast<std::size_t>(views[i].slot);
+      if (slot_hidden_.size() < (slot + 1) * H) slot_hidden_.resize((slot + 1) * H, 0.f);
+      float* h = slot_hidden_.data() + slot * H;
+      if (views[i].episode_start) std::fill_n(h, H, 0.f);
+      std::copy_n(h, H, batch_hidden_.data() + static_cast<std::size_t>(i) * H);
+    }
+  }
   void act(const float* state, const float* depth, int n, float* actions) override {
     latent_.resize(static_cast<std::size_t>(n) * kLatentDim);
     obs_.resize(static_cast<std::size_t>(n) * kObsDim);
     value_.resize(static_cast<std::size_t>(n));
     encoder_->mu(depth, n, latent_.data());
     assemble_observations(state, latent_.data(), n, obs_.data());
-    policy_.act(obs_.data(), n, actions, value_.data());  // deterministic: the mean
+    const std::size_t H = static_cast<std::size_t>(policy_.rnn_units());
+    if (H == 0) {
+      policy_.act(obs_.data(), n, actions, value_.data());  // deterministic: the mean
+      return;
+    }
+    if (slots_.size() != static_cast<std::size_t>(n)) {
+      throw std::logic_error("PolicyController: act() on a batch that observe() did not see");
+    }
+    policy_.act(obs_.data(), n, actions, value_.data(), batch_hidden_.data());
+    for (int i = 0; i < n; ++i) {
+      std::copy_n(batch_hidden_.data() + static_cast<std::size_t>(i) * H, H,
+                  slot_hidden_.data() + static_cast<std::size_t>(slots_[i].slot) * H);
+    }
   }
 
  private:
   std::unique_ptr<nets::EncoderInference> encoder_;
   nets::PolicyInference policy_;
   std::vector<float> latent_, obs_, value_;
+  std::vector<EnvView> slots_;                     // the batch observe() saw
+  std::vector<float> slot_hidden_, batch_hidden_;  // recurrent state [slot][H], [batch][H]
 };
 
 class StraightController : public EvalController {

@@ -15,6 +15,7 @@
 #include "actors/evaluator.h"
 #include "cli/app.h"
 #include "nets/encoder_inference.h"
+#include "nets/net_blob.h"
 #include "nets/onnx_export.h"
 #include "nets/policy_file.h"
 #include "nets/policy_inference.h"
@@ -230,6 +231,13 @@ std::string counters_text(const std::string& checkpoint) {
 int run_export(const ExportOptions& o) {
   const EvalPolicy p = load_eval_policy(o.checkpoint);
   const int h = p.config.sim.camera_height, w = p.config.sim.camera_width;
+  if (const int units = nets::policy_rnn_units(nets::blob_architecture(p.policy)); units > 0) {
+    throw std::runtime_error("export: '" + o.checkpoint + "' holds a GRU policy (" +
+                             std::to_string(units) +
+                             " units); the ONNX export has no recurrent state input yet, so "
+                             "only MLP policies (policy.recurrent: none) are exported. "
+                             "navrl eval --checkpoint flies it.");
+  }
   fs::create_directories(o.output);
   const std::map<std::string, std::string> meta = {
       {"source_checkpoint", o.checkpoint}, {"camera", std::to_string(w) + "x" + std::to_string(h)}};

@@ -30,6 +30,14 @@ void ActorRegistry::expire(Clock::time_point now) {
   }
 }
 
+std::vector<std::uint32_t> ActorRegistry::writing_unheard() const {
+  std::vector<std::uint32_t> out;
+  for (const auto& [id, a] : actors_) {
+    if (a.status.chunks_sent() > 0 && !contributing_.count(id)) out.push_back(id);
+  }
+  return out;
+}
+
 void ActorRegistry::contributed(std::uint32_t actor_id) {
   if (contributing_.insert(actor_id).second) {
     log_ << "learner: actor " << actor_id << " contributing (first chunk accepted "

@@ -36,6 +36,10 @@ class ActorRegistry {
   // Sync mode: chunks each actor sends per policy version so that the actors alive fill
   // `steps` transitions of `horizon` steps (counting `default_envs` while none is known).
   std::uint32_t chunks_per_actor(int steps, int horizon, int default_envs) const;
+  // Actors alive whose heartbeats report chunks sent but none of which has reached the
+  // gate as accepted: an actor of another navrl version (its experience type is not this
+  // learner's, idl/README.md) or one whose experience writes do not get through.
+  std::vector<std::uint32_t> writing_unheard() const;
   // The newest policy and encoder versions any actor alive holds.
   std::uint64_t max_policy_version() const;
   std::uint64_t max_encoder_version() const;

@@ -20,7 +20,7 @@ std::uint64_t ChunkGate::dropped_total() const {
   return n;
 }
 
-std::string ChunkGate::admit(const msg::ExperienceChunk& c, std::uint64_t policy_version,
+std::string ChunkGate::admit(const msg::ExperienceChunkV2& c, std::uint64_t policy_version,
                              std::uint64_t encoder_version) {
   const std::string from =
       "chunk " + std::to_string(c.sequence_number()) + " of actor " + std::to_string(c.actor_id());
@@ -32,12 +32,15 @@ std::string ChunkGate::admit(const msg::ExperienceChunk& c, std::uint64_t policy
   }
   if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) ||
       c.obs_dim() != static_cast<std::uint32_t>(kObsDim) ||
-      c.act_dim() != static_cast<std::uint32_t>(kActionDim)) {
+      c.act_dim() != static_cast<std::uint32_t>(kActionDim) ||
+      c.rnn_units() != static_cast<std::uint32_t>(rnn_units_)) {
     return drop("shape", from + " has T=" + std::to_string(c.num_steps()) +
                              " obs_dim=" + std::to_string(c.obs_dim()) +
-                             " act_dim=" + std::to_string(c.act_dim()) + ", expected T=" +
+                             " act_dim=" + std::to_string(c.act_dim()) +
+                             " rnn_units=" + std::to_string(c.rnn_units()) + ", expected T=" +
                              std::to_string(ppo_.horizon) + " obs_dim=" + std::to_string(kObsDim) +
-                             " act_dim=" + std::to_string(kActionDim));
+                             " act_dim=" + std::to_string(kActionDim) +
+                             " rnn_units=" + std::to_string(rnn_units_) + " (policy.recurrent)");
   }
   if (c.policy_version() > policy_version || c.encoder_version() > encoder_version) {
     return drop("future_version",
@@ -94,7 +97,56 @@ bool RecordGate::admit(const msg::DepthFrame& f) {
   return false;
 }
 
-void append_chunk(const msg::ExperienceChunk& c, const PpoConfig& ppo, PpoBatch& batch) {
+namespace {
+
+// The recurrent layout: env b's T steps become rows [b*T, (b+1)*T) after `at`.
+void append_sequences(const msg::ExperienceChunkV2& c, const PpoConfig& ppo, PpoBatch& batch) {
+  const std::size_t T = c.num_steps(), B = c.num_envs(), H = c.rnn_units();
+  const std::size_t n = T * B, at = batch.size();
+  if (at == 0) {
+    batch.rnn_units = static_cast<int>(H);
+    batch.seq_len = static_cast<int>(T);
+  }
+  std::vector<float> adv(n), ret(n);  // [T][B]
+  compute_gae(static_cast<int>(T), static_cast<int>(B), c.value().data(), c.reward().data(),
+              c.terminated().data(), c.truncated().data(), c.last_value().data(), ppo.gamma,
+              ppo.lambda, adv.data(), ret.data());
+  const auto rows = [&](std::vector<float>& out, const std::vector<float>& in, std::size_t dim) {
+    out.reserve(out.size() + n * dim);
+    for (std::size_t b = 0; b < B; ++b) {
+      for (std::size_t t = 0; t < T; ++t) {
+        const auto from = in.begin() + static_cast<long>((t * B + b) * dim);
+        out.insert(out.end(), from, from + static_cast<long>(dim));
+      }
+    }
+  };
+  rows(batch.obs, c.obs(), kObsDim);
+  rows(batch.action, c.action(), kActionDim);
+  rows(batch.old_mu, c.action_mean(), kActionDim);
+  rows(batch.old_log_prob, c.log_prob(), 1);
+  rows(batch.old_value, c.value(), 1);
+  rows(batch.advantage, adv, 1);
+  rows(batch.returns, ret, 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    batch.old_log_std.insert(batch.old_log_std.end(), c.action_log_std().begin(),
+                             c.action_log_std().end());
+  }
+  batch.rnn_h0.insert(batch.rnn_h0.end(), c.rnn_state().begin(), c.rnn_state().end());
+  for (std::size_t b = 0; b < B; ++b) {
+    // The actor zeroes the state after a step that ended an episode; the chunk's start state
+    // already is the one step 0 used.
+    batch.reset.push_back(0);
+    for (std::size_t t = 1; t < T; ++t) {
+      const std::size_t prev = (t - 1) * B + b;
+      batch.reset.push_back(c.terminated()[prev] || c.truncated()[prev] ? 1 : 0);
+    }
+  }
+}
+
+}  // namespace
+
+void append_chunk(const msg::ExperienceChunkV2& c, const PpoConfig& ppo, PpoBatch& batch) {
+  if (c.rnn_units() > 0) return append_sequences(c, ppo, batch);
   const int T = static_cast<int>(c.num_steps()), B = static_cast<int>(c.num_envs());
   const std::size_t n = static_cast<std::size_t>(T) * B;
   const std::size_t at = batch.size();

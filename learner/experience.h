@@ -19,12 +19,14 @@ namespace navrl::learner {
 
 class ChunkGate {
  public:
-  ChunkGate(std::string run_id, const PpoConfig& ppo) : run_id_(std::move(run_id)), ppo_(ppo) {}
+  // rnn_units: the policy's GRU size (0: MLP); chunks must carry a state of that size.
+  ChunkGate(std::string run_id, const PpoConfig& ppo, int rnn_units = 0)
+      : run_id_(std::move(run_id)), ppo_(ppo), rnn_units_(rnn_units) {}
 
   // "" when the chunk may enter the current iteration; else the drop reason (a short
   // category: wrong_run, malformed, shape, future_version, stale_policy, stale_encoder).
   // The reason is counted; last_detail() has the full message.
-  std::string admit(const msg::ExperienceChunk& c, std::uint64_t policy_version,
+  std::string admit(const msg::ExperienceChunkV2& c, std::uint64_t policy_version,
                     std::uint64_t encoder_version);
 
   const std::map<std::string, std::uint64_t>& dropped() const { return dropped_; }
@@ -35,6 +37,7 @@ class ChunkGate {
   std::string drop(const std::string& reason, std::string detail);
   std::string run_id_;
   PpoConfig ppo_;
+  int rnn_units_ = 0;
   std::map<std::string, std::uint64_t> dropped_;
   std::string detail_;
 };
@@ -59,7 +62,9 @@ class RecordGate {
   std::uint64_t dropped_episodes_ = 0, dropped_frames_ = 0;
 };
 
-// Appends the chunk's T*B transitions to `batch` (advantages and returns by GAE).
-void append_chunk(const msg::ExperienceChunk& c, const PpoConfig& ppo, PpoBatch& batch);
+// Appends the chunk's T*B transitions to `batch` (advantages and returns by GAE). A chunk
+// with rnn_units > 0 is appended as B sequences of T rows (PpoBatch's recurrent layout),
+// with its start states and the reset flags its episode ends imply.
+void append_chunk(const msg::ExperienceChunkV2& c, const PpoConfig& ppo, PpoBatch& batch);
 
 }  // namespace navrl::learner

@@ -14,7 +14,7 @@ ExperienceIntake::ExperienceIntake(const Config& cfg, LearnerEndpoints& io, LogF
       feed_(feed),
       state_(state),
       records_(cfg.run.run_id, cfg.sim.camera_width, cfg.sim.camera_height, std::cerr),
-      assembler_(cfg.run.run_id, cfg.ppo),
+      assembler_(cfg.run.run_id, cfg.ppo, cfg.policy.hidden_units()),
       actors_(cfg.learner.actor_timeout_s, std::cerr) {
   for (dds::ReaderBase* r : std::initializer_list<dds::ReaderBase*>{
            &io_.experience, &io_.episode_end, &io_.status, &io_.depth}) {
@@ -27,7 +27,7 @@ void ExperienceIntake::poll() {
     feed_->deliver(state_.policy_version(), sync_,
                    {[this](msg::EpisodeEnd& e) { accept_episode(e); },
                     [this](msg::DepthFrame& f) { accept_frame(f); },
-                    [this](msg::ExperienceChunk& c) { accept_chunk(c); },
+                    [this](msg::ExperienceChunkV2& c) { accept_chunk(c); },
                     [this] { return assembler_.wants_more(); }});
     return;
   }
@@ -35,7 +35,7 @@ void ExperienceIntake::poll() {
   drain_status();
   drain_episodes();
   drain_depth();
-  msg::ExperienceChunk c;
+  msg::ExperienceChunkV2 c;
   while (assembler_.wants_more() && io_.experience.take(c)) accept_chunk(c);
 }
 
@@ -118,7 +118,7 @@ void ExperienceIntake::accept_frame(msg::DepthFrame& f) {
   }
 }
 
-void ExperienceIntake::accept_chunk(msg::ExperienceChunk& c) {
+void ExperienceIntake::accept_chunk(msg::ExperienceChunkV2& c) {
   const std::uint32_t actor = c.actor_id();
   const std::string why =
       assembler_.add_chunk(c, state_.policy_version(), state_.encoder_version());

@@ -58,7 +58,7 @@ class ExperienceIntake {
   void drain_depth();
   void accept_episode(msg::EpisodeEnd& e);
   void accept_frame(msg::DepthFrame& f);
-  void accept_chunk(msg::ExperienceChunk& c);
+  void accept_chunk(msg::ExperienceChunkV2& c);
 
   const Config& cfg_;
   bool sync_;

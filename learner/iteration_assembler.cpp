@@ -6,12 +6,13 @@
 
 namespace navrl::learner {
 
-IterationAssembler::IterationAssembler(const std::string& run_id, const PpoConfig& ppo)
+IterationAssembler::IterationAssembler(const std::string& run_id, const PpoConfig& ppo,
+                                       int rnn_units)
     : sync_(ppo.mode == "sync"),
       target_steps_(static_cast<std::uint64_t>(ppo.steps_per_iteration)),
-      gate_(run_id, ppo) {}
+      gate_(run_id, ppo, rnn_units) {}
 
-std::string IterationAssembler::add_chunk(msg::ExperienceChunk& c, std::uint64_t policy_version,
+std::string IterationAssembler::add_chunk(msg::ExperienceChunkV2& c, std::uint64_t policy_version,
                                           std::uint64_t encoder_version) {
   std::string why = gate_.admit(c, policy_version, encoder_version);
   if (!why.empty()) return why;
@@ -31,7 +32,7 @@ bool IterationAssembler::full(const std::vector<std::uint32_t>& alive, std::uint
   if (from_log) return true;
   std::map<std::uint32_t, std::uint32_t> per_actor;
   for (const std::uint32_t id : alive) per_actor[id] = 0;
-  for (const msg::ExperienceChunk& c : pending_) ++per_actor[c.actor_id()];
+  for (const msg::ExperienceChunkV2& c : pending_) ++per_actor[c.actor_id()];
   for (const auto& [id, n] : per_actor) {
     if (n < sync_chunks) return false;
   }
@@ -40,14 +41,14 @@ bool IterationAssembler::full(const std::vector<std::uint32_t>& alive, std::uint
 
 std::uint64_t IterationAssembler::version() const {
   std::uint64_t v = 0;
-  for (const msg::ExperienceChunk& c : pending_) v = std::max(v, c.policy_version());
+  for (const msg::ExperienceChunkV2& c : pending_) v = std::max(v, c.policy_version());
   return v;
 }
 
 bool IterationAssembler::records_complete() const {
   const std::uint64_t v = version();
   std::map<std::uint32_t, std::uint64_t> want_episodes, want_frames;
-  for (const msg::ExperienceChunk& c : pending_) {
+  for (const msg::ExperienceChunkV2& c : pending_) {
     std::uint64_t ends = 0;
     for (std::size_t i = 0; i < c.terminated().size(); ++i) {
       ends += c.terminated()[i] || c.truncated()[i];
@@ -80,8 +81,8 @@ IterationAssembler::Settled IterationAssembler::settle() {
   std::sort(held_frames_.begin(), held_frames_.end(),
             [&](const auto& a, const auto& b) { return key_f(a) < key_f(b); });
   auto split = [v](auto& held) {
-    const auto first_newer =
-        std::find_if(held.begin(), held.end(), [v](const auto& r) { return r.policy_version() > v; });
+    const auto first_newer = std::find_if(held.begin(), held.end(),
+                                          [v](const auto& r) { return r.policy_version() > v; });
     std::decay_t<decltype(held)> out(std::make_move_iterator(held.begin()),
                                      std::make_move_iterator(first_newer));
     held.erase(held.begin(), first_newer);

@@ -31,11 +31,12 @@ class IterationAssembler {
  public:
   using Clock = std::chrono::steady_clock;
 
-  IterationAssembler(const std::string& run_id, const PpoConfig& ppo);
+  // rnn_units: the policy's GRU size (ChunkGate).
+  IterationAssembler(const std::string& run_id, const PpoConfig& ppo, int rnn_units = 0);
 
   // Through the gate into the pending iteration: "" when accepted, else the drop reason
   // (counted by the gate; gate().last_detail() has the message).
-  std::string add_chunk(msg::ExperienceChunk& c, std::uint64_t policy_version,
+  std::string add_chunk(msg::ExperienceChunkV2& c, std::uint64_t policy_version,
                         std::uint64_t encoder_version);
   // Async: below steps_per_iteration (more chunks may enter). Sync: always.
   bool wants_more() const;
@@ -59,8 +60,8 @@ class IterationAssembler {
   Settled settle();
 
   struct Iteration {
-    std::vector<msg::ExperienceChunk> chunks;  // sync: (actor, sequence) order
-    double mean_policy_lag = 0;                // [versions]
+    std::vector<msg::ExperienceChunkV2> chunks;  // sync: (actor, sequence) order
+    double mean_policy_lag = 0;                  // [versions]
   };
   // The pending chunks; starts a new iteration.
   Iteration take();
@@ -75,7 +76,7 @@ class IterationAssembler {
   bool sync_;
   std::uint64_t target_steps_;
   ChunkGate gate_;
-  std::vector<msg::ExperienceChunk> pending_;
+  std::vector<msg::ExperienceChunkV2> pending_;
   std::uint64_t steps_ = 0;
   double lag_sum_ = 0;
   Clock::time_point first_chunk_{};

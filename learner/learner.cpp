@@ -25,6 +25,7 @@
 #include "learner/metrics.h"
 #include "learner/training_state.h"
 #include "learner/validation.h"
+#include "nets/policy_inference.h"
 #include "util/duration.h"
 #include "util/paths.h"
 #include "util/stop.h"
@@ -167,6 +168,13 @@ class Learner {
                     << pending.steps() << "/" << cfg_.ppo.steps_per_iteration << " steps, "
                     << intake_.actors().alive() << " actors alive, "
                     << pending.gate().dropped_total() << " chunks dropped)\n";
+          const std::vector<std::uint32_t> unheard = intake_.actors().writing_unheard();
+          if (!unheard.empty() && pending.gate().dropped_total() == 0) {
+            std::cerr << "learner: " << unheard.size() << " actor(s) (first: " << unheard[0]
+                      << ") report chunks sent, but none arrived: an actor of another navrl "
+                         "version writes an experience type this learner does not read "
+                         "(idl/README.md), or its writes do not reach this host\n";
+          }
           last_wait_log = Clock::now();
         }
         continue;
@@ -191,11 +199,11 @@ class Learner {
     if (sync()) intake_.settle();
     const IterationAssembler::Iteration it = intake_.take();
     batch_.clear();
-    for (const msg::ExperienceChunk& c : it.chunks) append_chunk(c, cfg_.ppo, batch_);
+    for (const msg::ExperienceChunkV2& c : it.chunks) append_chunk(c, cfg_.ppo, batch_);
 
     // --- 3. update ---
     std::uint64_t encoder = 0;
-    for (const msg::ExperienceChunk& c : it.chunks)
+    for (const msg::ExperienceChunkV2& c : it.chunks)
       encoder = std::max(encoder, c.encoder_version());
     const PpoStats stats = state_.update(batch_, encoder);
 
@@ -273,8 +281,8 @@ class Learner {
   }
 
   void broadcast_policy() {
-    out_.weights(msg::POLICY, state_.policy_version(), PpoTrainer::architecture(),
-                 state_.policy_blob());
+    out_.weights(msg::POLICY, state_.policy_version(),
+                 nets::policy_architecture(cfg_.policy.hidden_units()), state_.policy_blob());
   }
 
   void broadcast_encoder() {

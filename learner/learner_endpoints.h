@@ -29,7 +29,7 @@ struct LearnerEndpoints {
   // This learner on the wire: the participant's GUID and the time these endpoints were made
   // (once per learner process, so a restarted or resumed learner is a new identity).
   messages::LearnerIdentity identity;
-  dds::Reader<msg::ExperienceChunkPubSubType> experience;
+  dds::Reader<msg::ExperienceChunkV2PubSubType> experience;
   dds::Reader<msg::DepthFramePubSubType> depth;
   dds::Reader<msg::EpisodeEndPubSubType> episode_end;
   dds::Reader<msg::ActorStatusPubSubType> status;

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "log/experience_log.h"
+#include "log/log_topics.h"
 #include "messages/cdr.h"
 #include "weightsPubSubTypes.h"
 
@@ -13,6 +14,14 @@ LogFeed::LogFeed(const std::string& path) {
   std::map<std::int64_t, std::string> suffix;
   for (const log::TopicInfo& t : reader.topics()) {
     suffix[t.id] = log::topic_suffix_of(t.name);
+    if (suffix[t.id] == dds::topic_suffix(dds::TopicKind::kExperience)) {
+      try {
+        log::check_recorded_type("experience log '" + path + "'", t.name, t.type,
+                                 dds::TopicKind::kExperience);
+      } catch (const std::invalid_argument& e) {
+        throw log::LogError(e.what());
+      }
+    }
     const auto a = t.name.find('/'), b = t.name.rfind('/');
     if (run_id_.empty() && a != std::string::npos && a < b)
       run_id_ = t.name.substr(a + 1, b - a - 1);
@@ -27,7 +36,7 @@ LogFeed::LogFeed(const std::string& path) {
     bool ok = true;
     if (s == "experience") {
       chunks_.emplace_back();
-      ok = messages::from_cdr<msg::ExperienceChunkPubSubType>(d, n, chunks_.back());
+      ok = messages::from_cdr<msg::ExperienceChunkV2PubSubType>(d, n, chunks_.back());
       if (!ok) chunks_.pop_back();
     } else if (s == "episode_end") {
       episodes_.emplace_back();
@@ -75,7 +84,7 @@ void LogFeed::deliver(std::uint64_t version, bool sync, const Sink& sink) {
 
 std::uint64_t LogFeed::oldest_chunk_version() const {
   std::uint64_t v = 0;
-  for (const msg::ExperienceChunk& c : chunks_) {
+  for (const msg::ExperienceChunkV2& c : chunks_) {
     if (v == 0 || c.policy_version() < v) v = c.policy_version();
   }
   return v;

@@ -33,7 +33,7 @@ class LogFeed {
   struct Sink {
     std::function<void(msg::EpisodeEnd&)> episode;
     std::function<void(msg::DepthFrame&)> frame;
-    std::function<void(msg::ExperienceChunk&)> chunk;
+    std::function<void(msg::ExperienceChunkV2&)> chunk;
     std::function<bool()> wants_more;  // async: the iteration takes more chunks
   };
   // What the actors sent up to the learner's policy `version`, as recorded: records
@@ -59,7 +59,7 @@ class LogFeed {
 
  private:
   std::string run_id_;
-  std::deque<msg::ExperienceChunk> chunks_;
+  std::deque<msg::ExperienceChunkV2> chunks_;
   std::deque<msg::EpisodeEnd> episodes_;
   std::deque<msg::DepthFrame> frames_;
   std::map<std::uint64_t, Sha256> policy_;

@@ -8,6 +8,7 @@
 #include <numeric>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 #include "learner/ppo_loss.h"
 #include "nets/net_blob.h"
@@ -46,10 +47,12 @@ double adaptive_lr(double lr, double kl, const PpoConfig& cfg) {
 }
 
 void PpoBatch::clear() {
-  for (auto* v :
-       {&obs, &action, &old_mu, &old_log_std, &old_log_prob, &old_value, &advantage, &returns}) {
+  for (auto* v : {&obs, &action, &old_mu, &old_log_std, &old_log_prob, &old_value, &advantage,
+                  &returns, &rnn_h0}) {
     v->clear();
   }
+  reset.clear();
+  rnn_units = seq_len = 0;
 }
 
 PpoLossTerms ppo_loss(const torch::Tensor& log_prob, const torch::Tensor& old_log_prob,
@@ -93,9 +96,9 @@ std::vector<float> update_and_normalize(nets::RunningStats& stats, const std::ve
 }
 
 struct PpoTrainer::Impl {
-  Impl(const PpoConfig& c, std::uint64_t seed)
+  Impl(const PpoConfig& c, std::uint64_t seed, int rnn_units)
       : cfg(c),
-        net(c.initial_log_std),
+        net(c.initial_log_std, rnn_units),
         adam(net->parameters(), torch::optim::AdamOptions(c.lr)),
         obs_stats(kStateDim),
         value_stats(1),
@@ -148,14 +151,35 @@ struct PpoTrainer::Impl {
   std::mt19937_64 rng;
 };
 
-PpoTrainer::PpoTrainer(const PpoConfig& cfg, std::uint64_t seed) {
+PpoTrainer::PpoTrainer(const PpoConfig& cfg, std::uint64_t seed, int rnn_units) {
   torch::manual_seed(seed);  // seeded initialisation
-  impl_ = std::make_unique<Impl>(cfg, seed);
+  impl_ = std::make_unique<Impl>(cfg, seed, rnn_units);
 }
 
 PpoTrainer::~PpoTrainer() = default;
 
-std::string PpoTrainer::architecture() { return nets::PolicyNetImpl::architecture(); }
+std::string PpoTrainer::architecture() const { return impl_->net->architecture(); }
+
+int PpoTrainer::rnn_units() const { return impl_->net->rnn_units(); }
+
+namespace {
+// A batch the trainer can take: recurrent or not as the policy is, whole sequences.
+void check_batch(const PpoBatch& b, int rnn_units) {
+  const std::string what = "PPO batch of " + std::to_string(b.size()) + " rows";
+  if (b.rnn_units != rnn_units) {
+    throw std::invalid_argument(what + " has rnn_units " + std::to_string(b.rnn_units) +
+                                ", the policy " + std::to_string(rnn_units));
+  }
+  if (rnn_units == 0) return;
+  const std::size_t T = static_cast<std::size_t>(std::max(0, b.seq_len));
+  if (T == 0 || b.size() % T != 0 || b.reset.size() != b.size() ||
+      b.rnn_h0.size() != b.size() / T * static_cast<std::size_t>(rnn_units)) {
+    throw std::invalid_argument(what + ": expected whole sequences of seq_len " +
+                                std::to_string(b.seq_len) + ", a reset flag per row and " +
+                                std::to_string(rnn_units) + " start-state values per sequence");
+  }
+}
+}  // namespace
 
 double PpoTrainer::lr() const { return impl_->lr; }
 
@@ -165,6 +189,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   const auto n = static_cast<std::int64_t>(batch.size());
   PpoStats stats;
   if (n == 0) return stats;
+  check_batch(batch, m.net->rnn_units());
 
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   auto view = [&](const std::vector<float>& v, std::int64_t cols) {
@@ -201,10 +226,24 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   const bool refresh_reference = m.cfg.kl_reference == "previous_pass";
   const bool shuffled = m.cfg.minibatch_order == "shuffled";
 
-  const std::int64_t mb = std::min<std::int64_t>(m.cfg.minibatch, n);
-  const std::int64_t num_mb = std::max<std::int64_t>(1, n / mb);
-  std::vector<std::int64_t> order(static_cast<std::size_t>(n));
+  // Minibatches are drawn from `items`: rows, or (recurrent) whole sequences of T rows.
+  const int H = m.net->rnn_units();
+  const std::int64_t T = H > 0 ? batch.seq_len : 1;
+  const std::int64_t items = n / T;
+  torch::Tensor h0_all, reset_all;
+  if (H > 0) {
+    h0_all = torch::from_blob(const_cast<float*>(batch.rnn_h0.data()), {items, H}, f32);
+    reset_all = torch::from_blob(const_cast<std::uint8_t*>(batch.reset.data()), {n}, torch::kUInt8);
+  }
+  const std::int64_t mb = std::max<std::int64_t>(1, std::min<std::int64_t>(m.cfg.minibatch, n) / T);
+  const std::int64_t num_mb = std::max<std::int64_t>(1, items / mb);
+  std::vector<std::int64_t> order(static_cast<std::size_t>(items));
   std::iota(order.begin(), order.end(), 0);
+  // Rows of the items [lo, hi) of the pass' order; recurrent: in [t][s] order.
+  const auto rows_of = [&](const torch::Tensor& item_ids) {
+    if (H == 0) return item_ids;
+    return (item_ids.unsqueeze(0) * T + torch::arange(T, torch::kInt64).unsqueeze(1)).reshape(-1);
+  };
   m.net->train();
   double kl_sum = 0, a_sum = 0, c_sum = 0, b_sum = 0, e_sum = 0, clip_sum = 0;
   for (int epoch = 0; epoch < m.cfg.mini_epochs; ++epoch) {
@@ -212,16 +251,20 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
       std::iota(order.begin(), order.end(), 0);
       std::shuffle(order.begin(), order.end(), m.rng);
     }
-    const torch::Tensor perm = torch::from_blob(order.data(), {n}, torch::kInt64);
+    const torch::Tensor perm = torch::from_blob(order.data(), {items}, torch::kInt64);
     kl_sum = a_sum = c_sum = b_sum = e_sum = clip_sum = 0;
     for (std::int64_t k = 0; k < num_mb; ++k) {
       // Near-equal minibatches covering every sample once per epoch (rl_games requires the
       // batch to be a multiple of the minibatch and leaves any rest out).
-      const std::int64_t lo = k * n / num_mb, hi = (k + 1) * n / num_mb;
-      const torch::Tensor idx = perm.slice(0, lo, hi);
+      const std::int64_t lo = k * items / num_mb, hi = (k + 1) * items / num_mb;
+      const torch::Tensor item_ids = perm.slice(0, lo, hi);
+      const torch::Tensor idx = rows_of(item_ids);
       const torch::Tensor obs_mb = obs.index_select(0, idx);
       if (epoch == 0) m.update_obs_stats(obs_mb);
-      const nets::PolicyOutput out = m.net->forward(obs_mb);
+      const nets::PolicyOutput out = H == 0
+                                         ? m.net->forward(obs_mb)
+                                         : m.net->sequence(obs_mb, h0_all.index_select(0, item_ids),
+                                                           reset_all.index_select(0, idx));
       const torch::Tensor a = action.index_select(0, idx);
       const torch::Tensor log_prob = nets::gaussian_log_prob(out.mean, out.log_std, a);
       const PpoLossTerms loss =
@@ -283,7 +326,7 @@ std::vector<std::uint8_t> PpoTrainer::checkpoint() const {
   rng << m.rng;
   std::ostringstream lr;
   lr << std::hexfloat << m.lr;
-  return pack_sections({{"policy", nets::save_module(*m.net, architecture())},
+  return pack_sections({{"policy", nets::save_module(*m.net, m.net->architecture())},
                         {"adam", nets::save_optimizer(m.adam)},
                         {"obs_stats", to_bytes(m.obs_stats.serialize())},
                         {"value_stats", to_bytes(m.value_stats.serialize())},
@@ -302,6 +345,46 @@ void PpoTrainer::restore(const std::vector<std::uint8_t>& bytes) {
   m.set_lr(std::strtod(to_text(section(s, "lr", what)).c_str(), nullptr));
   std::istringstream rng(to_text(section(s, "rng", what)));
   rng >> m.rng;
+  m.sync_buffers();
+}
+
+void PpoTrainer::restore_from_mlp(const std::vector<std::uint8_t>& bytes) {
+  Impl& m = *impl_;
+  if (m.net->rnn_units() == 0) {
+    throw std::invalid_argument("restore_from_mlp: this trainer's policy is not recurrent");
+  }
+  const std::string what = "PPO checkpoint";
+  const Sections s = unpack_sections(bytes, what);
+  const std::vector<std::uint8_t>& blob = section(s, "policy", what);
+  if (nets::blob_architecture(blob) != nets::kPolicyArchitecture) {
+    throw std::invalid_argument("restore_from_mlp: the checkpoint's policy is '" +
+                                nets::blob_architecture(blob) + "', expected '" +
+                                nets::kPolicyArchitecture + "'");
+  }
+  nets::PolicyNet mlp(0.0, 0);
+  nets::load_module(*mlp, nets::kPolicyArchitecture, blob);
+  torch::NoGradGuard no_grad;
+  nets::ActorCriticImpl& to = *m.net->net;
+  const nets::ActorCriticImpl& from = *mlp->net;
+  for (std::size_t i = 0; i < 6; i += 2) {
+    auto dst = std::dynamic_pointer_cast<torch::nn::LinearImpl>(to.trunk->ptr(i));
+    auto src = std::dynamic_pointer_cast<torch::nn::LinearImpl>(from.trunk->ptr(i));
+    if (i == 0) {
+      dst->weight.zero_();
+      dst->weight.narrow(1, 0, kObsDim).copy_(src->weight);
+    } else {
+      dst->weight.copy_(src->weight);
+    }
+    dst->bias.copy_(src->bias);
+  }
+  to.mu_head->weight.copy_(from.mu_head->weight);
+  to.mu_head->bias.copy_(from.mu_head->bias);
+  to.value_head->weight.copy_(from.value_head->weight);
+  to.value_head->bias.copy_(from.value_head->bias);
+  to.log_std.copy_(from.log_std);
+  m.obs_stats = nets::RunningStats::deserialize(to_text(section(s, "obs_stats", what)));
+  m.value_stats = nets::RunningStats::deserialize(to_text(section(s, "value_stats", what)));
+  m.set_lr(std::strtod(to_text(section(s, "lr", what)).c_str(), nullptr));
   m.sync_buffers();
 }
 

@@ -35,10 +35,15 @@ double adaptive_lr(double lr, double kl, const PpoConfig& cfg);
 std::vector<float> update_and_normalize(nets::RunningStats& stats, const std::vector<float>& values,
                                         double clip);
 
-// One iteration's transitions, flattened (N rows).
+// One iteration's transitions, flattened (N rows). Recurrent batches (rnn_units > 0) are
+// sequence-major: sequence s (one env's seq_len steps of one chunk) is rows
+// [s * seq_len, (s + 1) * seq_len), its start state rnn_h0[s], and `reset` marks the rows
+// before which the state is zeroed (an episode ended at the previous step).
 struct PpoBatch {
   std::size_t size() const { return old_log_prob.size(); }
   void clear();
+  int rnn_units = 0;                // H (0: MLP rows in chunk order)
+  int seq_len = 0;                  // T of each sequence (recurrent)
   std::vector<float> obs;           // [N][77] raw
   std::vector<float> action;        // [N][3]
   std::vector<float> old_mu;        // [N][3]
@@ -47,6 +52,8 @@ struct PpoBatch {
   std::vector<float> old_value;     // [N] un-normalised
   std::vector<float> advantage;     // [N]
   std::vector<float> returns;       // [N] un-normalised
+  std::vector<float> rnn_h0;        // [N / seq_len][H] recurrent
+  std::vector<std::uint8_t> reset;  // [N] recurrent
 };
 
 struct PpoStats {
@@ -61,22 +68,33 @@ struct PpoStats {
 
 class PpoTrainer {
  public:
-  PpoTrainer(const PpoConfig& cfg, std::uint64_t seed);
+  // rnn_units > 0: the recurrent policy (policy.recurrent gru, nets/actor_critic.h), trained
+  // by BPTT over each batch sequence from its stored start state (rl_games' seq_length).
+  PpoTrainer(const PpoConfig& cfg, std::uint64_t seed, int rnn_units = 0);
   ~PpoTrainer();
   PpoTrainer(const PpoTrainer&) = delete;
   PpoTrainer& operator=(const PpoTrainer&) = delete;
 
   // Updates the normalisers with the batch (states; returns), then mini_epochs passes of
-  // shuffled minibatches. Reproducible for a given seed and batch sequence.
+  // minibatches (recurrent: of whole sequences, minibatch / seq_len of them). Reproducible
+  // for a given seed and batch sequence. std::invalid_argument for a batch of another kind
+  // (recurrent or not, H, sequence length).
   PpoStats update(const PpoBatch& batch);
   // The policy with current normaliser statistics (WeightsKind POLICY).
   std::vector<std::uint8_t> policy_blob() const;
-  static std::string architecture();
+  std::string architecture() const;
+  int rnn_units() const;
   double lr() const;
 
   // Networks, optimiser, normalisers, lr and RNG state; bit-exact round trip.
   std::vector<std::uint8_t> checkpoint() const;
   void restore(const std::vector<std::uint8_t>& bytes);
+  // Recurrent trainer from an MLP policy's checkpoint (a warm start): its trunk, heads,
+  // log sigma, normalisers and lr, with the first layer's GRU-state columns zero, so the new
+  // policy acts exactly as the MLP one until training moves them; the GRU keeps its seeded
+  // initialisation and Adam starts afresh. std::invalid_argument for a non-recurrent trainer
+  // or a recurrent checkpoint.
+  void restore_from_mlp(const std::vector<std::uint8_t>& mlp_checkpoint);
 
   struct Impl;
 

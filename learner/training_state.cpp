@@ -7,6 +7,8 @@
 #include "learner/checkpoint.h"
 #include "learner/learner.h"
 #include "messages/episode_outcome.h"
+#include "nets/net_blob.h"
+#include "nets/policy_inference.h"
 #include "sim/layout.h"
 #include "util/sections.h"
 
@@ -33,7 +35,7 @@ std::vector<std::uint8_t> trained_vae(
 
 TrainingState::TrainingState(const Config& cfg)
     : cfg_(cfg),
-      ppo_(cfg.ppo, static_cast<std::uint64_t>(cfg.run.seed)),
+      ppo_(cfg.ppo, static_cast<std::uint64_t>(cfg.run.seed), cfg.policy.hidden_units()),
       vae_(cfg.sim.camera_height, cfg.sim.camera_width, finetune_config(cfg),
            static_cast<std::uint64_t>(cfg.run.seed) + 1, cfg.sim.camera_max_range_m),
       reservoir_(static_cast<std::size_t>(cfg.learner.reservoir_frames),
@@ -108,7 +110,14 @@ void TrainingState::init_from(const std::string& path) {
                              "file written by this version of the learner");
   }
   try {
-    ppo_.restore(f.trainer);
+    const bool mlp = nets::blob_architecture(f.policy) == nets::kPolicyArchitecture;
+    if (mlp && ppo_.rnn_units() > 0) {
+      ppo_.restore_from_mlp(f.trainer);
+      std::cerr << "learner: GRU policy warm-started from the MLP policy of " << path
+                << " (acts as it until the GRU's inputs to the trunk grow; fresh Adam)\n";
+    } else {
+      ppo_.restore(f.trainer);
+    }
     vae_.load_model(f.vae_model);
   } catch (const std::exception& e) {
     throw std::runtime_error("learner.init_from '" + path + "': " + e.what());

@@ -189,6 +189,13 @@ void PpoConfig::describe(config::Fields& f) {
   f.add("initial_log_std", initial_log_std, range(-5, 2), "initial policy log sigma");
 }
 
+void PolicyConfig::describe(config::Fields& f) {
+  f.add("recurrent", recurrent, config::one_of({"none", "gru"}),
+        "none: the thesis' MLP; gru: a GRU on the normalised observation whose state feeds the "
+        "MLP beside the observation, trained by recurrent PPO over ppo.horizon-step sequences");
+  f.add("rnn_units", rnn_units, config::range(1, 1024), "GRU hidden size (policy.recurrent: gru)");
+}
+
 void ActorConfig::describe(config::Fields& f) {
   using config::range;
   f.add("num_envs", num_envs, range(1, 4096), "B, envs per actor process");
@@ -281,6 +288,7 @@ void Config::describe(config::Fields& f) {
   f.section("sim", sim);
   f.section("vae", vae);
   f.section("ppo", ppo);
+  f.section("policy", policy);
   f.section("actor", actor);
   f.section("learner", learner);
   f.section("train", train);

@@ -159,6 +159,17 @@ struct PpoConfig {
   void describe(config::Fields& f);
 };
 
+// The policy network (nets/policy.h): the thesis' MLP, or a GRU in front of it (issue #18,
+// the thesis' future work §9.2.4; Aerial Gym's navigation policy has one).
+struct PolicyConfig {
+  std::string recurrent = "none";  // none | gru
+  int rnn_units = 64;              // GRU hidden size (recurrent: gru)
+
+  // The recurrent state's size: rnn_units with a GRU, else 0.
+  int hidden_units() const { return recurrent == "gru" ? rnn_units : 0; }
+  void describe(config::Fields& f);
+};
+
 // One actor process (`navrl actor`).
 struct ActorConfig {
   int num_envs = 32;                       // B, envs stepped in lockstep
@@ -257,6 +268,7 @@ struct Config {
   SimConfig sim;
   VaeConfig vae;
   PpoConfig ppo;
+  PolicyConfig policy;
   ActorConfig actor;
   LearnerConfig learner;
   TrainConfig train;

@@ -32,7 +32,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using msg::DepthFramePubSubType;
-using msg::ExperienceChunkPubSubType;
+using msg::ExperienceChunkV2PubSubType;
 using msg::WeightsPubSubType;
 
 constexpr int kWarmup = 2;  // first samples of every topic, excluded from the statistics
@@ -73,7 +73,7 @@ struct PeerTopic {
 int run_peer(const Config& cfg, const Counts& counts, int timeout_s) {
   Participant participant(cfg.run, cfg.dds, "recorder");  // reads every topic
   Reader<WeightsPubSubType> weights(participant, TopicKind::kWeights);
-  Reader<ExperienceChunkPubSubType> chunks(participant, TopicKind::kExperience);
+  Reader<ExperienceChunkV2PubSubType> chunks(participant, TopicKind::kExperience);
   Reader<DepthFramePubSubType> frames(participant, TopicKind::kDepthFrame);
   Reader<msg::ControlPubSubType> control(participant, TopicKind::kControl);
   ReaderWaitSet waitset;
@@ -92,7 +92,7 @@ int run_peer(const Config& cfg, const Counts& counts, int timeout_s) {
 
   PeerTopic w, c, d;
   msg::Weights wm;
-  msg::ExperienceChunk cm;
+  msg::ExperienceChunkV2 cm;
   msg::DepthFrame dm;
   msg::Control ctrl;
   // Runs until the writer sends STOP (then drains what is still in flight) or the timeout.
@@ -275,7 +275,7 @@ std::vector<Row> bench_profile(const Config& base, const std::string& row_name, 
   if (secured) actor_side = std::make_unique<Participant>(cfg.run, cfg.dds, "actor");
   Participant& actor_participant = actor_side ? *actor_side : participant;
   Writer<WeightsPubSubType> weights(participant, TopicKind::kWeights);
-  Writer<ExperienceChunkPubSubType> chunks(actor_participant, TopicKind::kExperience);
+  Writer<ExperienceChunkV2PubSubType> chunks(actor_participant, TopicKind::kExperience);
   Writer<DepthFramePubSubType> frames(actor_participant, TopicKind::kDepthFrame);
   Writer<msg::ControlPubSubType> control(participant, TopicKind::kControl);
   for (WriterBase* w : std::initializer_list<WriterBase*>{&weights, &chunks, &frames, &control}) {
@@ -295,7 +295,7 @@ std::vector<Row> bench_profile(const Config& base, const std::string& row_name, 
     blobs.push_back(messages::make_weights(cfg.run.run_id, msg::POLICY, i + 1, kBenchArchitecture,
                                            std::move(blob)));
   }
-  msg::ExperienceChunk chunk;
+  msg::ExperienceChunkV2 chunk;
   messages::resize_chunk(chunk, {static_cast<std::uint32_t>(n.chunk_steps),
                                  static_cast<std::uint32_t>(n.chunk_envs), kObsDim, kActionDim});
   std::normal_distribution<float> normal;

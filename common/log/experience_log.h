@@ -48,7 +48,7 @@ struct IndexFields {
 struct TopicInfo {
   std::int64_t id = 0;
   std::string name;  // DDS topic name, e.g. navrl/<run_id>/experience
-  std::string type;  // IDL type name, e.g. navrl::msg::ExperienceChunk
+  std::string type;  // IDL type name, e.g. navrl::msg::ExperienceChunkV2
 };
 
 struct LogMessage {

@@ -90,7 +90,7 @@ struct TypedPublisher : TopicPublisher {
     if (malformed) return false;
     if (!run_id.empty() && m.run_id() != run_id) {
       m.run_id(run_id);
-      if constexpr (std::is_same_v<PST, msg::ExperienceChunkPubSubType>) messages::seal_chunk(m);
+      if constexpr (std::is_same_v<PST, msg::ExperienceChunkV2PubSubType>) messages::seal_chunk(m);
     }
     return w.write(m);
   }
@@ -134,6 +134,7 @@ int replay(const Config& cfg, const ReplayOptions& o) {
     const std::string suffix = topic_suffix_of(t.name);
     if (!filter.topic_suffixes.empty() && !filter.topic_suffixes.count(suffix)) continue;
     const TopicKind kind = kind_of(suffix);
+    check_recorded_type("replay: '" + o.input + "'", t.name, t.type, kind);
     with_type(kind, [&](auto type) {
       using PST = decltype(type);
       publishers[t.id] = std::make_unique<TypedPublisher<PST>>(p, kind);

@@ -43,7 +43,7 @@ template <class F>
 void with_type(dds::TopicKind kind, F&& f) {
   switch (kind) {
     case dds::TopicKind::kExperience:
-      return f(msg::ExperienceChunkPubSubType{});
+      return f(msg::ExperienceChunkV2PubSubType{});
     case dds::TopicKind::kDepthFrame:
       return f(msg::DepthFramePubSubType{});
     case dds::TopicKind::kWeights:
@@ -55,6 +55,26 @@ void with_type(dds::TopicKind kind, F&& f) {
     case dds::TopicKind::kControl:
       return f(msg::ControlPubSubType{});
   }
+}
+
+// The IDL type navrl now uses on `kind`'s topic, e.g. navrl::msg::ExperienceChunkV2.
+inline std::string type_name_of(dds::TopicKind kind) {
+  std::string name;
+  with_type(kind, [&](auto type) { name = type.getName(); });
+  return name;
+}
+
+// Throws std::invalid_argument when a log recorded `topic` with another type than navrl
+// now uses for it (a log of an older type version, idl/README.md): its samples would not
+// decode. `what` names the log in the message.
+inline void check_recorded_type(const std::string& what, const std::string& topic,
+                                const std::string& recorded_type, dds::TopicKind kind) {
+  const std::string now = type_name_of(kind);
+  if (recorded_type == now) return;
+  throw std::invalid_argument(what + ": topic " + topic + " holds '" + recorded_type +
+                              "' samples, but navrl now reads '" + now +
+                              "' on it (the type changed: idl/README.md); record the log again "
+                              "with this version, or read it with the version that wrote it");
 }
 
 // "navrl/<run_id>/<suffix>" -> run_id.

@@ -30,7 +30,7 @@ std::int64_t unix_ns() {
 std::int64_t i64(std::uint64_t v) { return static_cast<std::int64_t>(v); }
 
 // The side-index fields of each message type.
-IndexFields index_of(const msg::ExperienceChunk& m) {
+IndexFields index_of(const msg::ExperienceChunkV2& m) {
   return {m.actor_id(), i64(m.policy_version()), i64(m.encoder_version()),
           i64(m.sequence_number())};
 }

@@ -33,7 +33,7 @@ bool all_flags(const std::vector<std::uint8_t>& v) {
 }
 }  // namespace
 
-void resize_chunk(msg::ExperienceChunk& c, const ChunkShape& s) {
+void resize_chunk(msg::ExperienceChunkV2& c, const ChunkShape& s) {
   const std::size_t tb = std::size_t{s.num_steps} * s.num_envs;
   c.num_steps(s.num_steps);
   c.num_envs(s.num_envs);
@@ -50,13 +50,15 @@ void resize_chunk(msg::ExperienceChunk& c, const ChunkShape& s) {
   c.truncated().assign(tb, 0);
   c.last_obs().assign(std::size_t{s.num_envs} * s.obs_dim, 0.f);
   c.last_value().assign(s.num_envs, 0.f);
+  c.rnn_units(s.rnn_units);
+  c.rnn_state().assign(std::size_t{s.num_envs} * s.rnn_units, 0.f);
 }
 
-ChunkShape shape_of(const msg::ExperienceChunk& c) {
-  return ChunkShape{c.num_steps(), c.num_envs(), c.obs_dim(), c.act_dim()};
+ChunkShape shape_of(const msg::ExperienceChunkV2& c) {
+  return ChunkShape{c.num_steps(), c.num_envs(), c.obs_dim(), c.act_dim(), c.rnn_units()};
 }
 
-std::uint32_t chunk_checksum(const msg::ExperienceChunk& c) {
+std::uint32_t chunk_checksum(const msg::ExperienceChunkV2& c) {
   std::uint32_t crc = 0;
   crc = crc_of(crc, c.obs());
   crc = crc_of(crc, c.action());
@@ -69,19 +71,20 @@ std::uint32_t chunk_checksum(const msg::ExperienceChunk& c) {
   crc = crc_of(crc, c.truncated());
   crc = crc_of(crc, c.last_obs());
   crc = crc_of(crc, c.last_value());
+  crc = crc_of(crc, c.rnn_state());
   return crc;
 }
 
-void seal_chunk(msg::ExperienceChunk& c) { c.checksum(chunk_checksum(c)); }
+void seal_chunk(msg::ExperienceChunkV2& c) { c.checksum(chunk_checksum(c)); }
 
 std::size_t chunk_payload_bytes(const ChunkShape& s) {
   const std::size_t tb = std::size_t{s.num_steps} * s.num_envs;
   const std::size_t floats =
       tb * (s.obs_dim + 2 * s.act_dim + 3) + s.act_dim + std::size_t{s.num_envs} * (s.obs_dim + 1);
-  return floats * sizeof(float) + 2 * tb;
+  return (floats + std::size_t{s.num_envs} * s.rnn_units) * sizeof(float) + 2 * tb;
 }
 
-std::string check_chunk(const msg::ExperienceChunk& c, const ChunkShape* expected) {
+std::string check_chunk(const msg::ExperienceChunkV2& c, const ChunkShape* expected) {
   const ChunkShape s = shape_of(c);
   if (s.num_steps == 0 || s.num_envs == 0 || s.obs_dim == 0 || s.act_dim == 0) {
     return "zero dimension (T=" + std::to_string(s.num_steps) +
@@ -91,19 +94,24 @@ std::string check_chunk(const msg::ExperienceChunk& c, const ChunkShape* expecte
   // Bound each dimension before multiplying: they come off the wire, and a crafted product
   // could wrap around size_t and pass the size checks below.
   constexpr std::uint32_t kMaxDim = 1u << 16;
-  if (s.num_steps > kMaxDim || s.num_envs > kMaxDim || s.obs_dim > kMaxDim || s.act_dim > kMaxDim) {
+  if (s.num_steps > kMaxDim || s.num_envs > kMaxDim || s.obs_dim > kMaxDim || s.act_dim > kMaxDim ||
+      s.rnn_units > kMaxDim) {
     return "dimension above " + std::to_string(kMaxDim) + " (T=" + std::to_string(s.num_steps) +
            ", B=" + std::to_string(s.num_envs) + ", obs_dim=" + std::to_string(s.obs_dim) +
-           ", act_dim=" + std::to_string(s.act_dim) + ")";
+           ", act_dim=" + std::to_string(s.act_dim) + ", rnn_units=" + std::to_string(s.rnn_units) +
+           ")";
   }
   if (expected && (s.num_steps != expected->num_steps || s.num_envs != expected->num_envs ||
-                   s.obs_dim != expected->obs_dim || s.act_dim != expected->act_dim)) {
+                   s.obs_dim != expected->obs_dim || s.act_dim != expected->act_dim ||
+                   s.rnn_units != expected->rnn_units)) {
     return "shape T=" + std::to_string(s.num_steps) + " B=" + std::to_string(s.num_envs) +
            " obs_dim=" + std::to_string(s.obs_dim) + " act_dim=" + std::to_string(s.act_dim) +
+           " rnn_units=" + std::to_string(s.rnn_units) +
            ", expected T=" + std::to_string(expected->num_steps) +
            " B=" + std::to_string(expected->num_envs) +
            " obs_dim=" + std::to_string(expected->obs_dim) +
-           " act_dim=" + std::to_string(expected->act_dim);
+           " act_dim=" + std::to_string(expected->act_dim) +
+           " rnn_units=" + std::to_string(expected->rnn_units);
   }
   const std::size_t tb = std::size_t{s.num_steps} * s.num_envs;
   struct Expect {
@@ -122,6 +130,7 @@ std::string check_chunk(const msg::ExperienceChunk& c, const ChunkShape* expecte
       {"truncated", c.truncated().size(), tb},
       {"last_obs", c.last_obs().size(), std::size_t{s.num_envs} * s.obs_dim},
       {"last_value", c.last_value().size(), s.num_envs},
+      {"rnn_state", c.rnn_state().size(), std::size_t{s.num_envs} * s.rnn_units},
   };
   for (const Expect& e : sizes) {
     if (e.got != e.want) return size_error(e.name, e.got, e.want);
@@ -136,7 +145,8 @@ std::string check_chunk(const msg::ExperienceChunk& c, const ChunkShape* expecte
       {"value", &c.value()},
       {"reward", &c.reward()},
       {"last_obs", &c.last_obs()},
-      {"last_value", &c.last_value()}};
+      {"last_value", &c.last_value()},
+      {"rnn_state", &c.rnn_state()}};
   for (const auto& [name, v] : floats) {
     if (!all_finite(*v)) return std::string("tensor '") + name + "' has a non-finite value";
   }

@@ -18,18 +18,19 @@ struct ChunkShape {
   std::uint32_t num_envs = 64;  // B
   std::uint32_t obs_dim = kObsDim;
   std::uint32_t act_dim = kActionDim;
+  std::uint32_t rnn_units = 0;  // H of rnn_state [B][H] (0: not recurrent)
 };
 
 // Sets the shape fields and sizes every tensor of the chunk (values zeroed).
-void resize_chunk(msg::ExperienceChunk& chunk, const ChunkShape& shape);
-ChunkShape shape_of(const msg::ExperienceChunk& chunk);
+void resize_chunk(msg::ExperienceChunkV2& chunk, const ChunkShape& shape);
+ChunkShape shape_of(const msg::ExperienceChunkV2& chunk);
 // CRC-32 over the tensors in IDL order.
-std::uint32_t chunk_checksum(const msg::ExperienceChunk& chunk);
+std::uint32_t chunk_checksum(const msg::ExperienceChunkV2& chunk);
 // Fills chunk.checksum(); call after the tensors are final.
-void seal_chunk(msg::ExperienceChunk& chunk);
-// "" when the chunk is well formed: tensor sizes agree with T, B, obs_dim, act_dim (and
+void seal_chunk(msg::ExperienceChunkV2& chunk);
+// "" when the chunk is well formed: tensor sizes agree with T, B, obs_dim, act_dim, rnn_units (and
 // with `expected` if given), all floats finite, flags 0/1, checksum matches.
-std::string check_chunk(const msg::ExperienceChunk& chunk, const ChunkShape* expected = nullptr);
+std::string check_chunk(const msg::ExperienceChunkV2& chunk, const ChunkShape* expected = nullptr);
 std::size_t chunk_payload_bytes(const ChunkShape& shape);
 
 void resize_depth_frame(msg::DepthFrame& frame, std::uint32_t width, std::uint32_t height);

@@ -4,8 +4,8 @@
 
 namespace navrl::nets {
 
-PolicyNetImpl::PolicyNetImpl(double initial_log_std) {
-  net = register_module("net", ActorCritic(initial_log_std));
+PolicyNetImpl::PolicyNetImpl(double initial_log_std, int rnn_units) {
+  net = register_module("net", ActorCritic(initial_log_std, rnn_units));
   obs_raw_clip = register_buffer("obs_raw_clip", torch::full({1}, 5.0));
   obs_mean = register_buffer("obs_mean", torch::zeros({kStateDim}));
   obs_std = register_buffer("obs_std", torch::ones({kStateDim}));
@@ -23,6 +23,16 @@ torch::Tensor PolicyNetImpl::normalize(const torch::Tensor& obs) const {
 
 PolicyOutput PolicyNetImpl::forward(const torch::Tensor& obs) {
   return net->forward(normalize(obs));
+}
+
+PolicyOutput PolicyNetImpl::step(const torch::Tensor& obs, const torch::Tensor& h,
+                                 torch::Tensor* h_out) {
+  return net->step(normalize(obs), h, h_out);
+}
+
+PolicyOutput PolicyNetImpl::sequence(const torch::Tensor& obs, const torch::Tensor& h0,
+                                     const torch::Tensor& reset) {
+  return net->sequence(normalize(obs), h0, reset);
 }
 
 torch::Tensor PolicyNetImpl::denormalize_value(const torch::Tensor& v) const {

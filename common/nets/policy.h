@@ -20,17 +20,24 @@
 namespace navrl::nets {
 
 struct PolicyNetImpl : torch::nn::Module {
-  explicit PolicyNetImpl(double initial_log_std = 0.0);
+  // rnn_units > 0: the recurrent actor-critic (nets/actor_critic.h).
+  explicit PolicyNetImpl(double initial_log_std = 0.0, int rnn_units = 0);
   // obs: [N, 77] raw (un-normalised) observations.
   torch::Tensor normalize(const torch::Tensor& obs) const;
-  // Mean [N,3], log_std [3] and the normalised value [N,1] for raw observations.
+  // Mean [N,3], log_std [3] and the normalised value [N,1] for raw observations (MLP).
   PolicyOutput forward(const torch::Tensor& obs);
+  // Recurrent: one step (ActorCriticImpl::step) and BPTT over sequences
+  // (ActorCriticImpl::sequence), on raw observations.
+  PolicyOutput step(const torch::Tensor& obs, const torch::Tensor& h, torch::Tensor* h_out);
+  PolicyOutput sequence(const torch::Tensor& obs, const torch::Tensor& h0,
+                        const torch::Tensor& reset);
+  int rnn_units() const { return net->rnn_units(); }
   // rl_games' RunningMeanStd for values: normalize clips the result, denormalize its input,
   // to +-kValueClip.
   torch::Tensor denormalize_value(const torch::Tensor& v) const;
   torch::Tensor normalize_value(const torch::Tensor& v) const;
   static constexpr double kValueClip = 5.0;
-  static std::string architecture() { return kPolicyArchitecture; }
+  std::string architecture() const { return policy_architecture(rnn_units()); }
 
   ActorCritic net{nullptr};
   torch::Tensor obs_raw_clip, obs_mean, obs_std, obs_clip, value_mean, value_std;

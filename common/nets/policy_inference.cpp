@@ -3,6 +3,8 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <stdexcept>
 
 #include "nets/net_blob.h"
 #include "nets/policy.h"
@@ -10,24 +12,68 @@
 
 namespace navrl::nets {
 
+std::string policy_architecture(int rnn_units) {
+  if (rnn_units <= 0) return kPolicyArchitecture;
+  const std::string h = std::to_string(rnn_units);
+  return "policy/gru" + h + "-77+" + h + "-256-128-64-3/state-norm-13/v2";
+}
+
+int policy_rnn_units(const std::string& arch) {
+  if (arch == kPolicyArchitecture) return 0;
+  const std::string prefix = "policy/gru";
+  if (arch.rfind(prefix, 0) != 0) return -1;
+  const int h = std::atoi(arch.c_str() + prefix.size());
+  return h > 0 && arch == policy_architecture(h) ? h : -1;
+}
+
+namespace {
+// The network of a policy blob, built for the architecture the blob names.
+PolicyNet policy_net_of(const std::vector<std::uint8_t>& blob) {
+  const std::string arch = blob_architecture(blob);
+  const int h = policy_rnn_units(arch);
+  if (h < 0) {
+    throw BlobError("weights blob has architecture '" + arch + "', expected a policy ('" +
+                    kPolicyArchitecture + "' or '" + policy_architecture(64) +
+                    "' with any GRU size)");
+  }
+  PolicyNet net(0.0, h);
+  load_module(*net, net->architecture(), blob);
+  return net;
+}
+}  // namespace
+
 struct PolicyInference::Impl {
-  PolicyNet net;
+  PolicyNet net{nullptr};
 };
 
 PolicyInference::PolicyInference(const std::vector<std::uint8_t>& blob)
     : impl_(std::make_unique<Impl>()) {
-  load_module(*impl_->net, PolicyNetImpl::architecture(), blob);
+  impl_->net = policy_net_of(blob);
   impl_->net->eval();
+  rnn_units_ = impl_->net->rnn_units();
   const torch::Tensor ls = impl_->net->net->log_std.detach().contiguous();
   for (int i = 0; i < 3; ++i) log_std_[static_cast<std::size_t>(i)] = ls[i].item<float>();
 }
 
 PolicyInference::~PolicyInference() = default;
 
-void PolicyInference::act(const float* obs, int n, float* mean, float* value) {
+void PolicyInference::act(const float* obs, int n, float* mean, float* value, float* hidden) {
   torch::NoGradGuard no_grad;
   const torch::Tensor x = torch::from_blob(const_cast<float*>(obs), {n, kObsDim}, torch::kFloat32);
-  const PolicyOutput out = impl_->net->forward(x);
+  PolicyOutput out;
+  if (rnn_units_ > 0) {
+    if (hidden == nullptr) {
+      throw std::invalid_argument("PolicyInference::act: a recurrent policy (GRU of " +
+                                  std::to_string(rnn_units_) + ") needs its hidden state");
+    }
+    const torch::Tensor h = torch::from_blob(hidden, {n, rnn_units_}, torch::kFloat32);
+    torch::Tensor h_new;
+    out = impl_->net->step(x, h, &h_new);
+    const torch::Tensor hc = h_new.contiguous();
+    std::copy(hc.data_ptr<float>(), hc.data_ptr<float>() + hc.numel(), hidden);
+  } else {
+    out = impl_->net->forward(x);
+  }
   const torch::Tensor m = out.mean.contiguous();
   const torch::Tensor v = impl_->net->denormalize_value(out.value).contiguous();
   std::copy(m.data_ptr<float>(), m.data_ptr<float>() + m.numel(), mean);
@@ -55,7 +101,7 @@ FoldedLinear linear(const torch::nn::Linear& l) {
 PolicyWeights read_policy_weights(const std::vector<std::uint8_t>& blob) {
   torch::NoGradGuard no_grad;
   PolicyNet net;
-  load_module(*net, PolicyNetImpl::architecture(), blob);
+  load_module(*net, net->architecture(), blob);
   PolicyWeights w;
   // trunk = Linear, ELU, Linear, ELU, Linear, ELU (nets/actor_critic.cpp)
   for (std::size_t i = 0; i < w.trunk.size(); ++i) {

@@ -17,13 +17,13 @@ SysidData read_experience_log(const std::string& path, const sim::ActionScale& s
                               double step_s) {
   const log::LogReader reader(path);
   // Chunks per actor in sequence order; invalid ones are counted and skipped.
-  std::map<std::uint32_t, std::map<std::uint64_t, msg::ExperienceChunk>> chunks;
+  std::map<std::uint32_t, std::map<std::uint64_t, msg::ExperienceChunkV2>> chunks;
   std::size_t bad = 0;
   log::LogFilter filter;
   filter.topic_suffixes = {"experience"};
   reader.for_each(filter, [&](const log::LogMessage& m) {
-    msg::ExperienceChunk c;
-    if (!messages::from_cdr<msg::ExperienceChunkPubSubType>(m.data.data(), m.data.size(), c) ||
+    msg::ExperienceChunkV2 c;
+    if (!messages::from_cdr<msg::ExperienceChunkV2PubSubType>(m.data.data(), m.data.size(), c) ||
         !messages::check_chunk(c).empty() || c.obs_dim() < static_cast<std::uint32_t>(kStateDim) ||
         c.act_dim() != static_cast<std::uint32_t>(kActionDim)) {
       ++bad;

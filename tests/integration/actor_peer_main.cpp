@@ -14,7 +14,7 @@
 namespace {
 
 // Chunk content for sequence s: obs[i] = s + i * 1e-3 (shared with the test).
-void fill_chunk(navrl::msg::ExperienceChunk& c, std::uint64_t s) {
+void fill_chunk(navrl::msg::ExperienceChunkV2& c, std::uint64_t s) {
   for (std::size_t i = 0; i < c.obs().size(); ++i) {
     c.obs()[i] = static_cast<float>(s) + static_cast<float>(i % 1000) * 1e-3f;
   }
@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
   std::cout << "WEIGHTS " << slot.version() << ' ' << to_hex(slot.current().sha256()) << std::endl;
 
   if (!endpoints.experience.wait_for_readers(1, std::chrono::seconds(30))) return 1;
-  msg::ExperienceChunk chunk;
+  msg::ExperienceChunkV2 chunk;
   messages::resize_chunk(chunk, messages::ChunkShape{8, 64, 77, 3});
   chunk.run_id(run.run_id);
   chunk.actor_id(1);

@@ -45,7 +45,7 @@ TEST_P(TwoProcessTransport, ActorGetsLatestWeightsAndLearnerEveryChunkInOrder) {
   ChildProcess actor({NAVRL_TEST_ACTOR_PEER, run.run_id, GetParam(), std::to_string(kChunks)},
                      spawn);
 
-  msg::ExperienceChunk chunk;
+  msg::ExperienceChunkV2 chunk;
   const messages::ChunkShape shape{8, 64, 77, 3};
   std::uint64_t expected_seq = 0;
   while (expected_seq < kChunks) {

@@ -14,10 +14,13 @@
 #include "dds/endpoint.h"
 #include "dds/participant.h"
 #include "episode_endPubSubTypes.h"
+#include "experience_chunkPubSubTypes.h"
 #include "log/experience_log.h"
 #include "messages/cdr.h"
+#include "nets/policy_inference.h"
 #include "sim/first_order.h"
 #include "support/run_files.h"
+#include "weightsPubSubTypes.h"
 
 namespace navrl {
 namespace {
@@ -320,6 +323,90 @@ TEST(Record, TrainRecordsInsideTheLearnerAndTheLogReproducesTheRun) {
   EXPECT_LT(p.u.gain, 1.5);
   EXPECT_TRUE(fs::exists(dir + "/params.png"));
   EXPECT_NE(slurp(dir + "/sysid.log").find("segments from " + db), std::string::npos);
+}
+
+// A GRU policy (policy.recurrent: gru) trained by navrl train --record: the log reproduces
+// the run (recurrent PPO is deterministic from the chunks' start states), and the chunks
+// show the actor's state handling: replaying each chunk from its start state with the
+// policy version that acted gives the recorded action means, and after the last step (with
+// the state zeroed for every env whose episode ended) exactly the next chunk's start state.
+TEST(Record, GruPolicyStateIsCarriedAcrossChunksResetAtEpisodeEndsAndReplayed) {
+  const std::string dir = tmp_dir("gru_record");
+  const std::string cfg =
+      write_sync_config(dir, "run_id: grurec-" + std::to_string(getpid()) + ", seed: 5", kVaeRounds,
+                        "max_iterations: 6");
+  // An empty room whose episodes time out after 11 steps: ends fall inside 8-step chunks.
+  std::ofstream(dir + "/room.yaml") << "name: room\nsize: [10, 6]\nheight: 3.0\nmax_steps: 11\n"
+                                    << "spawn: {position: [-3, 0, 1.5], yaw: 0}\n"
+                                    << "goal: [3, 0, 1.5]\nobstacles: []\n";
+  std::ofstream(cfg, std::ios::app) << "policy: {recurrent: gru, rnn_units: 16}\n"
+                                    << "sim: {layout: " << dir << "/room.yaml}\n";
+  const LogsOnFailure logs{{dir + "/train.log", dir + "/run/logs/learner.log", dir + "/again.log"}};
+  auto train =
+      navrl({"train", "--config", cfg, "--run-dir", dir + "/run", "--actors", "1", "--record"},
+            dir + "/train.log");
+  ASSERT_EQ(train->wait(150s).value_or(-1), 0);
+  const std::string db = dir + "/run/experience.db3";
+  auto again = navrl(
+      {"learner", "--config", cfg, "--from-log", db, "--set", "run.run_dir=" + dir + "/again"},
+      dir + "/again.log");
+  ASSERT_EQ(again->wait(120s).value_or(-1), 0);
+  EXPECT_NE(slurp(dir + "/again.log").find("matched the recorded weights at 6 of 6 versions"),
+            std::string::npos);
+
+  const log::LogReader reader(db);
+  std::map<std::int64_t, std::string> suffix;
+  for (const log::TopicInfo& t : reader.topics()) suffix[t.id] = log::topic_suffix_of(t.name);
+  std::map<std::uint64_t, std::vector<std::uint8_t>> policy;  // by version
+  std::map<std::uint64_t, msg::ExperienceChunkV2> chunks;     // by sequence number
+  reader.for_each({}, [&](const log::LogMessage& m) {
+    if (suffix[m.topic_id] == "weights") {
+      msg::Weights w;
+      EXPECT_TRUE(messages::from_cdr<msg::WeightsPubSubType>(m.data.data(), m.data.size(), w));
+      if (w.kind() == msg::POLICY) policy[w.version()] = w.blob();
+    } else if (suffix[m.topic_id] == "experience") {
+      msg::ExperienceChunkV2 c;
+      EXPECT_TRUE(
+          messages::from_cdr<msg::ExperienceChunkV2PubSubType>(m.data.data(), m.data.size(), c));
+      chunks[c.sequence_number()] = std::move(c);
+    }
+    return true;
+  });
+  ASSERT_GE(chunks.size(), 6u);
+  const std::size_t H = 16, B = 4, T = 8;
+  EXPECT_EQ(chunks.begin()->second.rnn_state(), std::vector<float>(B * H, 0.f));
+  int pairs = 0, resets = 0;
+  double max_state_error = 0, max_mean_error = 0;
+  for (auto it = chunks.begin(); std::next(it) != chunks.end(); ++it) {
+    const msg::ExperienceChunkV2& c = it->second;
+    const msg::ExperienceChunkV2& next = std::next(it)->second;
+    if (next.sequence_number() != c.sequence_number() + 1) continue;
+    ASSERT_EQ(c.rnn_units(), H);
+    ASSERT_TRUE(policy.count(c.policy_version())) << "policy v" << c.policy_version();
+    nets::PolicyInference p(policy.at(c.policy_version()));
+    std::vector<float> h = c.rnn_state(), mean(B * 3), value(B);
+    for (std::size_t t = 0; t < T; ++t) {
+      p.act(c.obs().data() + t * B * 77, static_cast<int>(B), mean.data(), value.data(), h.data());
+      for (std::size_t i = 0; i < B * 3; ++i) {
+        max_mean_error =
+            std::max(max_mean_error, double(std::abs(mean[i] - c.action_mean()[t * B * 3 + i])));
+      }
+      for (std::size_t b = 0; b < B; ++b) {
+        if (c.terminated()[t * B + b] || c.truncated()[t * B + b]) {
+          std::fill_n(h.begin() + static_cast<long>(b * H), H, 0.f);
+          ++resets;
+        }
+      }
+    }
+    for (std::size_t i = 0; i < B * H; ++i) {
+      max_state_error = std::max(max_state_error, double(std::abs(h[i] - next.rnn_state()[i])));
+    }
+    ++pairs;
+  }
+  EXPECT_GE(pairs, 5);
+  EXPECT_GT(resets, 0);  // 11-step episodes in 8-step chunks: ends inside chunks
+  EXPECT_LT(max_mean_error, 1e-5);
+  EXPECT_LT(max_state_error, 1e-5);
 }
 
 }  // namespace

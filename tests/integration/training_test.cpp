@@ -36,9 +36,10 @@ using namespace testing_support;
 
 // A tiny run: 4 envs per actor, 64 steps per iteration, VAE fine-tuning every 2 iterations.
 std::string write_config(const std::string& dir, const std::string& run_id, const std::string& mode,
-                         int max_iterations) {
+                         int max_iterations, const std::string& extra = "") {
   const std::string path = dir + "/test_config.yaml";
   std::ofstream f(path);
+  f << extra;
   f << "run: {run_id: " << run_id << ", run_dir: " << dir << "/run, seed: 3}\n"
     << "ppo: {mode: " << mode << ", steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
     << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
@@ -61,15 +62,15 @@ std::unique_ptr<ChildProcess> start(const std::vector<std::string>& args, const 
   return start_logged(argv, log);
 }
 
-TEST(Training, SyncModeGivesIdenticalMetricsForTheSameSeed) {
-  // Two runs side by side (different run ids, so different topics): timing differs, the
-  // learning must not.
+// Two runs side by side (different run ids, so different topics): timing differs, the
+// learning must not. `extra`: YAML added to the tiny run's config.
+void expect_sync_runs_identical(const std::string& name, const std::string& extra) {
   std::vector<std::string> dirs;
   std::vector<std::unique_ptr<ChildProcess>> learners, actors;
   for (int r = 0; r < 2; ++r) {
-    const std::string dir = tmp_dir("sync" + std::to_string(r));
-    const std::string cfg =
-        write_config(dir, "sync" + std::to_string(r) + "-" + std::to_string(getpid()), "sync", 4);
+    const std::string dir = tmp_dir(name + std::to_string(r));
+    const std::string cfg = write_config(
+        dir, name + std::to_string(r) + "-" + std::to_string(getpid()), "sync", 4, extra);
     learners.push_back(start({"learner", "--config", cfg}, dir + "/learner.log"));
     actors.push_back(start({"actor", "--config", cfg, "--id", "0"}, dir + "/actor.log"));
     dirs.push_back(dir);
@@ -97,6 +98,16 @@ TEST(Training, SyncModeGivesIdenticalMetricsForTheSameSeed) {
   EXPECT_EQ(a.get(3, "dropped_total"), "0");
 }
 
+TEST(Training, SyncModeGivesIdenticalMetricsForTheSameSeed) {
+  expect_sync_runs_identical("sync", "");
+}
+
+// The GRU policy too: actors carry its state across chunks, the learner runs BPTT from the
+// chunks' start states; neither may depend on timing.
+TEST(Training, SyncModeWithAGruPolicyGivesIdenticalMetricsForTheSameSeed) {
+  expect_sync_runs_identical("syncgru", "policy: {recurrent: gru, rnn_units: 16}\n");
+}
+
 // Bad chunks on the run's experience topic, written by this (test) process.
 void inject_bad_chunks(const std::string& run_id) {
   RunConfig run;
@@ -106,7 +117,7 @@ void inject_bad_chunks(const std::string& run_id) {
   actors::ActorEndpoints io(p);
   ASSERT_TRUE(io.experience.wait_for_readers(1, 10s));
   auto make = [&](std::uint32_t T, std::uint64_t version) {
-    msg::ExperienceChunk c;
+    msg::ExperienceChunkV2 c;
     messages::resize_chunk(c, messages::ChunkShape{T, 4, 77, 3});
     c.run_id(run_id);
     c.actor_id(77);
@@ -115,7 +126,7 @@ void inject_bad_chunks(const std::string& run_id) {
     messages::seal_chunk(c);
     return c;
   };
-  msg::ExperienceChunk corrupt = make(8, 3);
+  msg::ExperienceChunkV2 corrupt = make(8, 3);
   corrupt.obs()[5] = 42.f;  // after sealing: checksum mismatch
   ASSERT_TRUE(io.experience.write(corrupt));
   ASSERT_TRUE(io.experience.write(make(4, 3)));        // wrong horizon

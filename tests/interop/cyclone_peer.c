@@ -305,11 +305,13 @@ static bool alloc_octets(dds_sequence_octet* s, uint32_t n) {
 }
 
 static uLong crc_floats(uLong crc, const dds_sequence_float* s) {
+  // zlib's crc32() returns 0 for a null buffer: an empty sequence leaves the CRC as it is.
+  if (s->_length == 0) return crc;
   return crc32(crc, (const Bytef*)s->_buffer, s->_length * (uInt)sizeof(float));
 }
 
 // CRC-32 (zlib) over the tensors in IDL order (idl/experience_chunk.idl).
-static uint32_t chunk_checksum(const navrl_msg_ExperienceChunk* c) {
+static uint32_t chunk_checksum(const navrl_msg_ExperienceChunkV2* c) {
   uLong crc = crc32(0L, Z_NULL, 0);
   crc = crc_floats(crc, &c->obs);
   crc = crc_floats(crc, &c->action);
@@ -322,12 +324,13 @@ static uint32_t chunk_checksum(const navrl_msg_ExperienceChunk* c) {
   crc = crc32(crc, c->truncated._buffer, c->truncated._length);
   crc = crc_floats(crc, &c->last_obs);
   crc = crc_floats(crc, &c->last_value);
+  crc = crc_floats(crc, &c->rnn_state);  // empty: the learner runs the MLP policy
   return (uint32_t)crc;
 }
 
 // A sealed chunk of T = horizon steps of kChunkEnvs envs: zero observations and actions,
 // a small reward, no episode ending (so it announces no episode ends or depth frames).
-static bool make_chunk(navrl_msg_ExperienceChunk* c, const char* run_id, uint32_t actor,
+static bool make_chunk(navrl_msg_ExperienceChunkV2* c, const char* run_id, uint32_t actor,
                        const Options* o, const Seen* seen) {
   memset(c, 0, sizeof *c);
   const uint32_t T = (uint32_t)o->horizon, B = kChunkEnvs;
@@ -356,7 +359,7 @@ static bool make_chunk(navrl_msg_ExperienceChunk* c, const char* run_id, uint32_
 static bool write_chunks(dds_entity_t writer, const Options* o, const Seen* seen) {
   char other_run[256];
   snprintf(other_run, sizeof other_run, "%s-other", o->run_id);
-  navrl_msg_ExperienceChunk c;
+  navrl_msg_ExperienceChunkV2 c;
   struct {
     const char* run_id;
     uint32_t actor;
@@ -371,7 +374,7 @@ static bool write_chunks(dds_entity_t writer, const Options* o, const Seen* seen
     }
     if (plan[i].corrupt) c.obs._buffer[5] = 42.0f;  // after sealing: checksum mismatch
     const dds_return_t rc = dds_write(writer, &c);
-    navrl_msg_ExperienceChunk_free(&c, DDS_FREE_CONTENTS);
+    navrl_msg_ExperienceChunkV2_free(&c, DDS_FREE_CONTENTS);
     if (rc != DDS_RETCODE_OK) {
       fprintf(stderr, "cyclone peer: writing the chunk of actor %" PRIu32 " failed: %s\n",
               plan[i].actor, dds_strretcode(rc));
@@ -484,7 +487,7 @@ int main(int argc, char** argv) {
       participant, make_topic(participant, &navrl_msg_Weights_desc, o.run_id, "weights"),
       kTransientLocalKeepLast);
   const dds_entity_t experience_topic =
-      make_topic(participant, &navrl_msg_ExperienceChunk_desc, o.run_id, "experience");
+      make_topic(participant, &navrl_msg_ExperienceChunkV2_desc, o.run_id, "experience");
   dds_entity_t experience = experience_topic;
   if (experience_topic >= 0) {
     dds_qos_t* q = contract_qos(kVolatileKeepAll);

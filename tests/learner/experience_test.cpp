@@ -13,8 +13,8 @@
 namespace navrl::learner {
 namespace {
 
-msg::ExperienceChunk chunk(std::uint64_t policy, std::uint64_t encoder, std::uint32_t T = 8) {
-  msg::ExperienceChunk c;
+msg::ExperienceChunkV2 chunk(std::uint64_t policy, std::uint64_t encoder, std::uint32_t T = 8) {
+  msg::ExperienceChunkV2 c;
   messages::resize_chunk(c, messages::ChunkShape{T, 2, 77, 3});
   c.run_id("r");
   c.policy_version(policy);
@@ -32,21 +32,21 @@ TEST(ChunkGate, AcceptsCurrentAndCountsEveryDropReason) {
   EXPECT_EQ(gate.admit(chunk(5, 3), 5, 3), "");
   EXPECT_EQ(gate.admit(chunk(3, 2), 5, 3), "");  // lag 2 policy, 1 encoder: allowed
 
-  msg::ExperienceChunk wrong_run = chunk(5, 3);
+  msg::ExperienceChunkV2 wrong_run = chunk(5, 3);
   wrong_run.run_id("other");
   EXPECT_EQ(gate.admit(wrong_run, 5, 3), "wrong_run");
 
-  msg::ExperienceChunk corrupt = chunk(5, 3);
+  msg::ExperienceChunkV2 corrupt = chunk(5, 3);
   corrupt.obs()[10] = 1.f;  // checksum no longer matches
   EXPECT_EQ(gate.admit(corrupt, 5, 3), "malformed");
   EXPECT_NE(gate.last_detail().find("checksum"), std::string::npos);
 
-  msg::ExperienceChunk nan = chunk(5, 3);
+  msg::ExperienceChunkV2 nan = chunk(5, 3);
   nan.reward()[0] = std::nanf("");
   messages::seal_chunk(nan);
   EXPECT_EQ(gate.admit(nan, 5, 3), "malformed");
 
-  msg::ExperienceChunk truncated = chunk(5, 3);
+  msg::ExperienceChunkV2 truncated = chunk(5, 3);
   truncated.obs().resize(10);
   EXPECT_EQ(gate.admit(truncated, 5, 3), "malformed");
 
@@ -73,7 +73,7 @@ TEST(AppendChunk, FlattensTransitionsWithGae) {
   PpoConfig ppo;
   ppo.gamma = 0.5;
   ppo.lambda = 1.0;
-  msg::ExperienceChunk c = chunk(1, 1, 2);  // T=2, B=2, rewards 1, values 0, last_value 0
+  msg::ExperienceChunkV2 c = chunk(1, 1, 2);  // T=2, B=2, rewards 1, values 0, last_value 0
   c.action_log_std({0.1f, 0.2f, 0.3f});
   PpoBatch batch;
   append_chunk(c, ppo, batch);
@@ -86,6 +86,44 @@ TEST(AppendChunk, FlattensTransitionsWithGae) {
   EXPECT_FLOAT_EQ(batch.advantage[0], 1.5f);
   EXPECT_FLOAT_EQ(batch.advantage[3], 1.0f);
   EXPECT_FLOAT_EQ(batch.returns[4], 1.5f);
+}
+
+TEST(AppendChunk, RecurrentChunksBecomeSequencesWithStartStatesAndResets) {
+  PpoConfig ppo;
+  ppo.gamma = 0.5;
+  ppo.lambda = 1.0;
+  msg::ExperienceChunkV2 c;
+  messages::resize_chunk(c, messages::ChunkShape{3, 2, 77, 3, 2});  // T=3, B=2, H=2
+  c.run_id("r");
+  for (std::size_t i = 0; i < c.obs().size(); ++i) c.obs()[i] = static_cast<float>(i / 77);
+  for (std::size_t i = 0; i < c.reward().size(); ++i) c.reward()[i] = 1.f;
+  c.terminated()[1 * 2 + 1] = 1;  // env 1 collides at t=1: its state is reset before t=2
+  c.rnn_state({0.5f, -0.5f, 2.f, 3.f});
+  messages::seal_chunk(c);
+  PpoBatch batch;
+  append_chunk(c, ppo, batch);
+  ASSERT_EQ(batch.size(), 6u);
+  EXPECT_EQ(batch.rnn_units, 2);
+  EXPECT_EQ(batch.seq_len, 3);
+  // Sequence-major: row s*T + t holds env s's step t, whose obs is row t*B + s of the chunk.
+  for (int s = 0; s < 2; ++s) {
+    for (int t = 0; t < 3; ++t) {
+      EXPECT_FLOAT_EQ(batch.obs[static_cast<std::size_t>(s * 3 + t) * 77], t * 2 + s);
+    }
+  }
+  EXPECT_EQ(batch.rnn_h0, (std::vector<float>{0.5f, -0.5f, 2.f, 3.f}));
+  EXPECT_EQ(batch.reset, (std::vector<std::uint8_t>{0, 0, 0, 0, 0, 1}));
+  // Env 0, no ends: A_2 = 1, A_1 = 1.5, A_0 = 1.75. Env 1 ends at t=1: A_1 = 1, A_0 = 1.5,
+  // and t=2 starts a new episode: A_2 = 1.
+  const std::vector<float> want = {1.75f, 1.5f, 1.f, 1.5f, 1.f, 1.f};
+  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_FLOAT_EQ(batch.advantage[i], want[i]) << i;
+
+  // The gate wants the policy's state size.
+  ppo.horizon = 3;
+  ChunkGate gru3("r", ppo, 2), mlp3("r", ppo, 0);
+  EXPECT_EQ(gru3.admit(c, 0, 0), "");
+  EXPECT_EQ(mlp3.admit(c, 0, 0), "shape");
+  EXPECT_NE(mlp3.last_detail().find("rnn_units=2, expected"), std::string::npos);
 }
 
 EpisodeRecord episode(int level, sim::Outcome o, bool goal) {

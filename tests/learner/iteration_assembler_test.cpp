@@ -18,9 +18,9 @@ PpoConfig ppo(const std::string& mode, int steps) {
 }
 
 // T=8, B=2: 16 transitions; `ends` of them end an episode; `frames` depth frames announced.
-msg::ExperienceChunk chunk(std::uint32_t actor, std::uint64_t seq, std::uint64_t policy,
+msg::ExperienceChunkV2 chunk(std::uint32_t actor, std::uint64_t seq, std::uint64_t policy,
                            int ends = 0, std::uint32_t frames = 0) {
-  msg::ExperienceChunk c;
+  msg::ExperienceChunkV2 c;
   messages::resize_chunk(c, messages::ChunkShape{8, 2, kObsDim, kActionDim});
   c.run_id("r");
   c.actor_id(actor);
@@ -53,7 +53,7 @@ msg::DepthFrame depth(std::uint32_t actor, std::uint64_t seq, std::uint64_t poli
 
 TEST(IterationAssembler, AsyncIsFullAtTheStepTargetAndTakesNoMore) {
   IterationAssembler a("r", ppo("async", 32));  // two chunks of 16
-  msg::ExperienceChunk c1 = chunk(0, 1, 5), c2 = chunk(1, 1, 4);
+  msg::ExperienceChunkV2 c1 = chunk(0, 1, 5), c2 = chunk(1, 1, 4);
   EXPECT_EQ(a.add_chunk(c1, 5, 1), "");
   EXPECT_TRUE(a.wants_more());
   EXPECT_FALSE(a.full({}, 0, false));
@@ -71,7 +71,7 @@ TEST(IterationAssembler, AsyncIsFullAtTheStepTargetAndTakesNoMore) {
 TEST(IterationAssembler, SyncWaitsForEveryActorAliveAndSortsByActorAndSequence) {
   IterationAssembler a("r", ppo("sync", 64));
   const std::vector<std::uint32_t> alive = {0, 1};
-  msg::ExperienceChunk c[] = {chunk(1, 8, 3), chunk(0, 5, 3), chunk(1, 7, 3), chunk(0, 4, 3)};
+  msg::ExperienceChunkV2 c[] = {chunk(1, 8, 3), chunk(0, 5, 3), chunk(1, 7, 3), chunk(0, 4, 3)};
   EXPECT_EQ(a.add_chunk(c[0], 3, 1), "");
   EXPECT_EQ(a.add_chunk(c[1], 3, 1), "");
   EXPECT_EQ(a.add_chunk(c[2], 3, 1), "");
@@ -81,7 +81,7 @@ TEST(IterationAssembler, SyncWaitsForEveryActorAliveAndSortsByActorAndSequence) 
   EXPECT_EQ(a.add_chunk(c[3], 3, 1), "");
   EXPECT_TRUE(a.full(alive, 2, false));
   EXPECT_FALSE(a.full({0, 1, 2}, 2, false));  // a third actor joined: wait for it too
-  msg::ExperienceChunk stale = chunk(2, 1, 2);
+  msg::ExperienceChunkV2 stale = chunk(2, 1, 2);
   EXPECT_EQ(a.add_chunk(stale, 3, 1), "stale_policy");
   EXPECT_EQ(a.gate().dropped_total(), 1u);
   const auto it = a.take();
@@ -96,7 +96,7 @@ TEST(IterationAssembler, SyncWaitsForEveryActorAliveAndSortsByActorAndSequence) 
 TEST(IterationAssembler, SyncRecordsAreCompleteWhenEveryAnnouncedOneArrived) {
   IterationAssembler a("r", ppo("sync", 32));
   // Actor 0 announces 2 episode ends and 1 depth frame, actor 1 one episode end.
-  msg::ExperienceChunk c0 = chunk(0, 1, 6, 2, 1), c1 = chunk(1, 1, 6, 1, 0);
+  msg::ExperienceChunkV2 c0 = chunk(0, 1, 6, 2, 1), c1 = chunk(1, 1, 6, 1, 0);
   ASSERT_EQ(a.add_chunk(c0, 6, 1), "");
   ASSERT_EQ(a.add_chunk(c1, 6, 1), "");
   EXPECT_FALSE(a.records_complete());
@@ -112,7 +112,7 @@ TEST(IterationAssembler, SyncRecordsAreCompleteWhenEveryAnnouncedOneArrived) {
 
 TEST(IterationAssembler, SettleReleasesThisVersionAndOlderInVersionActorIndexOrder) {
   IterationAssembler a("r", ppo("sync", 16));
-  msg::ExperienceChunk c = chunk(0, 1, 6);
+  msg::ExperienceChunkV2 c = chunk(0, 1, 6);
   ASSERT_EQ(a.add_chunk(c, 6, 1), "");
   a.hold(episode(1, 2, 6));
   a.hold(episode(0, 9, 7));  // next version: waits
@@ -137,7 +137,7 @@ TEST(IterationAssembler, SettleReleasesThisVersionAndOlderInVersionActorIndexOrd
   EXPECT_EQ(s.frames[1].actor_id(), 1u);
   // The version-7 records stay for the next iteration.
   a.take();
-  msg::ExperienceChunk next = chunk(0, 2, 7);
+  msg::ExperienceChunkV2 next = chunk(0, 2, 7);
   ASSERT_EQ(a.add_chunk(next, 7, 1), "");
   const IterationAssembler::Settled later = a.settle();
   ASSERT_EQ(later.episodes.size(), 1u);

@@ -1,14 +1,19 @@
 // GAE, the PPO loss terms, the KL-adaptive learning rate and the trainer's checkpoint, on
-// hand-made numbers whose expected values are derived in the comments.
+// hand-made numbers whose expected values are derived in the comments; the recurrent
+// policy: BPTT against finite differences, resets, warm start, and a memory task only a
+// GRU can solve.
 #include "learner/ppo.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <random>
 
+#include "learner/experience.h"
 #include "learner/ppo_loss.h"
+#include "messages/experience_layout.h"
 #include "nets/net_blob.h"
 #include "nets/policy.h"
 #include "nets/policy_inference.h"
@@ -251,6 +256,287 @@ TEST(PpoTrainer, CorruptCheckpointIsRefused) {
   EXPECT_THROW(t.restore(ck), std::exception);
   ck.resize(10);
   EXPECT_THROW(t.restore(ck), std::exception);
+}
+
+// ---- The recurrent policy (policy.recurrent: gru) ----
+
+constexpr int kUnits = 6;
+
+// S sequences of T rows in PpoBatch's recurrent layout, start states ~ N(0, 0.5^2) and a
+// reset inside some sequences.
+PpoBatch recurrent_batch(std::size_t S, int T, std::uint64_t seed) {
+  PpoBatch b = synthetic_batch(S * static_cast<std::size_t>(T), seed);
+  b.rnn_units = kUnits;
+  b.seq_len = T;
+  std::mt19937_64 rng(seed + 1000);
+  std::normal_distribution<float> g(0.f, 0.5f);
+  for (std::size_t i = 0; i < S * kUnits; ++i) b.rnn_h0.push_back(g(rng));
+  for (std::size_t s = 0; s < S; ++s) {
+    for (int t = 0; t < T; ++t)
+      b.reset.push_back(t > 0 && (s + static_cast<std::size_t>(t)) % 5 == 0);
+  }
+  return b;
+}
+
+TEST(RecurrentPolicy, ArchitectureNamesItsGruSize) {
+  EXPECT_EQ(nets::policy_rnn_units(nets::kPolicyArchitecture), 0);
+  EXPECT_EQ(nets::policy_rnn_units(nets::policy_architecture(64)), 64);
+  EXPECT_EQ(nets::policy_architecture(0), nets::kPolicyArchitecture);
+  EXPECT_EQ(nets::policy_rnn_units("policy/gru64-77+32-256-128-64-3/state-norm-13/v2"), -1);
+  EXPECT_EQ(nets::policy_rnn_units("encoder/x"), -1);
+  EXPECT_EQ(nets::PolicyNet(0.0, 8)->architecture(), nets::policy_architecture(8));
+}
+
+TEST(RecurrentPolicy, SequenceEqualsStepByStepWithResets) {
+  torch::manual_seed(3);
+  nets::PolicyNet net(0.0, kUnits);
+  const int T = 6, S = 4;
+  const torch::Tensor obs = torch::randn({T * S, kObsDim});
+  const torch::Tensor h0 = torch::randn({S, kUnits});
+  torch::Tensor reset = torch::zeros({T * S}, torch::kUInt8);
+  reset[2 * S + 1] = 1;  // sequence 1 starts a new episode at t = 2
+  reset[5 * S + 3] = 1;
+  torch::NoGradGuard no_grad;
+  const nets::PolicyOutput all = net->sequence(obs, h0, reset);
+  torch::Tensor h = h0.clone();
+  for (int t = 0; t < T; ++t) {
+    const torch::Tensor keep = 1.0 - reset.slice(0, t * S, (t + 1) * S).to(torch::kFloat32);
+    torch::Tensor next;
+    const nets::PolicyOutput one =
+        net->step(obs.slice(0, t * S, (t + 1) * S), h * keep.unsqueeze(1), &next);
+    EXPECT_TRUE(torch::allclose(one.mean, all.mean.slice(0, t * S, (t + 1) * S), 1e-6, 1e-6))
+        << "t=" << t;
+    EXPECT_TRUE(torch::allclose(one.value, all.value.slice(0, t * S, (t + 1) * S), 1e-6, 1e-6));
+    h = next;
+  }
+  // The state matters: another start state changes the first steps' actions.
+  const nets::PolicyOutput other = net->sequence(obs, torch::zeros_like(h0), reset);
+  EXPECT_GT((other.mean.slice(0, 0, S) - all.mean.slice(0, 0, S)).abs().max().item<double>(), 1e-4);
+}
+
+TEST(RecurrentPolicy, BpttGradientsMatchFiniteDifferences) {
+  torch::manual_seed(5);
+  nets::PolicyNet net(0.0, kUnits);
+  net->to(torch::kFloat64);
+  const int T = 5, S = 3;
+  const auto f64 = torch::TensorOptions().dtype(torch::kFloat64);
+  const torch::Tensor obs = torch::randn({T * S, kObsDim}, f64);
+  torch::Tensor h0 = (0.5 * torch::randn({S, kUnits}, f64)).requires_grad_(true);
+  torch::Tensor reset = torch::zeros({T * S}, torch::kUInt8);
+  reset[3 * S + 1] = 1;
+  const torch::Tensor w = torch::randn({T * S, kActionDim + 1}, f64);
+  const auto loss = [&] {
+    const nets::PolicyOutput out = net->sequence(obs, h0, reset);
+    return (torch::cat({out.mean, out.value}, 1) * w).sum();
+  };
+  net->zero_grad();
+  loss().backward();
+  nets::ActorCriticImpl& ac = *net->net;
+  const auto trunk0 = std::dynamic_pointer_cast<torch::nn::LinearImpl>(ac.trunk->ptr(0));
+  const std::vector<std::pair<std::string, torch::Tensor>> checked = {
+      {"gru.weight_hh", ac.gru->weight_hh},
+      {"gru.weight_ih", ac.gru->weight_ih},
+      {"gru.bias_hh", ac.gru->bias_hh},
+      {"trunk0.weight", trunk0->weight},
+      {"h0", h0}};
+  std::mt19937_64 rng(11);
+  const double eps = 1e-6;
+  int compared = 0;
+  for (const auto& [name, p] : checked) {
+    const torch::Tensor grad = p.grad().reshape(-1);
+    torch::NoGradGuard no_grad;
+    torch::Tensor flat = p.view(-1);
+    for (int k = 0; k < 6; ++k) {
+      // trunk0: the GRU-state columns (77..) carry the gradient through time.
+      std::int64_t i = static_cast<std::int64_t>(rng() % static_cast<std::uint64_t>(flat.numel()));
+      if (name == "trunk0.weight") i = (i / (kObsDim + kUnits)) * (kObsDim + kUnits) + kObsDim + k;
+      const double x = flat[i].item<double>();
+      flat[i] = x + eps;
+      const double up = loss().item<double>();
+      flat[i] = x - eps;
+      const double down = loss().item<double>();
+      flat[i] = x;
+      const double numeric = (up - down) / (2 * eps);
+      EXPECT_NEAR(grad[i].item<double>(), numeric, 1e-7 + 1e-6 * std::abs(numeric))
+          << name << "[" << i << "]";
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 30);
+  // A reset cuts BPTT: the loss of sequence 1 from t = 3 on has no gradient to its start
+  // state or to its earlier observations.
+  torch::Tensor obs_g = obs.clone().requires_grad_(true);
+  torch::Tensor h0_g = h0.detach().clone().requires_grad_(true);
+  const nets::PolicyOutput out = net->sequence(obs_g, h0_g, reset);
+  torch::Tensor later = torch::zeros({T * S}, f64);
+  for (int t = 3; t < T; ++t) later[t * S + 1] = 1;
+  (out.mean.sum(1) * later).sum().backward();
+  EXPECT_EQ(h0_g.grad()[1].abs().max().item<double>(), 0.0);
+  for (int t = 0; t < 3; ++t) EXPECT_EQ(obs_g.grad()[t * S + 1].abs().max().item<double>(), 0.0);
+  EXPECT_GT(obs_g.grad()[3 * S + 1].abs().max().item<double>(), 0.0);
+  // Without the reset the start state does reach those steps.
+  h0_g.grad().zero_();
+  (net->sequence(obs_g, h0_g, torch::zeros_like(reset)).mean.sum(1) * later).sum().backward();
+  EXPECT_GT(h0_g.grad()[1].abs().max().item<double>(), 0.0);
+}
+
+TEST(RecurrentPolicy, InferenceCarriesTheStateAndNeedsIt) {
+  PpoTrainer t(PpoConfig{}, 2, kUnits);
+  const std::vector<std::uint8_t> blob = t.policy_blob();
+  EXPECT_EQ(nets::blob_architecture(blob), nets::policy_architecture(kUnits));
+  nets::PolicyInference p(blob);
+  ASSERT_EQ(p.rnn_units(), kUnits);
+  const PpoBatch b = synthetic_batch(2, 8);
+  std::vector<float> mean(6), value(2), hidden(2 * kUnits, 0.f);
+  EXPECT_THROW(p.act(b.obs.data(), 2, mean.data(), value.data()), std::invalid_argument);
+  // Two steps on the same observations: the second acts from the first's state.
+  p.act(b.obs.data(), 2, mean.data(), value.data(), hidden.data());
+  const std::vector<float> first = mean, h1 = hidden;
+  EXPECT_NE(h1, std::vector<float>(2 * kUnits, 0.f));
+  p.act(b.obs.data(), 2, mean.data(), value.data(), hidden.data());
+  EXPECT_NE(mean, first);
+  // The same from the network's sequence over the two steps.
+  nets::PolicyNet net(0.0, kUnits);
+  nets::load_module(*net, net->architecture(), blob);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::from_blob(const_cast<float*>(b.obs.data()), {2, kObsDim});
+  const nets::PolicyOutput seq = net->sequence(torch::cat({x, x}, 0), torch::zeros({2, kUnits}),
+                                               torch::zeros({4}, torch::kUInt8));
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(seq.mean.reshape(-1)[i].item<float>(), first[static_cast<std::size_t>(i)], 1e-6);
+    EXPECT_NEAR(seq.mean.reshape(-1)[6 + i].item<float>(), mean[static_cast<std::size_t>(i)], 1e-6);
+  }
+}
+
+TEST(PpoTrainer, RecurrentSameSeedSameBatchesSamePolicyAndBitExactResume) {
+  PpoConfig cfg;
+  cfg.minibatch = 64;  // 8 sequences of 8
+  cfg.mini_epochs = 2;
+  PpoTrainer a(cfg, 7, kUnits), b(cfg, 7, kUnits);
+  EXPECT_EQ(a.rnn_units(), kUnits);
+  for (std::uint64_t it = 0; it < 2; ++it) {
+    const PpoBatch batch = recurrent_batch(32, 8, it);
+    const PpoStats sa = a.update(batch), sb = b.update(batch);
+    EXPECT_EQ(sa.kl, sb.kl);
+    EXPECT_EQ(sa.actor_loss, sb.actor_loss);
+    EXPECT_EQ(sa.minibatches, 8);  // 32 sequences / 8 per minibatch x 2 epochs
+  }
+  PpoTrainer c(cfg, 999, kUnits);
+  c.restore(a.checkpoint());
+  const PpoBatch next = recurrent_batch(32, 8, 5);
+  EXPECT_EQ(a.update(next).actor_loss, c.update(next).actor_loss);
+  EXPECT_EQ(a.policy_blob(), c.policy_blob());
+}
+
+TEST(PpoTrainer, RecurrentAndMlpBatchesAreNotMixedUp) {
+  PpoTrainer gru(PpoConfig{}, 1, kUnits), mlp(PpoConfig{}, 1);
+  EXPECT_THROW(gru.update(synthetic_batch(64, 1)), std::invalid_argument);
+  EXPECT_THROW(mlp.update(recurrent_batch(8, 8, 1)), std::invalid_argument);
+  PpoBatch ragged = recurrent_batch(8, 8, 1);
+  ragged.rnn_h0.pop_back();
+  EXPECT_THROW(gru.update(ragged), std::invalid_argument);
+  // An MLP checkpoint does not load as a GRU trainer's state, nor the reverse.
+  EXPECT_THROW(gru.restore(mlp.checkpoint()), std::exception);
+  EXPECT_THROW(mlp.restore(gru.checkpoint()), std::exception);
+  EXPECT_THROW(mlp.restore_from_mlp(mlp.checkpoint()), std::invalid_argument);
+  EXPECT_THROW(gru.restore_from_mlp(gru.checkpoint()), std::invalid_argument);
+}
+
+TEST(PpoTrainer, GruWarmStartedFromAnMlpActsAsTheMlp) {
+  PpoConfig cfg;
+  cfg.minibatch = 64;
+  PpoTrainer mlp(cfg, 4);
+  mlp.update(synthetic_batch(256, 3));
+  PpoTrainer gru(cfg, 4, kUnits);
+  gru.restore_from_mlp(mlp.checkpoint());
+  EXPECT_EQ(gru.lr(), mlp.lr());
+  const PpoBatch probe = synthetic_batch(16, 99);
+  nets::PolicyInference m(mlp.policy_blob()), g(gru.policy_blob());
+  std::vector<float> mm(48), mv(16), gm(48), gv(16);
+  std::mt19937_64 rng(1);
+  std::normal_distribution<float> noise(0.f, 1.f);
+  std::vector<float> hidden(16 * kUnits);
+  for (float& h : hidden) h = noise(rng);  // whatever the state: the h-columns are zero
+  m.act(probe.obs.data(), 16, mm.data(), mv.data());
+  g.act(probe.obs.data(), 16, gm.data(), gv.data(), hidden.data());
+  for (int i = 0; i < 48; ++i) EXPECT_NEAR(gm[i], mm[i], 1e-5) << i;
+  for (int i = 0; i < 16; ++i) EXPECT_NEAR(gv[i], mv[i], 1e-4) << i;
+  EXPECT_EQ(g.log_std(), m.log_std());
+}
+
+// A memory task through the learner's own path (chunks, append_chunk, update): a cue
+// c = +-1 is shown in one latent input at step 0 only, and every step of the 8-step episode
+// pays -(a0 - c)^2. Without memory the best from step 1 on is a0 = 0 (error 1); a GRU can
+// carry c. Returns the mean |mu0 - c| over steps 1..7 of the deterministic policy.
+double memory_task_error(int units, int iterations) {
+  constexpr int T = 8, S = 64;
+  PpoConfig cfg;
+  cfg.horizon = T;
+  cfg.minibatch = 128;
+  cfg.mini_epochs = 4;
+  cfg.gamma = 0.9;
+  PpoTrainer trainer(cfg, 21, units);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<float> normal(0.f, 1.f);
+  const auto rollout = [&](bool stochastic, msg::ExperienceChunkV2& c, std::vector<float>& cue) {
+    nets::PolicyInference p(trainer.policy_blob());
+    messages::resize_chunk(
+        c, messages::ChunkShape{T, S, kObsDim, kActionDim, static_cast<std::uint32_t>(units)});
+    const auto& ls = p.log_std();
+    std::vector<float> obs(S * kObsDim), mean(S * kActionDim), value(S);
+    std::vector<float> hidden(static_cast<std::size_t>(S * units), 0.f);
+    cue.resize(S);
+    for (float& x : cue) x = rng() % 2 ? 1.f : -1.f;
+    double err = 0;
+    for (int t = 0; t < T; ++t) {
+      std::fill(obs.begin(), obs.end(), 0.f);
+      for (int b = 0; b < S; ++b) {
+        obs[static_cast<std::size_t>(b * kObsDim)] = static_cast<float>(t) / T;
+        if (t == 0) obs[static_cast<std::size_t>(b * kObsDim + kStateDim)] = cue[b];
+      }
+      p.act(obs.data(), S, mean.data(), value.data(), units > 0 ? hidden.data() : nullptr);
+      for (int b = 0; b < S; ++b) {
+        const std::size_t row = static_cast<std::size_t>(t * S + b);
+        float lp = 0;
+        for (int k = 0; k < kActionDim; ++k) {
+          const std::size_t i = static_cast<std::size_t>(b * kActionDim + k);
+          const float eps = stochastic ? normal(rng) : 0.f;
+          c.action()[row * kActionDim + k] = mean[i] + std::exp(ls[k]) * eps;
+          c.action_mean()[row * kActionDim + k] = mean[i];
+          lp += -0.5f * eps * eps - ls[k] - 0.5f * std::log(2.f * static_cast<float>(M_PI));
+        }
+        const float a0 = c.action()[row * kActionDim];
+        c.reward()[row] = -(a0 - cue[b]) * (a0 - cue[b]);
+        c.log_prob()[row] = lp;
+        c.value()[row] = value[b];
+        c.terminated()[row] = t == T - 1;
+        if (t > 0) err += std::abs(mean[static_cast<std::size_t>(b * kActionDim)] - cue[b]);
+      }
+      std::copy(obs.begin(), obs.end(), c.obs().begin() + static_cast<long>(t * S * kObsDim));
+    }
+    c.action_log_std({ls[0], ls[1], ls[2]});
+    return err / ((T - 1) * S);
+  };
+  msg::ExperienceChunkV2 c;
+  std::vector<float> cue;
+  PpoBatch batch;
+  for (int it = 0; it < iterations; ++it) {
+    batch.clear();
+    for (int k = 0; k < 2; ++k) {
+      rollout(true, c, cue);
+      append_chunk(c, cfg, batch);
+    }
+    trainer.update(batch);
+  }
+  return rollout(false, c, cue);
+}
+
+TEST(PpoTrainer, RecurrentPpoLearnsAMemoryTaskThatTheMlpCannot) {
+  const double gru = memory_task_error(16, 60), mlp = memory_task_error(0, 60);
+  std::cerr << "memory task, mean |mu0 - cue| over steps 1-7: GRU " << gru << ", MLP " << mlp
+            << "\n";
+  EXPECT_LT(gru, 0.3) << "MLP error " << mlp;
+  EXPECT_GT(mlp, 0.8) << "GRU error " << gru;
 }
 
 }  // namespace

@@ -118,8 +118,8 @@ class EveryType(unittest.TestCase):
 
     def test_every_navrl_type_has_a_decoder(self):
         names = {t.split("::")[-1] for t in cdr.TYPES}
-        self.assertEqual(names, {"ExperienceChunk", "EpisodeEnd", "ActorStatus", "Control",
-                                 "Weights", "DepthFrame"})
+        self.assertEqual(names, {"ExperienceChunk", "ExperienceChunkV2", "EpisodeEnd",
+                                 "ActorStatus", "Control", "Weights", "DepthFrame"})
 
     def test_every_cut_of_a_chunk_decodes_only_at_an_appended_field_boundary(self):
         # Exhaustive over the 2x3 chunk's ~2.9 kB: a cut either is an older sample (it ends

@@ -78,6 +78,13 @@ EXPERIENCE_CHUNK = Struct(
     ),
     23,
 )
+# V2 (issue #18): the recurrent policy's start state appended. Logs recorded before it hold
+# ExperienceChunk samples (the type above), and decode as before.
+EXPERIENCE_CHUNK_V2 = Struct(
+    "navrl::msg::ExperienceChunkV2",
+    EXPERIENCE_CHUNK.fields + (("rnn_units", "uint32"), ("rnn_state", Seq("float"))),
+    len(EXPERIENCE_CHUNK.fields) + 2,
+)
 EPISODE_END = Struct(
     "navrl::msg::EpisodeEnd",
     (
@@ -135,8 +142,8 @@ DEPTH_FRAME = Struct(
     13,
 )
 
-TYPES = {t.name: t for t in (EXPERIENCE_CHUNK, EPISODE_END, ACTOR_STATUS, CONTROL, WEIGHTS,
-                             DEPTH_FRAME)}
+TYPES = {t.name: t for t in (EXPERIENCE_CHUNK, EXPERIENCE_CHUNK_V2, EPISODE_END, ACTOR_STATUS,
+                             CONTROL, WEIGHTS, DEPTH_FRAME)}
 
 
 def struct_of(type_name):

@@ -12,6 +12,8 @@ weights_codec.cpp). The tensor layout is documented once, in idl/experience_chun
   truncated      [T][B] (uint8)    1: ended at t by timeout
   last_obs       [B][obs_dim]      o_T, for GAE
   last_value     [B]               V_behaviour(o_T)
+  rnn_state      [B][rnn_units]    ExperienceChunkV2: a GRU policy's state at the chunk start
+                                   (empty for the MLP policy; absent from ExperienceChunk)
 """
 
 import hashlib
@@ -28,21 +30,29 @@ class LayoutError(ValueError):
     """A decoded message's arrays disagree with its declared shape or checksum."""
 
 
+def chunk_tensor_names(chunk):
+    """CHUNK_TENSORS, and rnn_state for an ExperienceChunkV2."""
+    return CHUNK_TENSORS + (("rnn_state",) if "rnn_state" in chunk else ())
+
+
 def chunk_shapes(chunk):
-    """{tensor: shape} that the chunk's T, B, obs_dim and act_dim declare."""
+    """{tensor: shape} that the chunk's T, B, obs_dim, act_dim (and rnn_units) declare."""
     t, b = chunk["num_steps"], chunk["num_envs"]
     o, a = chunk["obs_dim"], chunk["act_dim"]
-    return {
+    shapes = {
         "obs": (t, b, o), "action": (t, b, a), "action_mean": (t, b, a), "action_log_std": (a,),
         "log_prob": (t, b), "value": (t, b), "reward": (t, b), "terminated": (t, b),
         "truncated": (t, b), "last_obs": (b, o), "last_value": (b,),
     }
+    if "rnn_state" in chunk:
+        shapes["rnn_state"] = (b, chunk["rnn_units"])
+    return shapes
 
 
 def chunk_checksum(chunk):
     """CRC-32 (zlib) over the tensors' bytes in IDL order, as navrl's chunk_checksum."""
     crc = 0
-    for name in CHUNK_TENSORS:
+    for name in chunk_tensor_names(chunk):
         a = chunk[name]
         crc = zlib.crc32(a.astype(a.dtype.newbyteorder("<"), copy=False).tobytes(), crc)
     return crc
@@ -55,11 +65,11 @@ def check_chunk(chunk):
     if 0 in dims:
         return "zero dimension (T={}, B={}, obs_dim={}, act_dim={})".format(*dims)
     shapes = chunk_shapes(chunk)
-    for name in CHUNK_TENSORS:
+    for name in chunk_tensor_names(chunk):
         want = int(np.prod(shapes[name]))
         if chunk[name].size != want:
             return f"{name} has {chunk[name].size} elements, expected {want} {list(shapes[name])}"
-    for name in CHUNK_TENSORS:
+    for name in chunk_tensor_names(chunk):
         if chunk[name].dtype == np.float32 and not np.isfinite(chunk[name]).all():
             return f"{name} has non-finite values"
     for name in ("terminated", "truncated"):

@@ -30,9 +30,9 @@ std::vector<std::uint8_t> bytes(int n, std::uint8_t v) {
 std::string write_sample_log(const std::string& name) {
   const std::string path = tmp(name);
   LogWriter w(path, "navrl_log: 1\n");
-  const auto exp = w.topic("navrl/r/experience", "navrl::msg::ExperienceChunk");
+  const auto exp = w.topic("navrl/r/experience", "navrl::msg::ExperienceChunkV2");
   const auto wts = w.topic("navrl/r/weights", "navrl::msg::Weights");
-  EXPECT_EQ(w.topic("navrl/r/experience", "navrl::msg::ExperienceChunk"), exp);
+  EXPECT_EQ(w.topic("navrl/r/experience", "navrl::msg::ExperienceChunkV2"), exp);
   std::int64_t t = 1'000'000'000;
   for (int v = 1; v <= 5; ++v) {
     w.write(wts, t, bytes(8, static_cast<std::uint8_t>(v)), {-1, v, -1, -1});

@@ -7,8 +7,8 @@
 namespace navrl::messages {
 namespace {
 
-msg::ExperienceChunk good_chunk() {
-  msg::ExperienceChunk c;
+msg::ExperienceChunkV2 good_chunk() {
+  msg::ExperienceChunkV2 c;
   resize_chunk(c, ChunkShape{8, 64, 77, 3});
   for (std::size_t i = 0; i < c.obs().size(); ++i)
     c.obs()[i] = 0.001f * static_cast<float>(i % 997);
@@ -17,7 +17,7 @@ msg::ExperienceChunk good_chunk() {
 }
 
 TEST(ExperienceLayout, TensorSizesFollowTheIdl) {
-  const msg::ExperienceChunk c = good_chunk();
+  const msg::ExperienceChunkV2 c = good_chunk();
   EXPECT_EQ(c.obs().size(), 8u * 64 * 77);
   EXPECT_EQ(c.action().size(), 8u * 64 * 3);
   EXPECT_EQ(c.action_log_std().size(), 3u);
@@ -28,41 +28,71 @@ TEST(ExperienceLayout, TensorSizesFollowTheIdl) {
 }
 
 TEST(ExperienceLayout, WellFormedChunkPasses) {
-  const msg::ExperienceChunk c = good_chunk();
+  const msg::ExperienceChunkV2 c = good_chunk();
   const ChunkShape expected{8, 64, 77, 3};
   EXPECT_EQ(check_chunk(c, &expected), "");
 }
 
 TEST(ExperienceLayout, CorruptedPayloadFailsChecksum) {
-  msg::ExperienceChunk c = good_chunk();
+  msg::ExperienceChunkV2 c = good_chunk();
   c.obs()[1234] += 1.0f;
   EXPECT_NE(check_chunk(c).find("checksum"), std::string::npos);
 }
 
 TEST(ExperienceLayout, NonFiniteValueIsRejected) {
-  msg::ExperienceChunk c = good_chunk();
+  msg::ExperienceChunkV2 c = good_chunk();
   c.reward()[7] = std::nanf("");
   seal_chunk(c);  // the sender computed the checksum over the NaN
   EXPECT_NE(check_chunk(c).find("'reward' has a non-finite"), std::string::npos);
 }
 
 TEST(ExperienceLayout, WrongShapeIsRejected) {
-  msg::ExperienceChunk c = good_chunk();
+  msg::ExperienceChunkV2 c = good_chunk();
   c.value().pop_back();
   seal_chunk(c);
   EXPECT_NE(check_chunk(c).find("'value' has 511 elements, expected 512"), std::string::npos);
-  const msg::ExperienceChunk d = good_chunk();
+  const msg::ExperienceChunkV2 d = good_chunk();
   const ChunkShape other{8, 32, 77, 3};
   EXPECT_NE(check_chunk(d, &other).find("expected T=8 B=32"), std::string::npos);
-  msg::ExperienceChunk e = good_chunk();
+  msg::ExperienceChunkV2 e = good_chunk();
   e.num_envs(0);
   EXPECT_NE(check_chunk(e).find("zero dimension"), std::string::npos);
+}
+
+TEST(ExperienceLayout, RecurrentStateIsSizedCheckedAndCovered) {
+  msg::ExperienceChunkV2 c;
+  resize_chunk(c, ChunkShape{8, 4, 77, 3, 16});
+  EXPECT_EQ(c.rnn_units(), 16u);
+  EXPECT_EQ(c.rnn_state().size(), 4u * 16);
+  for (std::size_t i = 0; i < c.rnn_state().size(); ++i) c.rnn_state()[i] = 0.01f * i;
+  seal_chunk(c);
+  const ChunkShape expected{8, 4, 77, 3, 16};
+  EXPECT_EQ(check_chunk(c, &expected), "");
+  const ChunkShape mlp{8, 4, 77, 3, 0};
+  EXPECT_NE(check_chunk(c, &mlp).find("rnn_units=16, expected"), std::string::npos);
+  // The checksum covers the state: a flipped value is caught.
+  msg::ExperienceChunkV2 flipped = c;
+  flipped.rnn_state()[5] += 1.f;
+  EXPECT_NE(check_chunk(flipped).find("checksum"), std::string::npos);
+  msg::ExperienceChunkV2 short_state = c;
+  short_state.rnn_state().pop_back();
+  seal_chunk(short_state);
+  EXPECT_NE(check_chunk(short_state).find("'rnn_state' has 63 elements, expected 64"),
+            std::string::npos);
+  msg::ExperienceChunkV2 nan = c;
+  nan.rnn_state()[0] = std::nanf("");
+  seal_chunk(nan);
+  EXPECT_NE(check_chunk(nan).find("'rnn_state' has a non-finite"), std::string::npos);
+  // Without a state the checksum is the MLP chunk's of before V2 (no bytes added).
+  msg::ExperienceChunkV2 m = good_chunk();
+  EXPECT_TRUE(m.rnn_state().empty());
+  EXPECT_EQ(check_chunk(m), "");
 }
 
 TEST(ExperienceLayout, HugeDimensionsAreRejectedBeforeMultiplying) {
   // 2^21 x 2^21 x 2^22 wraps a 64-bit size to 0: without the bound an empty chunk could
   // claim such a shape and pass the size checks.
-  msg::ExperienceChunk c;
+  msg::ExperienceChunkV2 c;
   resize_chunk(c, ChunkShape{1, 1, 1, 1});
   c.num_steps(1u << 21);
   c.num_envs(1u << 21);
@@ -71,7 +101,7 @@ TEST(ExperienceLayout, HugeDimensionsAreRejectedBeforeMultiplying) {
 }
 
 TEST(ExperienceLayout, FlagsMustBeBinary) {
-  msg::ExperienceChunk c = good_chunk();
+  msg::ExperienceChunkV2 c = good_chunk();
   c.terminated()[0] = 2;
   seal_chunk(c);
   EXPECT_NE(check_chunk(c).find("0 or 1"), std::string::npos);

@@ -38,7 +38,7 @@ void expect_round_trip(const typename PubSubType::type& m) {
 }
 
 TEST(IdlRoundTrip, ExperienceChunk) {
-  msg::ExperienceChunk c;
+  msg::ExperienceChunkV2 c;
   resize_chunk(c, ChunkShape{8, 4, 77, 3});
   c.run_id("run-a");
   c.actor_id(3);
@@ -59,7 +59,7 @@ TEST(IdlRoundTrip, ExperienceChunk) {
   fill(c.last_obs());
   fill(c.last_value());
   seal_chunk(c);
-  expect_round_trip<msg::ExperienceChunkPubSubType>(c);
+  expect_round_trip<msg::ExperienceChunkV2PubSubType>(c);
 }
 
 TEST(IdlRoundTrip, DepthFrame) {
@@ -143,8 +143,8 @@ TEST(IdlRoundTrip, Control) {
 
 TEST(IdlRoundTrip, GarbageIsRefused) {
   const std::vector<std::uint8_t> garbage = {0x00, 0x01, 0x00, 0x00, 0xff, 0xff, 0xff, 0x7f, 1, 2};
-  msg::ExperienceChunk c;
-  EXPECT_FALSE(from_cdr<msg::ExperienceChunkPubSubType>(garbage.data(), garbage.size(), c));
+  msg::ExperienceChunkV2 c;
+  EXPECT_FALSE(from_cdr<msg::ExperienceChunkV2PubSubType>(garbage.data(), garbage.size(), c));
   msg::Weights w;
   EXPECT_FALSE(from_cdr<msg::WeightsPubSubType>(garbage.data(), 0, w));
 }
