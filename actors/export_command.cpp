@@ -61,6 +61,9 @@ ExportSamples record_export_samples(const EvalPolicy& p, int count, int level, s
   s.level = level;
   s.seed = seed;
   s.log_std.assign(policy.log_std().begin(), policy.log_std().end());
+  s.rnn_units = policy.rnn_units();
+  const std::size_t H = static_cast<std::size_t>(s.rnn_units);
+  std::vector<float> hidden(H, 0.f), hidden_in(H);
   // Every 3rd step of the policy's own flights (the deterministic mean with a little
   // exploration noise so that samples are not one trajectory's), episodes from seed, seed+1...
   std::mt19937_64 rng(seed);
@@ -73,8 +76,11 @@ ExportSamples record_export_samples(const EvalPolicy& p, int count, int level, s
     const std::vector<float>& depth = env.depth();
     encoder->mu(depth.data(), 1, mu.data());
     assemble_observations(env.state_obs().data(), mu.data(), 1, obs.data());
-    policy.act(obs.data(), 1, mean.data(), &value);
+    hidden_in = hidden;
+    policy.act(obs.data(), 1, mean.data(), &value, H > 0 ? hidden.data() : nullptr);
     if (step % 3 == 0) {
+      s.hidden.insert(s.hidden.end(), hidden_in.begin(), hidden_in.end());
+      s.hidden_out.insert(s.hidden_out.end(), hidden.begin(), hidden.end());
       s.depth.insert(s.depth.end(), depth.begin(), depth.end());
       s.state.insert(s.state.end(), env.state_obs().begin(), env.state_obs().end());
       s.mu.insert(s.mu.end(), mu.begin(), mu.end());
@@ -83,7 +89,10 @@ ExportSamples record_export_samples(const EvalPolicy& p, int count, int level, s
     }
     for (int a = 0; a < kActionDim; ++a)
       action[static_cast<std::size_t>(a)] = mean[static_cast<std::size_t>(a)] + noise(rng);
-    if (env.step(action.data()).end.outcome != sim::Outcome::kNone) env.reset(++episode);
+    if (env.step(action.data()).end.outcome != sim::Outcome::kNone) {
+      env.reset(++episode);
+      std::fill(hidden.begin(), hidden.end(), 0.f);  // a new episode starts from zeros
+    }
   }
   return s;
 }
@@ -104,8 +113,14 @@ ExportCheck check_onnx_with_opencv(const std::string& encoder_onnx, const std::s
   pol.setInput(cv::Mat(2, state_sizes, CV_32F, const_cast<float*>(s.state.data())), "state");
   // The policy is checked on navrl's own latents, so its error is its own.
   pol.setInput(cv::Mat(2, latent_sizes, CV_32F, const_cast<float*>(s.mu.data())), "latent");
+  std::vector<cv::String> names{"action_mean", "value"};
+  if (s.rnn_units > 0) {
+    const int hidden_sizes[] = {n, s.rnn_units};
+    pol.setInput(cv::Mat(2, hidden_sizes, CV_32F, const_cast<float*>(s.hidden.data())), "hidden");
+    names.push_back("hidden_out");
+  }
   std::vector<cv::Mat> outs;
-  pol.forward(outs, std::vector<cv::String>{"action_mean", "value"});
+  pol.forward(outs, names);
 
   // max |got - want| / max(1, |want|): absolute for outputs of order 1 (mu, actions),
   // relative for the value, whose scale is the return's (hundreds).
@@ -126,6 +141,7 @@ ExportCheck check_onnx_with_opencv(const std::string& encoder_onnx, const std::s
   c.mu_max_abs = max_diff(mu, s.mu);
   c.action_max_abs = max_diff(outs[0], s.action_mean);
   c.value_max_rel = max_diff(outs[1], s.value);
+  if (s.rnn_units > 0) c.hidden_max_abs = max_diff(outs[2], s.hidden_out);
   return c;
 }
 
@@ -156,7 +172,7 @@ std::string model_yaml(const EvalPolicy& p, const nets::PolicyWeights& w, const 
     << "format: navrl-export/1\n"
     << "source:\n"
     << "  checkpoint: \"" << p.path << "\"\n"
-    << "  policy_architecture: \"" << nets::kPolicyArchitecture << "\"\n"
+    << "  policy_architecture: \"" << nets::policy_architecture(w.rnn_units) << "\"\n"
     << "  encoder_architecture: \""
     << nets::encoder_architecture(sim.camera_height, sim.camera_width) << "\"\n";
   if (!counters.empty()) y << "  counters: {" << counters << "}\n";
@@ -202,13 +218,18 @@ std::string model_yaml(const EvalPolicy& p, const nets::PolicyWeights& w, const 
     << ", note: \"desired body-z (vertical) velocity\"}\n"
     << "  - {index: 2, name: r, unit: rad/s, max: " << sim.r_max_radps
     << ", note: \"desired yaw rate\"}\n"
+    << "recurrent_state:   # GRU policies: policy.onnx's hidden -> hidden_out\n"
+    << "  units: " << w.rnn_units << "   # 0: none (the MLP policy)\n"
+    << "  note: \"feed each step's hidden_out back as the next step's hidden; zeros when an "
+       "episode (flight) starts\"\n"
     << "action_log_std: " << yaml_list({w.log_std.begin(), w.log_std.end()})
     << "   # the training policy's exploration noise; deployments act on the mean\n"
     << "verification:   # OpenCV dnn on samples.npz against navrl's libtorch outputs\n"
     << "  samples: " << c.samples << "\n"
     << "  mu_max_abs_diff: " << c.mu_max_abs << "\n"
     << "  action_mean_max_abs_diff: " << c.action_max_abs << "\n"
-    << "  value_max_rel_diff: " << c.value_max_rel << "\n";
+    << "  value_max_rel_diff: " << c.value_max_rel << "\n"
+    << "  hidden_out_max_abs_diff: " << c.hidden_max_abs << "\n";
   return y.str();
 }
 
@@ -231,13 +252,6 @@ std::string counters_text(const std::string& checkpoint) {
 int run_export(const ExportOptions& o) {
   const EvalPolicy p = load_eval_policy(o.checkpoint);
   const int h = p.config.sim.camera_height, w = p.config.sim.camera_width;
-  if (const int units = nets::policy_rnn_units(nets::blob_architecture(p.policy)); units > 0) {
-    throw std::runtime_error("export: '" + o.checkpoint + "' holds a GRU policy (" +
-                             std::to_string(units) +
-                             " units); the ONNX export has no recurrent state input yet, so "
-                             "only MLP policies (policy.recurrent: none) are exported. "
-                             "navrl eval --checkpoint flies it.");
-  }
   fs::create_directories(o.output);
   const std::map<std::string, std::string> meta = {
       {"source_checkpoint", o.checkpoint}, {"camera", std::to_string(w) + "x" + std::to_string(h)}};
@@ -252,13 +266,18 @@ int run_export(const ExportOptions& o) {
   const ExportSamples s = record_export_samples(p, o.samples, o.level, o.seed);
   const auto n = static_cast<std::int64_t>(s.value.size());
   const std::string npz_path = (fs::path(o.output) / "samples.npz").string();
-  util::write_npz(npz_path, {{"depth", {n, 1, h, w}, s.depth},
-                             {"state", {n, kStateDim}, s.state},
-                             {"latent", {n, kLatentDim}, s.mu},
-                             {"mu", {n, kLatentDim}, s.mu},
-                             {"action_mean", {n, kActionDim}, s.action_mean},
-                             {"value", {n, 1}, s.value},
-                             {"log_std", {kActionDim}, s.log_std}});
+  std::vector<util::NpyArray> arrays = {{"depth", {n, 1, h, w}, s.depth},
+                                        {"state", {n, kStateDim}, s.state},
+                                        {"latent", {n, kLatentDim}, s.mu},
+                                        {"mu", {n, kLatentDim}, s.mu},
+                                        {"action_mean", {n, kActionDim}, s.action_mean},
+                                        {"value", {n, 1}, s.value},
+                                        {"log_std", {kActionDim}, s.log_std}};
+  if (s.rnn_units > 0) {
+    arrays.push_back({"hidden", {n, s.rnn_units}, s.hidden});
+    arrays.push_back({"hidden_out", {n, s.rnn_units}, s.hidden_out});
+  }
+  util::write_npz(npz_path, arrays);
 
   const ExportCheck c = check_onnx_with_opencv(enc_path, pol_path, s);
   const std::string yaml_path = (fs::path(o.output) / "model.yaml").string();
@@ -266,12 +285,13 @@ int run_export(const ExportOptions& o) {
 
   std::cout << std::scientific << std::setprecision(2) << "export: OpenCV dnn vs navrl on "
             << c.samples << " samples: max |d mu| " << c.mu_max_abs << ", max |d action_mean| "
-            << c.action_max_abs << ", max |d value|/max(1,|value|) " << c.value_max_rel
-            << " (tolerance " << o.tolerance << ")\n"
+            << c.action_max_abs << ", max |d value|/max(1,|value|) " << c.value_max_rel;
+  if (s.rnn_units > 0) std::cout << ", max |d hidden_out| " << c.hidden_max_abs;
+  std::cout << " (tolerance " << o.tolerance << ")\n"
             << "export: wrote " << enc_path << ", " << pol_path << ", " << yaml_path << ", "
             << npz_path << "\n";
   if (c.mu_max_abs > o.tolerance || c.action_max_abs > o.tolerance ||
-      c.value_max_rel > o.tolerance) {
+      c.value_max_rel > o.tolerance || c.hidden_max_abs > o.tolerance) {
     std::cerr << "export: the ONNX files do not reproduce navrl within " << o.tolerance << "\n";
     return 1;
   }

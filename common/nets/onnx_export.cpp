@@ -117,6 +117,26 @@ std::vector<std::uint8_t> policy_onnx(const PolicyWeights& p,
   const std::string x = b.fresh("obs");
   g.node("Concat", {s, "latent"}, {x}, {Attribute::integer("axis", 1)});
   std::string h = x;
+  const int H = p.rnn_units;
+  if (H > 0) {
+    // The GRU cell of nets/policy_weights.h, in ops OpenCV dnn 4.6 reads (no ONNX GRU: its
+    // importer wants a whole sequence and an initial state per call).
+    g.input("hidden", {-1, H}, "the GRU state after the previous step (zeros at episode start)");
+    const auto gate = [&](int k) {
+      const std::string n = std::to_string(k);
+      return std::pair{b.linear(x, p.gru_x[static_cast<std::size_t>(k)], "gru_x" + n),
+                       b.linear("hidden", p.gru_h[static_cast<std::size_t>(k)], "gru_h" + n)};
+    };
+    const auto [xr, hr] = gate(0);
+    const auto [xz, hz] = gate(1);
+    const auto [xn, hn] = gate(2);
+    const std::string r = b.unary("Sigmoid", b.binary("Add", xr, hr));
+    const std::string z = b.unary("Sigmoid", b.binary("Add", xz, hz));
+    const std::string n = b.unary("Tanh", b.binary("Add", xn, b.binary("Mul", r, hn)));
+    b.binary("Add", n, b.binary("Mul", z, b.binary("Sub", "hidden", n)), "hidden_out");
+    h = b.fresh("trunk_in");
+    g.node("Concat", {x, "hidden_out"}, {h}, {Attribute::integer("axis", 1)});
+  }
   for (std::size_t i = 0; i < p.trunk.size(); ++i) {
     h = b.unary("Elu", b.linear(h, p.trunk[i], "trunk" + std::to_string(i)),
                 {Attribute::real("alpha", 1.0f)});
@@ -129,6 +149,8 @@ std::vector<std::uint8_t> policy_onnx(const PolicyWeights& p,
   g.output("action_mean", {-1, kActionDim},
            "policy mean in [-1, 1] after clipping: forward velocity, vertical velocity, yaw rate");
   g.output("value", {-1, 1}, "the critic's estimate of the return");
+  if (H > 0)
+    g.output("hidden_out", {-1, H}, "the GRU state after this step: the next one's hidden");
   return g.serialize("navrl actor-critic (thesis §5.1.3) with its observation normalisers",
                      metadata);
 }

@@ -14,6 +14,9 @@
 //                                clipped to [-1, 1] and scaled (sim/task.h scale_action)
 //                        "value" [N, 1] the critic's return estimate (denormalised)
 //                The normalisers are folded in (nets/policy_weights.h): Clip, Sub, Div, Clip.
+//                A GRU policy adds input "hidden" [N, H] and output "hidden_out" [N, H]: the
+//                caller feeds each step's hidden_out back as the next step's hidden, with
+//                zeros at an episode's start.
 
 #include <cstdint>
 #include <map>

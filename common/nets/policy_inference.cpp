@@ -96,13 +96,30 @@ FoldedLinear linear(const torch::nn::Linear& l) {
   return f;
 }
 
+// Rows [gate * H, (gate + 1) * H) of a GRU cell's stacked weights (gates r, z, n).
+FoldedLinear gru_gate(const torch::Tensor& weight, const torch::Tensor& bias, int gate, int H) {
+  FoldedLinear f;
+  f.out_features = H;
+  f.in_features = static_cast<int>(weight.size(1));
+  f.weight = values(weight.narrow(0, gate * H, H));
+  f.bias = values(bias.narrow(0, gate * H, H));
+  return f;
+}
+
 }  // namespace
 
 PolicyWeights read_policy_weights(const std::vector<std::uint8_t>& blob) {
   torch::NoGradGuard no_grad;
-  PolicyNet net;
-  load_module(*net, net->architecture(), blob);
+  PolicyNet net = policy_net_of(blob);
   PolicyWeights w;
+  w.rnn_units = net->rnn_units();
+  if (w.rnn_units > 0) {
+    const torch::nn::GRUCell& gru = net->net->gru;
+    for (int g = 0; g < 3; ++g) {
+      w.gru_x[static_cast<std::size_t>(g)] = gru_gate(gru->weight_ih, gru->bias_ih, g, w.rnn_units);
+      w.gru_h[static_cast<std::size_t>(g)] = gru_gate(gru->weight_hh, gru->bias_hh, g, w.rnn_units);
+    }
+  }
   // trunk = Linear, ELU, Linear, ELU, Linear, ELU (nets/actor_critic.cpp)
   for (std::size_t i = 0; i < w.trunk.size(); ++i) {
     w.trunk[i] = linear(torch::nn::Linear(

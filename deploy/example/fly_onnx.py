@@ -69,6 +69,13 @@ class Policy:
         self.limits = np.array([a["max"] for a in self.model["action"]], dtype=np.float32)
         self.encoder = cv2.dnn.readNetFromONNX(os.path.join(export_dir, "encoder.onnx"))
         self.policy = cv2.dnn.readNetFromONNX(os.path.join(export_dir, "policy.onnx"))
+        # A GRU policy's state (model.yaml recurrent_state): carried from step to step.
+        self.rnn_units = int(self.model.get("recurrent_state", {}).get("units", 0))
+        self.reset()
+
+    def reset(self):
+        """Call when a flight (episode) starts: a GRU policy forgets what it saw."""
+        self.hidden = np.zeros((1, self.rnn_units), np.float32) if self.rnn_units else None
 
     def preprocess(self, depth_m):
         """z-depth [m] (H x W, NaN/0/inf = no return) -> the encoder's [1,1,H,W] input."""
@@ -91,7 +98,12 @@ class Policy:
         """action_mean [3] in policy units and the critic's value."""
         self.policy.setInput(np.asarray(state, np.float32).reshape(1, -1), "state")
         self.policy.setInput(mu, "latent")
-        mean, value = self.policy.forward(["action_mean", "value"])
+        if self.hidden is None:
+            mean, value = self.policy.forward(["action_mean", "value"])
+        else:
+            self.policy.setInput(self.hidden, "hidden")
+            mean, value, hidden = self.policy.forward(["action_mean", "value", "hidden_out"])
+            self.hidden = hidden.reshape(1, -1).copy()
         return mean.reshape(-1), float(value.reshape(-1)[0])
 
     def command(self, depth_m, state):

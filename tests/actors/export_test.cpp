@@ -5,7 +5,9 @@
 #include <filesystem>
 
 #include "nets/folded_encoder.h"
+#include "nets/net_blob.h"
 #include "nets/onnx_export.h"
+#include "nets/policy.h"
 #include "nets/policy_weights.h"
 #include "util/sections.h"
 
@@ -56,6 +58,35 @@ TEST(Export, CheckDetectsAPerturbedNormaliser) {
   const ExportCheck c = check_onnx_with_opencv(e.encoder, e.policy, s);
   EXPECT_LT(c.mu_max_abs, 1e-4);      // the encoder is untouched
   EXPECT_GT(c.action_max_abs, 1e-4);  // the policy is not
+}
+
+// A GRU policy (seeded, untrained: the check is about the graph, not the flying) on the
+// reference's encoder: policy.onnx's hidden -> hidden_out reproduces navrl's GRU step, and
+// one perturbed recurrent weight is caught.
+TEST(Export, GruPolicyOnnxCarriesTheStateLikeNavrl) {
+  EvalPolicy p = load_eval_policy(kPolicy);
+  torch::manual_seed(9);
+  nets::PolicyNet net(0.0, 16);
+  p.policy = nets::save_module(*net, net->architecture());
+  const ExportSamples s = record_export_samples(p, 24, 5, 7000001);
+  ASSERT_EQ(s.rnn_units, 16);
+  ASSERT_EQ(s.hidden.size(), 24u * 16);
+  ASSERT_EQ(s.hidden_out.size(), 24u * 16);
+  double largest = 0;
+  for (float h : s.hidden) largest = std::max(largest, double(std::abs(h)));
+  EXPECT_GT(largest, 0.05);  // the samples start from carried, non-zero states
+  const nets::PolicyWeights w = nets::read_policy_weights(p.policy);
+  EXPECT_EQ(w.rnn_units, 16);
+  EXPECT_EQ(w.trunk[0].in_features, kObsDim + 16);
+  const Exported e = write_onnx(p, w, "gru");
+  const ExportCheck c = check_onnx_with_opencv(e.encoder, e.policy, s);
+  EXPECT_LT(c.action_max_abs, 1e-4);
+  EXPECT_LT(c.value_max_rel, 1e-4);
+  EXPECT_LT(c.hidden_max_abs, 1e-4);
+  nets::PolicyWeights bad = w;
+  bad.gru_h[2].weight[3] += 0.05f;
+  const ExportCheck d = check_onnx_with_opencv(e.encoder, write_onnx(p, bad, "gru_bad").policy, s);
+  EXPECT_GT(d.hidden_max_abs, 1e-4);
 }
 
 TEST(Export, PolicyWeightsCarryTheNormaliserAndLayerSizes) {
