@@ -16,6 +16,7 @@
 #include "actors/topdown.h"
 #include "cli/app.h"
 #include "plot/plot.h"
+#include "sim/depth_sensor.h"
 #include "util/clock.h"
 #include "util/json.h"
 #include "util/stop.h"
@@ -117,6 +118,8 @@ struct RenderBenchRow {
   std::string preset;
   int width = 0, height = 0, frames = 0;
   double raycast_fps = 0, raster_fps = 0, differ_fraction = 0;
+  // The sensor models (sim/depth_sensor.h, default parameters) on the rendered frames.
+  double stereo_fps = 0, gaussian_fps = 0;
 };
 
 RenderBenchRow bench_render(const Config& base, const std::string& preset, int frames) {
@@ -140,6 +143,9 @@ RenderBenchRow bench_render(const Config& base, const std::string& preset, int f
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<float> u(-1.f, 1.f);
   std::uint64_t seed = static_cast<std::uint64_t>(base.run.seed), ray_ns = 0, raster_ns = 0;
+  std::uint64_t stereo_ns = 0, gaussian_ns = 0;
+  std::mt19937_64 noise_rng(11);
+  std::vector<std::uint8_t> scratch;
   std::size_t differ = 0;
   env.reset(seed);
   env.scene().handle();
@@ -158,7 +164,16 @@ RenderBenchRow bench_render(const Config& base, const std::string& preset, int f
     ray_ns += t1 - t0;
     raster_ns += t2 - t1;
     for (std::size_t i = 0; i < n; ++i) differ += std::abs(a[i] - b[i]) > 1e-4f ? 1 : 0;
+    a = b;
+    const std::uint64_t t3 = steady_ns();
+    sim::apply_stereo_noise(sim::StereoNoiseParams{}, params.camera, noise_rng, b.data(), scratch);
+    const std::uint64_t t4 = steady_ns();
+    sim::apply_gaussian_noise(0.05, noise_rng, a.data(), n);
+    stereo_ns += t4 - t3;
+    gaussian_ns += steady_ns() - t4;
   }
+  row.stereo_fps = row.frames / (static_cast<double>(stereo_ns) * 1e-9);
+  row.gaussian_fps = row.frames / (static_cast<double>(gaussian_ns) * 1e-9);
   row.preset = preset;
   row.width = params.camera.width;
   row.height = params.camera.height;
@@ -197,18 +212,21 @@ int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string&
               << std::setprecision(0) << std::setw(13) << r.render_fps << std::setw(10)
               << r.episodes << "\n";
   }
-  std::cout << "\nrendering, the same level-5 frames by both renderers, one thread\n"
+  std::cout << "\nrendering, the same level-5 frames by both renderers, one thread; the "
+               "stereo and gaussian (0.05) sensor models on them\n"
             << std::left << std::setw(8) << "preset" << std::right << std::setw(10) << "image"
             << std::setw(8) << "frames" << std::setw(16) << "ray cast fps" << std::setw(14)
             << "raster fps" << std::setw(10) << "speedup" << std::setw(26)
-            << "pixels differing >1e-4\n";
+            << "pixels differing >1e-4" << std::setw(16) << "stereo fps" << std::setw(16)
+            << "gaussian fps\n";
   for (const RenderBenchRow& r : renders) {
     std::cout << std::left << std::setw(8) << r.preset << std::right << std::setw(10)
               << (std::to_string(r.width) + "x" + std::to_string(r.height)) << std::setw(8)
               << r.frames << std::setprecision(0) << std::setw(16) << r.raycast_fps << std::setw(14)
               << r.raster_fps << std::setprecision(2) << std::setw(10)
               << r.raster_fps / r.raycast_fps << std::scientific << std::setprecision(1)
-              << std::setw(25) << r.differ_fraction << std::fixed << "\n";
+              << std::setw(25) << r.differ_fraction << std::fixed << std::setprecision(0)
+              << std::setw(16) << r.stereo_fps << std::setw(16) << r.gaussian_fps << "\n";
   }
   if (!json.empty()) {
     auto find = [&](const std::string& p, const std::string& d) -> const SimBenchRow& {
@@ -224,6 +242,8 @@ int run_bench_sim(const Config& cfg, int num_envs, int steps, const std::string&
       js.add("render_raster_fps_" + r.preset, r.raster_fps);
       js.add("render_speedup_" + r.preset, r.raster_fps / r.raycast_fps);
       js.add("render_differ_fraction_" + r.preset, r.differ_fraction);
+      js.add("depth_noise_stereo_fps_" + r.preset, r.stereo_fps);
+      js.add("depth_noise_gaussian_fps_" + r.preset, r.gaussian_fps);
     }
     js.add("render_fps_thesis", find("thesis", "rigid_body").render_fps);
     js.add("render_fps_fast", find("fast", "rigid_body").render_fps);

@@ -32,12 +32,62 @@ void apply_gaussian_noise(double std, std::mt19937_64& rng, float* depth, std::s
   for (std::size_t i = 0; i < n; ++i) depth[i] = std::clamp(depth[i] + noise(rng), 0.0f, 1.0f);
 }
 
+namespace {
+
+// The per-pixel draws of one frame: a xoshiro256** stream seeded by one draw of the caller's
+// generator, so an episode still replays exactly. mt19937_64 with std::normal_distribution
+// per pixel was 55 % of a 128x72 actor's time (perf, training with sim.depth_noise=stereo).
+class FrameRng {
+ public:
+  explicit FrameRng(std::uint64_t seed) {
+    for (std::uint64_t& word : s_) {  // splitmix64
+      std::uint64_t z = (seed += 0x9E3779B97F4A7C15ULL);
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+      word = z ^ (z >> 31);
+    }
+  }
+  std::uint64_t next() {
+    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9, t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return result;
+  }
+  // Uniform in [0, 1) with 24 bits.
+  float unit() { return static_cast<float>(next() >> 40) * 0x1.0p-24f; }
+  // N(0, 1) by Box-Muller in float, both values of a pair used (|x| <= 5.8: u1 >= 2^-24).
+  float normal() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    const float r = std::sqrt(-2.0f * std::log(1.0f - unit()));
+    const float angle = 6.2831853f * unit();
+    spare_ = r * std::sin(angle);
+    has_spare_ = true;
+    return r * std::cos(angle);
+  }
+
+ private:
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::uint64_t s_[4];
+  float spare_ = 0;
+  bool has_spare_ = false;
+};
+
+}  // namespace
+
 void apply_stereo_noise(const StereoNoiseParams& p, const CameraModel& camera, std::mt19937_64& rng,
                         float* depth, std::vector<std::uint8_t>& scratch) {
   const int w = camera.width, h = camera.height;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-  const double max_m = camera.max_range_m, min_m = camera.min_range_m;
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const float max_m = static_cast<float>(camera.max_range_m);
+  const float min_m = static_cast<float>(camera.min_range_m);
+  FrameRng frame_rng(rng());
   const auto has_depth = [](float d) { return d > 0.0f && d < 1.0f; };
 
   // 1. Occlusion shadows, from the clean image before anything else changes it.
@@ -46,7 +96,7 @@ void apply_stereo_noise(const StereoNoiseParams& p, const CameraModel& camera, s
   const auto edge = [&](std::size_t a, std::size_t b) {
     if (!has_depth(depth[a]) || !has_depth(depth[b])) return;
     const float near = std::min(depth[a], depth[b]), far = std::max(depth[a], depth[b]);
-    if (far - near > p.edge_jump * near && unit(rng) < p.edge_dropout) {
+    if (far - near > p.edge_jump * near && frame_rng.unit() < p.edge_dropout) {
       shadow[depth[a] > depth[b] ? a : b] = 1;
     }
   };
@@ -58,33 +108,39 @@ void apply_stereo_noise(const StereoNoiseParams& p, const CameraModel& camera, s
     }
   }
 
-  // 2-5 per pixel. Stereo matches nothing nearer than the min range or beyond the max range.
-  std::normal_distribution<double> gauss(0.0, 1.0);
+  // 2-5 per pixel, in float. Stereo matches nothing nearer than the min range or beyond the
+  // max range.
+  const float speckle = static_cast<float>(p.speckle);
+  const float lost = static_cast<float>(p.speckle + p.dropout);
+  const float range_k = static_cast<float>(p.range_k);
+  const float step = static_cast<float>(p.inverse_depth_step);
+  const float per_step = step > 0 ? 1.0f / step : 0.0f;
   for (std::size_t i = 0; i < n; ++i) {
     if (shadow[i] || !has_depth(depth[i])) {
       depth[i] = p.no_return;
       continue;
     }
-    double z_m = depth[i] * max_m;
-    const double u = unit(rng);
-    if (u < p.speckle) {
-      z_m = min_m + unit(rng) * (z_m - min_m);
-    } else if (u < p.speckle + p.dropout) {
+    float z_m = depth[i] * max_m;
+    const float u = frame_rng.unit();
+    if (u < speckle) {
+      z_m = min_m + frame_rng.unit() * (z_m - min_m);
+    } else if (u < lost) {
       depth[i] = p.no_return;
       continue;
     } else {
-      z_m += p.range_k * z_m * z_m * gauss(rng);
+      z_m += range_k * z_m * z_m * frame_rng.normal();
     }
-    if (p.inverse_depth_step > 0 && z_m > 0) {
-      const double inv = std::round(1.0 / z_m / p.inverse_depth_step) * p.inverse_depth_step;
-      z_m = inv > 0 ? 1.0 / inv : max_m + 1;
+    if (step > 0 && z_m > 0) {
+      const float inv = std::nearbyint(per_step / z_m) * step;
+      z_m = inv > 0 ? 1.0f / inv : max_m + 1;
     }
-    depth[i] = (z_m < min_m || z_m >= max_m) ? p.no_return : static_cast<float>(z_m / max_m);
+    depth[i] = (z_m < min_m || z_m >= max_m) ? p.no_return : z_m / max_m;
   }
 
   // Holes: no-return discs.
   if (p.holes > 0 && p.hole_radius > 0) {
     const int count = std::poisson_distribution<int>(p.holes)(rng);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
     const double radius_px = p.hole_radius * w;
     const int reach = static_cast<int>(std::ceil(radius_px));
     for (int k = 0; k < count; ++k) {

@@ -146,32 +146,58 @@ class PolicyOutput(NamedTuple):
     value_normalized: torch.Tensor  # [N, 1] the value head's raw output
 
 
-class ActorCritic(nn.Module):
-    """Shared MLP 77-256-128-64 (ELU), linear mean and value heads, log_std parameter."""
+def gru_policy_architecture(rnn_units):
+    """nets::policy_architecture(H): the POLICY blob architecture of a GRU policy."""
+    return f"policy/gru{rnn_units}-77+{rnn_units}-256-128-64-3/state-norm-13/v2"
 
-    def __init__(self):
+
+def policy_rnn_units(architecture):
+    """0 for the MLP policy, H for a GRU policy's architecture, None for anything else."""
+    if architecture == POLICY_ARCHITECTURE:
+        return 0
+    m = re.fullmatch(r"policy/gru(\d+)-.*", architecture)
+    if m and int(m.group(1)) > 0 and architecture == gru_policy_architecture(int(m.group(1))):
+        return int(m.group(1))
+    return None
+
+
+class ActorCritic(nn.Module):
+    """Shared MLP 77-256-128-64 (ELU), linear mean and value heads, log_std parameter. With
+    rnn_units H > 0 (nets/actor_critic.h): a GRU cell on the normalised observation whose
+    state enters the trunk beside it, (77 + H)-256-128-64."""
+
+    def __init__(self, rnn_units=0):
         super().__init__()
+        self.rnn_units = rnn_units
+        if rnn_units:
+            self.gru = nn.GRUCell(OBS_DIM, rnn_units)
         self.trunk = nn.Sequential(
-            nn.Linear(OBS_DIM, 256), nn.ELU(), nn.Linear(256, 128), nn.ELU(),
+            nn.Linear(OBS_DIM + rnn_units, 256), nn.ELU(), nn.Linear(256, 128), nn.ELU(),
             nn.Linear(128, 64), nn.ELU(),
         )
         self.mu_head = nn.Linear(64, ACTION_DIM)
         self.value_head = nn.Linear(64, 1)
         self.log_std = nn.Parameter(torch.zeros(ACTION_DIM))
 
-    def forward(self, obs):
-        features = self.trunk(obs)
-        return self.mu_head(features), self.log_std, self.value_head(features)
+    def forward(self, obs, hidden=None):
+        """(mean, log_std, value) for the MLP; a GRU policy also returns its new state."""
+        if not self.rnn_units:
+            features = self.trunk(obs)
+            return self.mu_head(features), self.log_std, self.value_head(features)
+        h = self.gru(obs, hidden)
+        features = self.trunk(torch.cat([obs, h], 1))
+        return self.mu_head(features), self.log_std, self.value_head(features), h
 
 
 class PolicyNet(nn.Module):
-    """The POLICY blob's network: raw observations [N, 77] in, PolicyOutput out."""
+    """The POLICY blob's network: raw observations [N, 77] in, PolicyOutput out. A GRU policy
+    (rnn_units > 0) takes and returns its state: forward(obs, hidden) -> (PolicyOutput, h)."""
 
-    architecture = POLICY_ARCHITECTURE
-
-    def __init__(self):
+    def __init__(self, rnn_units=0):
         super().__init__()
-        self.net = ActorCritic()
+        self.rnn_units = rnn_units
+        self.architecture = gru_policy_architecture(rnn_units) if rnn_units else POLICY_ARCHITECTURE
+        self.net = ActorCritic(rnn_units)
         self.register_buffer("obs_raw_clip", torch.full((1,), 5.0))
         self.register_buffer("obs_mean", torch.zeros(STATE_DIM))
         self.register_buffer("obs_std", torch.ones(STATE_DIM))
@@ -190,13 +216,20 @@ class PolicyNet(nn.Module):
     def denormalize_value(self, v):
         return v.clamp(-VALUE_CLIP, VALUE_CLIP) * self.value_std + self.value_mean
 
-    def forward(self, obs):
-        mean, log_std, value = self.net(self.normalize(obs))
-        return PolicyOutput(mean, log_std, self.denormalize_value(value), value)
+    def forward(self, obs, hidden=None):
+        if not self.rnn_units:
+            mean, log_std, value = self.net(self.normalize(obs))
+            return PolicyOutput(mean, log_std, self.denormalize_value(value), value)
+        if hidden is None:
+            raise ValueError(f"a GRU policy ({self.rnn_units} units) needs its hidden state "
+                             f"[N, {self.rnn_units}] (zeros at an episode's start)")
+        _check_shape(hidden, (obs.shape[0], self.rnn_units), "GRU hidden state")
+        mean, log_std, value, h = self.net(self.normalize(obs), hidden)
+        return PolicyOutput(mean, log_std, self.denormalize_value(value), value), h
 
-    def act(self, state, latent):
+    def act(self, state, latent, hidden=None):
         """forward() of [state | latent]: state [N, 13] raw, latent [N, 64] (encoder mu)."""
-        return self.forward(torch.cat([state, latent], 1))
+        return self.forward(torch.cat([state, latent], 1), hidden)
 
 
 def _check_shape(x, shape, what):
@@ -224,11 +257,13 @@ def _load_state(module, state, architecture):
 def policy_from_blob(blob):
     """PolicyNet (eval mode) from a POLICY blob; BlobError for anything else."""
     architecture, state = read_blob(blob)
-    if architecture != POLICY_ARCHITECTURE:
+    units = policy_rnn_units(architecture)
+    if units is None:
         raise BlobError(
             f"network blob is for architecture '{architecture}', expected '{POLICY_ARCHITECTURE}'"
+            f" or a GRU policy's ('{gru_policy_architecture(64)}')"
         )
-    return _load_state(PolicyNet(), state, architecture)
+    return _load_state(PolicyNet(units), state, architecture)
 
 
 def encoder_from_blob(blob):
