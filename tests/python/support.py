@@ -13,6 +13,7 @@ import torch  # noqa: E402
 torch.set_num_threads(1)  # a 2-core machine shared with builds and other tests
 
 REFERENCE_POLICY = os.path.join(REPO, "deploy", "models", "policy_128x72.ckpt")
+REFERENCE_GRU_POLICY = os.path.join(REPO, "deploy", "models", "policy_128x72_gru.ckpt")
 
 
 def navrl_binary():
