@@ -294,25 +294,33 @@ TEST(Replay, LearnerFromALogReproducesTheRecordedWeights) {
   EXPECT_NE(slurp(dir + "/bad.log").find("not an SQLite file"), std::string::npos);
 }
 
+// navrl train --record of a 6-iteration run in `dir`, then a fresh learner trained from the
+// log alone: it must match the recorded weights at every version. The log's path.
+std::string train_recorded_and_reproduce(const std::string& dir, const std::string& cfg) {
+  const LogsOnFailure logs{{dir + "/train.log", dir + "/run/logs/learner.log", dir + "/again.log"}};
+  auto train =
+      navrl({"train", "--config", cfg, "--run-dir", dir + "/run", "--actors", "1", "--record"},
+            dir + "/train.log");
+  EXPECT_EQ(train->wait(150s).value_or(-1), 0);
+  const std::string db = dir + "/run/experience.db3";
+  EXPECT_TRUE(fs::exists(db)) << slurp(dir + "/train.log");
+  auto again = navrl(
+      {"learner", "--config", cfg, "--from-log", db, "--set", "run.run_dir=" + dir + "/again"},
+      dir + "/again.log");
+  EXPECT_EQ(again->wait(120s).value_or(-1), 0);
+  EXPECT_NE(slurp(dir + "/again.log").find("matched the recorded weights at 6 of 6 versions"),
+            std::string::npos);
+  return db;
+}
+
 // navrl train --record: the learner records in a thread; the log reproduces the run.
 TEST(Record, TrainRecordsInsideTheLearnerAndTheLogReproducesTheRun) {
   const std::string dir = tmp_dir("train_record");
   const std::string cfg =
       write_sync_config(dir, "run_id: trrec-" + std::to_string(getpid()) + ", seed: 3", kVaeRounds,
                         "max_iterations: 6");
-  const LogsOnFailure logs{{dir + "/train.log", dir + "/run/logs/learner.log", dir + "/again.log"}};
-  auto train =
-      navrl({"train", "--config", cfg, "--run-dir", dir + "/run", "--actors", "1", "--record"},
-            dir + "/train.log");
-  ASSERT_EQ(train->wait(150s).value_or(-1), 0);
-  const std::string db = dir + "/run/experience.db3";
-  ASSERT_TRUE(fs::exists(db)) << slurp(dir + "/train.log");
-  auto again = navrl(
-      {"learner", "--config", cfg, "--from-log", db, "--set", "run.run_dir=" + dir + "/again"},
-      dir + "/again.log");
-  ASSERT_EQ(again->wait(120s).value_or(-1), 0);
-  EXPECT_NE(slurp(dir + "/again.log").find("matched the recorded weights at 6 of 6 versions"),
-            std::string::npos);
+  const std::string db = train_recorded_and_reproduce(dir, cfg);
+  ASSERT_FALSE(::testing::Test::HasFailure());
 
   // The same log identifies the drone's closed-loop response (navrl sysid), in the file
   // that sim.dynamics=first_order reads.
@@ -341,18 +349,8 @@ TEST(Record, GruPolicyStateIsCarriedAcrossChunksResetAtEpisodeEndsAndReplayed) {
                                     << "goal: [3, 0, 1.5]\nobstacles: []\n";
   std::ofstream(cfg, std::ios::app) << "policy: {recurrent: gru, rnn_units: 16}\n"
                                     << "sim: {layout: " << dir << "/room.yaml}\n";
-  const LogsOnFailure logs{{dir + "/train.log", dir + "/run/logs/learner.log", dir + "/again.log"}};
-  auto train =
-      navrl({"train", "--config", cfg, "--run-dir", dir + "/run", "--actors", "1", "--record"},
-            dir + "/train.log");
-  ASSERT_EQ(train->wait(150s).value_or(-1), 0);
-  const std::string db = dir + "/run/experience.db3";
-  auto again = navrl(
-      {"learner", "--config", cfg, "--from-log", db, "--set", "run.run_dir=" + dir + "/again"},
-      dir + "/again.log");
-  ASSERT_EQ(again->wait(120s).value_or(-1), 0);
-  EXPECT_NE(slurp(dir + "/again.log").find("matched the recorded weights at 6 of 6 versions"),
-            std::string::npos);
+  const std::string db = train_recorded_and_reproduce(dir, cfg);
+  ASSERT_FALSE(::testing::Test::HasFailure());
 
   const log::LogReader reader(db);
   std::map<std::int64_t, std::string> suffix;
