@@ -69,6 +69,31 @@ class ForwardPassMatchesNavrl(unittest.TestCase):
         print(f"[ measured ] {n} samples: max |mu diff| {np.abs(mu - s['mu']).max():.2e}, "
               f"max |mean diff| {np.abs(out.mean.numpy() - s['action_mean']).max():.2e}")
 
+    def test_python_gru_policy_carries_the_state_like_navrl(self):
+        # The GRU reference: samples.npz adds hidden (the state each sample's step started
+        # from, carried along the flights) and hidden_out (navrl's state after the step).
+        with tempfile.TemporaryDirectory() as out:
+            support.navrl("export", "--checkpoint", support.REFERENCE_GRU_POLICY, "-o", out,
+                          timeout=300)
+            with np.load(os.path.join(out, "samples.npz")) as npz:
+                s = {k: npz[k] for k in npz.files}
+        pf = load_policy_file(support.REFERENCE_GRU_POLICY)
+        units = pf.policy.rnn_units
+        self.assertGreater(units, 0, "policy_128x72_gru.ckpt holds no GRU policy")
+        n = s["state"].shape[0]
+        for key in ("hidden", "hidden_out"):
+            self.assertEqual(s[key].shape, (n, units), key)
+        self.assertGreater(np.abs(s["hidden"]).max(), 0.05, "the samples' states are all zero")
+        with torch.no_grad():
+            out, h = pf.policy.act(torch.from_numpy(s["state"]), torch.from_numpy(s["latent"]),
+                                   torch.from_numpy(s["hidden"]))
+        np.testing.assert_allclose(out.mean.numpy(), s["action_mean"], rtol=0, atol=TOLERANCE,
+                                   err_msg="action mean")
+        np.testing.assert_allclose(h.numpy(), s["hidden_out"], rtol=0, atol=TOLERANCE,
+                                   err_msg="hidden_out")
+        with self.assertRaisesRegex(ValueError, "needs its hidden state"):
+            pf.policy.act(torch.from_numpy(s["state"]), torch.from_numpy(s["latent"]))
+
 
 if __name__ == "__main__":
     unittest.main()
