@@ -382,6 +382,31 @@ void PpoTrainer::restore_from_mlp(const std::vector<std::uint8_t>& bytes) {
   to.value_head->weight.copy_(from.value_head->weight);
   to.value_head->bias.copy_(from.value_head->bias);
   to.log_std.copy_(from.log_std);
+  // Adam's moments come along for every parameter the MLP had (the first layer's with zeros
+  // in the state columns): a fresh Adam's first steps are full-lr steps on a tuned trunk.
+  torch::optim::Adam mlp_adam(mlp->parameters(), torch::optim::AdamOptions(m.lr));
+  nets::load_optimizer(mlp_adam, section(s, "adam", what));
+  const auto key = [](const torch::Tensor& p) {
+    return c10::guts::to_string(p.unsafeGetTensorImpl());
+  };
+  const auto into = m.net->named_parameters();
+  for (const auto& item : mlp->named_parameters()) {
+    const auto found = mlp_adam.state().find(key(item.value()));
+    const torch::Tensor* dst = into.find(item.key());
+    if (found == mlp_adam.state().end() || dst == nullptr) continue;
+    const auto& a = static_cast<const torch::optim::AdamParamState&>(*found->second);
+    const auto widen = [&](const torch::Tensor& t) {
+      if (t.sizes() == dst->sizes()) return t.clone();
+      torch::Tensor w = torch::zeros_like(*dst);
+      w.narrow(1, 0, t.size(1)).copy_(t);
+      return w;
+    };
+    auto state = std::make_unique<torch::optim::AdamParamState>();
+    state->step(a.step());
+    state->exp_avg(widen(a.exp_avg()));
+    state->exp_avg_sq(widen(a.exp_avg_sq()));
+    m.adam.state()[key(*dst)] = std::move(state);
+  }
   m.obs_stats = nets::RunningStats::deserialize(to_text(section(s, "obs_stats", what)));
   m.value_stats = nets::RunningStats::deserialize(to_text(section(s, "value_stats", what)));
   m.set_lr(std::strtod(to_text(section(s, "lr", what)).c_str(), nullptr));

@@ -90,10 +90,10 @@ class PpoTrainer {
   std::vector<std::uint8_t> checkpoint() const;
   void restore(const std::vector<std::uint8_t>& bytes);
   // Recurrent trainer from an MLP policy's checkpoint (a warm start): its trunk, heads,
-  // log sigma, normalisers and lr, with the first layer's GRU-state columns zero, so the new
-  // policy acts exactly as the MLP one until training moves them; the GRU keeps its seeded
-  // initialisation and Adam starts afresh. std::invalid_argument for a non-recurrent trainer
-  // or a recurrent checkpoint.
+  // log sigma, normalisers, lr and Adam moments, with the first layer's GRU-state columns
+  // zero, so the new policy acts exactly as the MLP one until training moves them; the GRU
+  // keeps its seeded initialisation and fresh Adam state. std::invalid_argument for a
+  // non-recurrent trainer or a recurrent checkpoint.
   void restore_from_mlp(const std::vector<std::uint8_t>& mlp_checkpoint);
 
   struct Impl;

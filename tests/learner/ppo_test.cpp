@@ -18,6 +18,7 @@
 #include "nets/policy.h"
 #include "nets/policy_inference.h"
 #include "support/ppo_batch.h"
+#include "util/sections.h"
 
 namespace navrl::learner {
 namespace {
@@ -462,6 +463,45 @@ TEST(PpoTrainer, GruWarmStartedFromAnMlpActsAsTheMlp) {
   for (int i = 0; i < 48; ++i) EXPECT_NEAR(gm[i], mm[i], 1e-5) << i;
   for (int i = 0; i < 16; ++i) EXPECT_NEAR(gv[i], mv[i], 1e-4) << i;
   EXPECT_EQ(g.log_std(), m.log_std());
+  // Adam's moments came along: the next update of the two trainers moves the shared
+  // parameters alike at first (a fresh Adam would take full-lr steps). Measured by the
+  // policies' means after one identical update on a batch where the GRU is still ignored.
+  PpoConfig one = cfg;
+  one.mini_epochs = 1;
+  one.lr_schedule = "fixed";
+  PpoTrainer m1(one, 4), g1(one, 4, kUnits), f1(one, 4, kUnits);
+  m1.restore(mlp.checkpoint());
+  g1.restore_from_mlp(mlp.checkpoint());
+  {
+    const Sections a = unpack_sections(mlp.checkpoint(), "t");
+    const Sections b = unpack_sections(PpoTrainer(one, 4).checkpoint(), "t");
+    Sections mixed = a;
+    for (auto& [name, bytes] : mixed) {
+      if (name == "adam") bytes = section(b, "adam", "t");
+    }
+    f1.restore_from_mlp(pack_sections(mixed));
+  }
+  const PpoBatch next = synthetic_batch(256, 8);
+  PpoBatch seq = next;  // the same rows as 32 sequences of 8 with zero start states
+  seq.rnn_units = kUnits;
+  seq.seq_len = 8;
+  seq.rnn_h0.assign(32 * kUnits, 0.f);
+  seq.reset.assign(256, 0);
+  m1.update(next);
+  g1.update(seq);
+  f1.update(seq);
+  const auto drift = [&](PpoTrainer& t) {
+    nets::PolicyInference p(t.policy_blob()), ref(m1.policy_blob());
+    std::vector<float> a(48), v(16), b(48), w(16), h(16 * kUnits, 0.f);
+    p.act(probe.obs.data(), 16, a.data(), v.data(), h.data());
+    ref.act(probe.obs.data(), 16, b.data(), w.data());
+    double d = 0;
+    for (int i = 0; i < 48; ++i) d = std::max(d, double(std::abs(a[i] - b[i])));
+    return d;
+  };
+  std::cerr << "warm start, max |mean - MLP's| after one update: with Adam moments "
+            << drift(g1) << ", fresh Adam " << drift(f1) << "\n";
+  EXPECT_LT(drift(g1), 0.5 * drift(f1)) << "with moments " << drift(g1) << ", fresh " << drift(f1);
 }
 
 // A memory task through the learner's own path (chunks, append_chunk, update): a cue
