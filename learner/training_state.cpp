@@ -114,7 +114,7 @@ void TrainingState::init_from(const std::string& path) {
     if (mlp && ppo_.rnn_units() > 0) {
       ppo_.restore_from_mlp(f.trainer);
       std::cerr << "learner: GRU policy warm-started from the MLP policy of " << path
-                << " (acts as it until the GRU's inputs to the trunk grow; fresh Adam)\n";
+                << " (acts as it until the GRU's inputs to the trunk grow; Adam moments carried over)\n";
     } else {
       ppo_.restore(f.trainer);
     }
