@@ -113,8 +113,9 @@ void TrainingState::init_from(const std::string& path) {
     const bool mlp = nets::blob_architecture(f.policy) == nets::kPolicyArchitecture;
     if (mlp && ppo_.rnn_units() > 0) {
       ppo_.restore_from_mlp(f.trainer);
-      std::cerr << "learner: GRU policy warm-started from the MLP policy of " << path
-                << " (acts as it until the GRU's inputs to the trunk grow; Adam moments carried over)\n";
+      std::cerr
+          << "learner: GRU policy warm-started from the MLP policy of " << path
+          << " (acts as it until the GRU's inputs to the trunk grow; Adam moments carried over)\n";
     } else {
       ppo_.restore(f.trainer);
     }

@@ -19,7 +19,7 @@ PpoConfig ppo(const std::string& mode, int steps) {
 
 // T=8, B=2: 16 transitions; `ends` of them end an episode; `frames` depth frames announced.
 msg::ExperienceChunkV2 chunk(std::uint32_t actor, std::uint64_t seq, std::uint64_t policy,
-                           int ends = 0, std::uint32_t frames = 0) {
+                             int ends = 0, std::uint32_t frames = 0) {
   msg::ExperienceChunkV2 c;
   messages::resize_chunk(c, messages::ChunkShape{8, 2, kObsDim, kActionDim});
   c.run_id("r");

@@ -499,8 +499,8 @@ TEST(PpoTrainer, GruWarmStartedFromAnMlpActsAsTheMlp) {
     for (int i = 0; i < 48; ++i) d = std::max(d, double(std::abs(a[i] - b[i])));
     return d;
   };
-  std::cerr << "warm start, max |mean - MLP's| after one update: with Adam moments "
-            << drift(g1) << ", fresh Adam " << drift(f1) << "\n";
+  std::cerr << "warm start, max |mean - MLP's| after one update: with Adam moments " << drift(g1)
+            << ", fresh Adam " << drift(f1) << "\n";
   EXPECT_LT(drift(g1), 0.5 * drift(f1)) << "with moments " << drift(g1) << ", fresh " << drift(f1);
 }
 
