@@ -6,6 +6,7 @@
 #include "actors/eval_command.h"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -326,6 +327,12 @@ struct Row {
   double planner_goal_rate = std::nan("");
   double planner_ms_per_step = std::nan("");
   double act_ms_per_step = std::nan("");  // this row's controller [ms per env step]
+  // What the collisions hit and from where (EpisodeResult::collision_*): out of the camera's
+  // view; by the direction of the nearest surface (above or below: elevation beyond 45 deg;
+  // else ahead: bearing within 45 deg, behind: beyond 135 deg, or beside); and by what it was.
+  int collisions_unseen = 0;
+  std::array<int, 4> collisions_by_direction{};  // ahead, beside, behind, above or below
+  std::map<std::string, int> collisions_by_surface;
   double rate(int n) const { return episodes ? static_cast<double>(n) / episodes : 0.0; }
 };
 
@@ -352,6 +359,17 @@ Row summarize(const std::string& layout, const SimConfig& sim,
     r.collisions += e.outcome == sim::Outcome::kCollision;
     r.out_of_bounds += e.outcome == sim::Outcome::kOutOfBounds;
     r.goal_reached += e.goal_reached;
+    if (e.outcome == sim::Outcome::kCollision) {
+      r.collisions_unseen += !e.collision_seen;
+      const double b = std::abs(e.collision_bearing_rad);
+      const double quarter = std::acos(-1.0) / 4;
+      const int dir = std::abs(e.collision_elevation_rad) > quarter ? 3
+                      : b <= quarter                               ? 0
+                      : b <= 3 * quarter                           ? 1
+                                                                   : 2;
+      ++r.collisions_by_direction[static_cast<std::size_t>(dir)];
+      ++r.collisions_by_surface[e.collision_with];
+    }
     r.mean_path_length_m += e.path_length_m;
     if (e.time_to_goal_s >= 0) {
       r.mean_time_to_goal_s += e.time_to_goal_s;
@@ -443,6 +461,32 @@ void write_csv(const fs::path& path, const std::vector<Row>& rows) {
   }
 }
 
+JsonObject surface_counts(const Row& r) {
+  JsonObject j;
+  for (const auto& [what, n] : r.collisions_by_surface) j.add(what, n);
+  return j;
+}
+
+// The collisions of each row, split by where the hit surface was: what a policy that
+// remembered what it saw (issue #18's GRU) could avoid is what it no longer sees.
+std::string collision_table(const std::vector<Row>& rows) {
+  std::ostringstream md;
+  md << "| layout | collisions | outside the camera's view | ahead (bearing <= 45 deg) | beside | "
+        "behind (> 135 deg) | above or below (elevation > 45 deg) | hit |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---|\n";
+  for (const Row& r : rows) {
+    std::string hit;
+    for (const auto& [what, n] : r.collisions_by_surface) {
+      hit += (hit.empty() ? "" : ", ") + what + " " + std::to_string(n);
+    }
+    md << "| " << r.layout << " | " << r.collisions << " | " << r.collisions_unseen << " | "
+       << r.collisions_by_direction[0] << " | " << r.collisions_by_direction[1] << " | "
+       << r.collisions_by_direction[2] << " | " << r.collisions_by_direction[3] << " | "
+       << (hit.empty() ? "-" : hit) << " |\n";
+  }
+  return md.str();
+}
+
 std::string json_of(const std::vector<Row>& rows) {
   JsonObject all;
   for (const Row& r : rows) {
@@ -459,6 +503,12 @@ std::string json_of(const std::vector<Row>& rows) {
         .add("goal_reached_rate_ci95_low", wilson(r.goal_reached, r.episodes).first)
         .add("goal_reached_rate_ci95_high", wilson(r.goal_reached, r.episodes).second)
         .add("collision_rate", r.rate(r.collisions))
+        .add("collisions_out_of_view", r.collisions_unseen)
+        .add("collisions_ahead", r.collisions_by_direction[0])
+        .add("collisions_beside", r.collisions_by_direction[1])
+        .add("collisions_behind", r.collisions_by_direction[2])
+        .add("collisions_above_or_below", r.collisions_by_direction[3])
+        .add("collisions_by_surface", surface_counts(r))
         .add("obstacles", r.obstacles)
         .add("mean_path_length_m", r.mean_path_length_m)
         .add("mean_time_to_goal_s", r.mean_time_to_goal_s)  // null when none reached it
@@ -705,6 +755,12 @@ int run_eval(const Config& cfg, EvalOptions o) {
     write_text(dir / study / "results.json", js);
     if (first_json.empty()) first_json = js;
     report << md << "\n";
+    const std::string collisions = collision_table(rows);
+    write_text(dir / study / "collisions.md", collisions);
+    report << "What the collisions hit: \"outside the camera's view\" is a contact with no seen "
+              "point within sim.collision_margin_m of the body; the bearing is that of the surface "
+              "nearest to the body's centre, about z_B from x_B (EpisodeResult in actors/evaluator.h).\n\n"
+           << collisions << "\n";
     for (const std::string& layout : o.layouts) {
       report << "![" << study << " " << layout << "](" << study << "/"
              << file_name(layout, o.layouts) << "_topdown.png)\n";

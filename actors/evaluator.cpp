@@ -15,6 +15,7 @@
 #include "nets/policy_inference.h"
 #include "nets/vae_inference.h"
 #include "sim/observation_layout.h"
+#include "sim/scene.h"
 #include "util/sections.h"
 
 namespace navrl::actors {
@@ -141,6 +142,15 @@ EpisodeResult finish(int index, const Env& env) {
       r.time_to_goal_s = static_cast<double>(k) * dt;
     }
   }
+  if (r.outcome == sim::Outcome::kCollision) {
+    r.collision_seen = info.clearance_m <= env.params().reward.d_collision_m;
+    const sim::BodyState& b = env.body();
+    const sim::NearestSurface hit = sim::nearest_surface(env.layout(), b.p_WB);
+    r.collision_with = hit.what;
+    const Eigen::Vector3d d_B = b.q_WB.normalized().inverse() * (hit.p_W - b.p_WB);
+    r.collision_bearing_rad = std::atan2(d_B.y(), d_B.x());
+    r.collision_elevation_rad = std::atan2(d_B.z(), d_B.head<2>().norm());
+  }
   return r;
 }
 }  // namespace
@@ -223,7 +233,9 @@ std::string episode_to_line(const EpisodeResult& r) {
   os << std::hexfloat << r.index << ' ' << static_cast<int>(r.outcome) << ' ' << r.length_steps
      << ' ' << r.episode_return << ' ' << r.final_goal_distance_m << ' ' << r.goal_reached << ' '
      << r.time_to_goal_s << ' ' << r.path_length_m << ' ' << r.p_WG.x() << ' ' << r.p_WG.y() << ' '
-     << r.p_WG.z() << ' ' << r.act_ms << ' ' << r.trajectory_W.size();
+     << r.p_WG.z() << ' ' << r.act_ms << ' ' << r.collision_seen << ' '
+     << (r.collision_with.empty() ? "-" : r.collision_with) << ' ' << r.collision_bearing_rad << ' '
+     << r.collision_elevation_rad << ' ' << r.trajectory_W.size();
   for (const Eigen::Vector3f& p : r.trajectory_W)
     os << ' ' << p.x() << ' ' << p.y() << ' ' << p.z();
   return os.str();
@@ -234,10 +246,11 @@ EpisodeResult episode_from_line(const std::string& line) {
   EpisodeResult r;
   int outcome = 0;
   std::size_t n = 0;
-  std::string t[9];
+  std::string t[10];
   auto num = [](const std::string& s) { return std::strtod(s.c_str(), nullptr); };
   if (!(is >> r.index >> outcome >> r.length_steps >> t[0] >> t[1] >> r.goal_reached >> t[2] >>
-        t[3] >> t[4] >> t[5] >> t[6] >> t[7] >> n) ||
+        t[3] >> t[4] >> t[5] >> t[6] >> t[7] >> r.collision_seen >> r.collision_with >> t[8] >>
+        t[9] >> n) ||
       outcome < 0 || outcome > 3 || n > 100000) {
     throw std::runtime_error("malformed episode result line: '" + line.substr(0, 80) + "'");
   }
@@ -248,6 +261,9 @@ EpisodeResult episode_from_line(const std::string& line) {
   r.path_length_m = num(t[3]);
   r.p_WG = Eigen::Vector3d(num(t[4]), num(t[5]), num(t[6]));
   r.act_ms = num(t[7]);
+  if (r.collision_with == "-") r.collision_with.clear();
+  r.collision_bearing_rad = num(t[8]);
+  r.collision_elevation_rad = num(t[9]);
   for (std::size_t k = 0; k < n; ++k) {
     std::string a, b, c;
     if (!(is >> a >> b >> c)) throw std::runtime_error("truncated trajectory in a result line");

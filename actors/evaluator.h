@@ -41,6 +41,20 @@ struct EpisodeResult {
   Eigen::Vector3d p_WG = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3f> trajectory_W;
   double act_ms = 0;  // the controller's compute time for this episode (its share of batches)
+  // Collisions only: how the last step met the obstacle, and what it was.
+  //   collision_seen  seen points came within d_collision of the body (sim::is_collision):
+  //                   the obstacle was in the depth image. false: a contact with nothing that
+  //                   close in the image, so what the body touched was outside the camera's
+  //                   view (beside, behind, above or below it).
+  //   collision_with  the surface nearest to the body's centre (sim::nearest_surface): an
+  //                   asset name, "wall" or "ground"
+  //   collision_bearing_rad  that surface point's direction from the body's centre, about z_B
+  //                   from x_B, in (-pi, pi]: 0 straight ahead, +-pi/2 beside, +-pi behind
+  //   collision_elevation_rad  and above the x_B-y_B plane, in [-pi/2, pi/2] (-pi/2: below)
+  bool collision_seen = false;
+  std::string collision_with;
+  double collision_bearing_rad = 0;
+  double collision_elevation_rad = 0;
 };
 
 // What a controller may know of each env besides its observation. A model-based planner

@@ -1,5 +1,7 @@
 #include "sim/mesh.h"
 
+#include <limits>
+
 // Nominal sizes of the procedural assets (thesis figure 6.2), in frame O: footprint centred at
 // the origin, base on z = 0, z up. The thesis gives no dimensions (it rescaled URDF assets to
 // "fit nicely"), so these are chosen for a ~1 kg quadrotor (0.5 m across, sim/collision_body.h)
@@ -275,6 +277,43 @@ Eigen::AlignedBox3f TriangleMesh::bounds() const {
   Eigen::AlignedBox3f box;  // empty until extended
   for (const Eigen::Vector3f& p : vertices) box.extend(p);
   return box;
+}
+
+Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                          const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;  // vertex region A
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;  // vertex region B
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;  // edge AB
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;  // vertex region C
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;  // edge AC
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {  // edge BC
+    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  }
+  const double denom = va + vb + vc;
+  if (!(denom > 0)) return a;  // a degenerate (zero-area) triangle
+  return a + ab * (vb / denom) + ac * (vc / denom);  // inside the face
+}
+
+ClosestPoint closest_point_on_mesh(const TriangleMesh& mesh, const Eigen::Vector3d& p) {
+  ClosestPoint best{p, std::numeric_limits<double>::infinity()};
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const Eigen::Vector3d q = closest_point_on_triangle(
+        p, mesh.vertices[static_cast<std::size_t>(t[0])].cast<double>(),
+        mesh.vertices[static_cast<std::size_t>(t[1])].cast<double>(),
+        mesh.vertices[static_cast<std::size_t>(t[2])].cast<double>());
+    const double d = (q - p).norm();
+    if (d < best.distance_m) best = {q, d};
+  }
+  return best;
 }
 
 const char* asset_name(AssetType type) {

@@ -42,4 +42,16 @@ TriangleMesh make_box(const Eigen::Vector3f& min, const Eigen::Vector3f& max);
 TriangleMesh make_cylinder(float radius_m, float z0_m, float z1_m, int segments);
 TriangleMesh make_cone(float radius_m, float z0_m, float z1_m, int segments);
 
+// The point of triangle (a, b, c) nearest to p (Ericson, Real-Time Collision Detection
+// §5.1.5: by the Voronoi region of p).
+Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                          const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+// The point of the mesh's surface nearest to p, over every triangle; p's distance to it is
+// +infinity (and the point p) for a mesh without triangles.
+struct ClosestPoint {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  double distance_m = 0;
+};
+ClosestPoint closest_point_on_mesh(const TriangleMesh& mesh, const Eigen::Vector3d& p);
+
 }  // namespace navrl::sim

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -56,6 +57,60 @@ TEST(Eval, StraightPolicyReachesAnOpenGoalAndHitsABlockingWall) {
     EXPECT_FALSE(r.goal_reached);
     EXPECT_LT(r.trajectory_W.back().x(), 0.f);  // stopped in front of the wall at x = -1
   }
+}
+
+// A scripted controller with one constant command (action units).
+class ConstantController : public EvalController {
+ public:
+  ConstantController(float u, float w, float r) : a_{u, w, r} {}
+  void act(const float*, const float*, int n, float* actions) override {
+    for (int i = 0; i < n; ++i) std::copy(a_, a_ + 3, actions + 3 * i);
+  }
+
+ private:
+  float a_[3];
+};
+
+// What a collision hit is reported from where it was: a wall flown into head-on is seen and
+// ahead; a block backed into is outside the camera's view and behind; the ground sunk onto is
+// below; and the result lines carry it to the eval report.
+TEST(Eval, CollisionsSayWhatWasHitAndWhetherTheCameraSawIt) {
+  auto straight = make_straight_controller();
+  for (const EpisodeResult& r : run_episodes(sim_for(layout_file(true)), *straight, 0, 4, 7, 4)) {
+    ASSERT_EQ(r.outcome, sim::Outcome::kCollision) << "episode " << r.index;
+    EXPECT_TRUE(r.collision_seen);
+    EXPECT_EQ(r.collision_with, "stone");
+    EXPECT_LT(std::abs(r.collision_bearing_rad), 0.3);
+    EXPECT_LT(std::abs(r.collision_elevation_rad), 0.3);
+  }
+  // A block filling the width 2 m behind the spawn (x in [-8, -7]).
+  const std::string behind = ::testing::TempDir() + "/eval_behind.yaml";
+  std::ofstream(behind) << "name: behind\nsize: [16, 8]\nheight: 3.0\nmax_steps: 100\n"
+                        << "spawn: {position: [-5, 0, 1.5], yaw: 0}\ngoal: [5, 0, 1.5]\n"
+                        << "obstacles:\n  - {type: stone, position: [-7.5, 0], yaw: 0, "
+                           "scale: [1, 12, 6]}\n";
+  ConstantController backwards(-1.0f, 0.0f, 0.0f);
+  const auto back = run_episodes(sim_for(behind), backwards, 0, 4, 7, 4);
+  for (const EpisodeResult& r : back) {
+    ASSERT_EQ(r.outcome, sim::Outcome::kCollision) << "episode " << r.index;
+    EXPECT_FALSE(r.collision_seen) << "episode " << r.index;
+    EXPECT_EQ(r.collision_with, "stone");
+    EXPECT_GT(std::abs(r.collision_bearing_rad), 2.8);
+  }
+  ConstantController down(0.0f, -1.0f, 0.0f);
+  for (const EpisodeResult& r : run_episodes(sim_for(layout_file(false)), down, 0, 2, 7, 2)) {
+    // (Seen or not depends on where the last step ends: the lowest rows see the ground just
+    // ahead of the body within the margin below ~0.14 m.)
+    ASSERT_EQ(r.outcome, sim::Outcome::kCollision) << "episode " << r.index;
+    EXPECT_EQ(r.collision_with, "ground");
+    EXPECT_LT(r.collision_elevation_rad, -1.2);
+  }
+  const EpisodeResult again = episode_from_line(episode_to_line(back[0]));
+  EXPECT_EQ(again.collision_seen, back[0].collision_seen);
+  EXPECT_EQ(again.collision_with, back[0].collision_with);
+  EXPECT_EQ(again.collision_bearing_rad, back[0].collision_bearing_rad);
+  EXPECT_EQ(again.collision_elevation_rad, back[0].collision_elevation_rad);
+  EXPECT_EQ(episode_from_line(episode_to_line(EpisodeResult{})).collision_with, "");
 }
 
 const sim::EmbreeDevice& device() {

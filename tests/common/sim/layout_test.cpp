@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "sim/scene.h"
+
 #ifndef NAVRL_SOURCE_DIR
 #define NAVRL_SOURCE_DIR "/work/main"
 #endif
@@ -544,6 +546,35 @@ TEST(LayoutYaml, MissingOrInvalidFilesNameTheFile) {
   EXPECT_TRUE(contains(load_error(broken), broken));
   const std::string list = write_file(dir / "list.yaml", "- 1\n- 2\n");
   EXPECT_TRUE(contains(load_error(list), "mapping"));
+}
+
+// What a collision hit: the nearest of the obstacles (at the layout's obstacle height), the
+// walls and the ground.
+TEST(NearestSurface, NamesTheObstacleWallOrGroundAndHonoursTheObstacleHeight) {
+  WorldLayout w;  // 16 x 8 x 3 m
+  ObstacleSpec fence;
+  fence.type = AssetType::kFence;  // x in [-0.04, 0.04], y in [-1, 1], 1.6 m tall as an asset
+  w.obstacles = {fence};
+  const NearestSurface f = nearest_surface(w, {0.5, 0.0, 1.5});
+  EXPECT_EQ(f.obstacle, 0);
+  EXPECT_EQ(f.what, "fence");
+  EXPECT_NEAR(f.distance_m, 0.46, 1e-3);
+  EXPECT_NEAR(f.p_W.x(), 0.04, 1e-3);
+  const NearestSurface wall = nearest_surface(w, {0.5, 3.8, 1.5});
+  EXPECT_EQ(wall.what, "wall");
+  EXPECT_EQ(wall.obstacle, -1);
+  EXPECT_NEAR(wall.distance_m, 0.2, 1e-9);
+  EXPECT_TRUE(wall.p_W.isApprox(Eigen::Vector3d(0.5, 4.0, 1.5)));
+  EXPECT_NEAR(nearest_surface(w, {-7.9, 0.0, 1.5}).p_W.x(), -8.0, 1e-9);
+  const NearestSurface ground = nearest_surface(w, {5.0, 0.0, 0.1});
+  EXPECT_EQ(ground.what, "ground");
+  EXPECT_NEAR(ground.distance_m, 0.1, 1e-9);
+  // 0.3 m beside the fence at 2.5 m: its ceiling-height version is 0.26 m away, the 1.6 m
+  // asset's top edge sqrt(0.26^2 + 0.9^2) m.
+  w.obstacle_height = ObstacleHeight::kCeiling;
+  EXPECT_NEAR(nearest_surface(w, {0.3, 0.0, 2.5}).distance_m, 0.26, 1e-3);
+  w.obstacle_height = ObstacleHeight::kAsset;
+  EXPECT_NEAR(nearest_surface(w, {0.3, 0.0, 2.5}).distance_m, std::hypot(0.26, 0.9), 1e-3);
 }
 
 }  // namespace

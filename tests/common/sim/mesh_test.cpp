@@ -2,10 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <random>
 #include <map>
 #include <utility>
 
@@ -241,6 +244,55 @@ TEST(TriangleMeshOps, TransformedRotatesThenTranslates) {
   EXPECT_LT((b.min() - Eigen::Vector3f(9, 0, 1)).norm(), 1e-5f);
   EXPECT_LT((b.max() - Eigen::Vector3f(10, 2, 2)).norm(), 1e-5f);
   EXPECT_TRUE(TriangleMesh{}.bounds().isEmpty());
+}
+
+// The closest point of a triangle against a dense barycentric sampling of it: never farther
+// than the best sample (plus the sampling's resolution) and on the triangle's plane, inside
+// it; for points in each Voronoi region (vertex, edge, face) and degenerate triangles.
+TEST(ClosestPoint, TriangleBeatsADenseSamplingFromEveryRegion) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  constexpr int kGrid = 200;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector3d a(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng));
+    // Every tenth triangle degenerate: c on the line ab.
+    const Eigen::Vector3d c = trial % 10 == 0 ? a + 0.3 * (b - a) : Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d p(2 * u(rng), 2 * u(rng), 2 * u(rng));
+    const Eigen::Vector3d q = closest_point_on_triangle(p, a, b, c);
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= kGrid; ++i) {
+      for (int j = 0; i + j <= kGrid; ++j) {
+        const double s = static_cast<double>(i) / kGrid, t = static_cast<double>(j) / kGrid;
+        best = std::min(best, (a + s * (b - a) + t * (c - a) - p).norm());
+      }
+    }
+    const double edge = std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()});
+    EXPECT_LE((q - p).norm(), best + 1e-12) << "trial " << trial;
+    EXPECT_GE((q - p).norm(), best - edge / kGrid) << "trial " << trial;
+  }
+  // Exact answers, one per region of the unit right triangle in z = 0.
+  const Eigen::Vector3d a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+  auto near = [&](const Eigen::Vector3d& p) { return closest_point_on_triangle(p, a, b, c); };
+  EXPECT_TRUE(near({-1, -1, 2}).isApprox(a));                                // vertex a
+  EXPECT_TRUE(near({3, -1, 0}).isApprox(b));                                 // vertex b
+  EXPECT_TRUE(near({-0.5, 4, 1}).isApprox(c));                               // vertex c
+  EXPECT_TRUE(near({0.5, -2, 1}).isApprox(Eigen::Vector3d(0.5, 0, 0)));      // edge ab
+  EXPECT_TRUE(near({-3, 0.25, -1}).isApprox(Eigen::Vector3d(0, 0.25, 0)));   // edge ac
+  EXPECT_TRUE(near({1, 1, 0.5}).isApprox(Eigen::Vector3d(0.5, 0.5, 0)));     // edge bc
+  EXPECT_TRUE(near({0.2, 0.3, -7}).isApprox(Eigen::Vector3d(0.2, 0.3, 0)));  // face
+}
+
+TEST(ClosestPoint, MeshTakesTheNearestTriangleAndAnEmptyMeshIsInfinitelyFar) {
+  const TriangleMesh box = make_box({0, 0, 0}, {1, 2, 3});
+  const ClosestPoint outside = closest_point_on_mesh(box, {0.5, 5, 1});
+  EXPECT_TRUE(outside.p.isApprox(Eigen::Vector3d(0.5, 2, 1)));
+  EXPECT_NEAR(outside.distance_m, 3.0, 1e-9);
+  const ClosestPoint inside = closest_point_on_mesh(box, {0.9, 1, 1.5});  // 0.1 from x = 1
+  EXPECT_NEAR(inside.distance_m, 0.1, 1e-6);
+  EXPECT_NEAR(inside.p.x(), 1.0, 1e-6);
+  const ClosestPoint corner = closest_point_on_mesh(box, {2, 3, 4});
+  EXPECT_TRUE(corner.p.isApprox(Eigen::Vector3d(1, 2, 3)));
+  EXPECT_TRUE(std::isinf(closest_point_on_mesh(TriangleMesh{}, {0, 0, 0}).distance_m));
 }
 
 TEST(LoadObj, QuadWithTextureAndNormalIndicesBecomesTwoTriangles) {
