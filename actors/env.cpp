@@ -35,6 +35,7 @@ EnvParams make_env_params(const SimConfig& s) {
   p.action_scale = sim::ActionScale{s.u_max_mps, s.w_max_mps, s.r_max_radps};
   p.quad.body = sim::CollisionBody{s.body_length_m, s.body_width_m, s.body_height_m};
   p.reward.d_collision_m = s.collision_margin_m;
+  p.reward.k_out_of_bounds = s.out_of_bounds_penalty;
   p.curriculum.spawn_z_min_m = s.spawn_z_min_m;
   p.curriculum.spawn_z_max_m = s.spawn_z_max_m;
   // Obstacle heights: the level table, unless sim.obstacle_height forces one for all.
@@ -183,6 +184,7 @@ const StepInfo& Env::step(const float* action3) {
   const sim::Bounds bounds{layout_.size_x_m / 2, layout_.size_y_m / 2, 0.0, layout_.height_m};
   info_.end = sim::check_episode_end(collision, sim::out_of_bounds(body_.p_WB, bounds), info_.step,
                                      layout_.max_steps);
+  sim::add_end_penalty(info_.end, params_.reward, &info_.reward);
   episode_return_ += info_.reward.total;
   trajectory_.push_back(body_.p_WB.cast<float>());
   observe();

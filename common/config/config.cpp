@@ -67,6 +67,10 @@ void SimConfig::describe(config::Fields& f) {
   f.add("collision_margin_m", collision_margin_m, range(0, 2),
         "seen obstacle points this close to the collision box's surface end the episode as a "
         "collision (thesis d_collision) [m]");
+  f.add("out_of_bounds_penalty", out_of_bounds_penalty, range(-100, 0),
+        "reward of the step that leaves the height bounds or the enclosure, like a collision's "
+        "K_collision (0: none, as in the thesis, where leaving z in [0, 3] cost nothing but the "
+        "rewards that would have followed)");
   f.add("physics_dt_s", physics_dt_s, range(0.001, 0.01), "physics and control period [s]");
   f.add("substeps", substeps, range(1, 200), "physics steps per RL step");
   f.add("camera_width", camera_width, range(16, 1920), "depth image width [px]");

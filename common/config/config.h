@@ -60,6 +60,8 @@ struct SimConfig {
   double body_width_m = 0.50;       // ... along y_B
   double body_height_m = 0.15;      // ... along z_B
   double collision_margin_m = 0.2;  // seen points this near the box: collision (table 5.1)
+  // Reward of the step that leaves the height bounds or the enclosure (README "Simulation").
+  double out_of_bounds_penalty = -2.0;
   double physics_dt_s = 0.01;       // controller and ODE period
   int substeps = 20;                // physics steps per RL step (0.2 s)
   int camera_width = 128;           // fast preset; thesis 480

@@ -178,6 +178,12 @@ EpisodeEnd check_episode_end(bool collision, bool out_of_bounds, int step, int m
   return e;
 }
 
+void add_end_penalty(const EpisodeEnd& end, const RewardParams& params, RewardTerms* terms) {
+  if (end.outcome != Outcome::kOutOfBounds) return;
+  terms->p_bounds = params.k_out_of_bounds;
+  terms->total += terms->p_bounds;
+}
+
 VelocityCommand scale_action(const float* action3, const ActionScale& scale) {
   VelocityCommand c;
   c.u_mps = clip_unit(action3[0]) * scale.u_max_mps;

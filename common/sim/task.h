@@ -35,6 +35,9 @@ struct RewardParams {
   double k_up = 1.0;
   double k_spin = 1.0;
   double k_collision = -2.0;
+  // Not in the thesis (README "Simulation"): the step that ends out of bounds. With 0 a
+  // policy about to collide learns to climb out of the top, which costs it nothing more.
+  double k_out_of_bounds = -2.0;
   double alpha_vert = -0.1;
   double alpha_back = -0.01;
   double mu_dist = -0.1;
@@ -59,6 +62,7 @@ struct RewardTerms {
   double p_vel = 0;        // eq. 5.5: alpha_vert w^2 + alpha_back min(u, 0)^2 (body frame)
   double p_depth = 0;      // eq. 5.6: mu_dist max(0, d_eps - d_obst)^2
   double p_collision = 0;  // eq. 5.7: K_collision if clearance <= d_collision or contact
+  double p_bounds = 0;     // K_out_of_bounds if the step ended the episode out of bounds
   double total = 0;        // eq. 5.8: r_pos + r_pos (r_vel + r_up + r_spin) + penalties
 };
 
@@ -119,6 +123,9 @@ struct EpisodeEnd {
   bool truncated = false;
 };
 EpisodeEnd check_episode_end(bool collision, bool out_of_bounds, int step, int max_steps);
+// Adds the out-of-bounds penalty to a step's reward when `end` is out of bounds (a collision,
+// which takes precedence in check_episode_end, has its own in compute_reward).
+void add_end_penalty(const EpisodeEnd& end, const RewardParams& params, RewardTerms* terms);
 
 // The 3 actions in [-1, 1] (clipped here) scaled to commands (DESIGN.md §4). The limits are
 // the thesis': it wrote the clipped actions straight into the root-state velocity and yaw

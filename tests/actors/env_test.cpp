@@ -70,13 +70,28 @@ TEST(Env, HoveringTimesOutAsTruncation) {
   EXPECT_EQ(env.trajectory().size(), 101u);
 }
 
-TEST(Env, ClimbingEndsOutOfBounds) {
-  Env env(params_for(1), device());
-  env.reset(4);
-  const float up[3] = {0, 1, 0};
-  sim::Outcome outcome = sim::Outcome::kNone;
-  for (int t = 0; t < 50 && outcome == sim::Outcome::kNone; ++t) outcome = env.step(up).end.outcome;
-  EXPECT_EQ(outcome, sim::Outcome::kOutOfBounds);
+// Climbing out of the top ends the episode out of bounds, and that step costs
+// sim.out_of_bounds_penalty on top of its reward (0: nothing, the thesis), no other step does.
+TEST(Env, ClimbingEndsOutOfBoundsWithItsPenalty) {
+  for (const double penalty : {-2.0, 0.0, -5.0}) {
+    SimConfig s;
+    s.level = 1;
+    s.out_of_bounds_penalty = penalty;
+    Env env(make_env_params(s), device());
+    env.reset(4);
+    const float up[3] = {0, 1, 0};
+    StepInfo info;
+    for (int t = 0; t < 50 && info.end.outcome == sim::Outcome::kNone; ++t) {
+      info = env.step(up);
+      if (info.end.outcome == sim::Outcome::kNone) ASSERT_EQ(info.reward.p_bounds, 0.0) << t;
+    }
+    EXPECT_EQ(info.end.outcome, sim::Outcome::kOutOfBounds);
+    EXPECT_TRUE(info.end.terminated);
+    EXPECT_EQ(info.reward.p_bounds, penalty);
+    const sim::RewardTerms& r = info.reward;
+    EXPECT_NEAR(r.total,
+                r.r_pos * (1 + r.r_vel + r.r_up + r.r_spin) + r.p_vel + r.p_depth + penalty, 1e-12);
+  }
 }
 
 TEST(Env, BackingIntoAWallIsACollisionByContact) {

@@ -533,6 +533,23 @@ TEST(EpisodeEnd, EveryCombinationOfCollisionOutOfBoundsAndTimeout) {
   }
 }
 
+TEST(EpisodeEnd, OnlyAnOutOfBoundsEndAddsItsPenalty) {
+  RewardParams p;
+  p.k_out_of_bounds = -3.0;
+  for (const Outcome o :
+       {Outcome::kNone, Outcome::kTimeout, Outcome::kCollision, Outcome::kOutOfBounds}) {
+    RewardTerms t;
+    t.total = 0.5;
+    EpisodeEnd e;
+    e.outcome = o;
+    add_end_penalty(e, p, &t);
+    const bool oob = o == Outcome::kOutOfBounds;
+    EXPECT_EQ(t.p_bounds, oob ? -3.0 : 0.0);
+    EXPECT_EQ(t.total, oob ? -2.5 : 0.5);
+  }
+  EXPECT_EQ(RewardParams{}.k_out_of_bounds, RewardParams{}.k_collision);  // the default
+}
+
 TEST(EpisodeEnd, TimeoutAfterTheLastAllowedStep) {
   // `step` counts steps taken: with T = 100, step 100 is the last one.
   EXPECT_EQ(check_episode_end(false, false, 99, 100).outcome, Outcome::kNone);
