@@ -364,9 +364,9 @@ Row summarize(const std::string& layout, const SimConfig& sim,
       const double b = std::abs(e.collision_bearing_rad);
       const double quarter = std::acos(-1.0) / 4;
       const int dir = std::abs(e.collision_elevation_rad) > quarter ? 3
-                      : b <= quarter                               ? 0
-                      : b <= 3 * quarter                           ? 1
-                                                                   : 2;
+                      : b <= quarter                                ? 0
+                      : b <= 3 * quarter                            ? 1
+                                                                    : 2;
       ++r.collisions_by_direction[static_cast<std::size_t>(dir)];
       ++r.collisions_by_surface[e.collision_with];
     }
@@ -759,7 +759,8 @@ int run_eval(const Config& cfg, EvalOptions o) {
     write_text(dir / study / "collisions.md", collisions);
     report << "What the collisions hit: \"outside the camera's view\" is a contact with no seen "
               "point within sim.collision_margin_m of the body; the bearing is that of the surface "
-              "nearest to the body's centre, about z_B from x_B (EpisodeResult in actors/evaluator.h).\n\n"
+              "nearest to the body's centre, about z_B from x_B (EpisodeResult in "
+              "actors/evaluator.h).\n\n"
            << collisions << "\n";
     for (const std::string& layout : o.layouts) {
       report << "![" << study << " " << layout << "](" << study << "/"

@@ -52,20 +52,19 @@ struct SimConfig {
   // rigid_body (ODE + controller) | kinematic (thesis' velocity override) | first_order (the
   // closed-loop response of sim/first_order.h, e.g. identified by `navrl sysid`)
   std::string dynamics = "rigid_body";
-  std::string first_order_params;   // first_order: a params.yaml of navrl sysid; "" = built in
-  double u_max_mps = 1.0;           // action 0 scale: body-x velocity (thesis, ActionScale)
-  double w_max_mps = 1.0;           // action 1 scale: vertical velocity
-  double r_max_radps = 1.0;         // action 2 scale: yaw rate
-  double body_length_m = 0.50;      // collision box along x_B (sim/collision_body.h)
-  double body_width_m = 0.50;       // ... along y_B
-  double body_height_m = 0.15;      // ... along z_B
-  double collision_margin_m = 0.2;  // seen points this near the box: collision (table 5.1)
-  // Reward of the step that leaves the height bounds or the enclosure (README "Simulation").
-  double out_of_bounds_penalty = -2.0;
-  double physics_dt_s = 0.01;       // controller and ODE period
-  int substeps = 20;                // physics steps per RL step (0.2 s)
-  int camera_width = 128;           // fast preset; thesis 480
-  int camera_height = 72;           // fast preset; thesis 270
+  std::string first_order_params;       // first_order: a params.yaml of navrl sysid; "" = built in
+  double u_max_mps = 1.0;               // action 0 scale: body-x velocity (thesis, ActionScale)
+  double w_max_mps = 1.0;               // action 1 scale: vertical velocity
+  double r_max_radps = 1.0;             // action 2 scale: yaw rate
+  double body_length_m = 0.50;          // collision box along x_B (sim/collision_body.h)
+  double body_width_m = 0.50;           // ... along y_B
+  double body_height_m = 0.15;          // ... along z_B
+  double collision_margin_m = 0.2;      // seen points this near the box: collision (table 5.1)
+  double out_of_bounds_penalty = -2.0;  // reward of the step that leaves the bounds (README)
+  double physics_dt_s = 0.01;           // controller and ODE period
+  int substeps = 20;                    // physics steps per RL step (0.2 s)
+  int camera_width = 128;               // fast preset; thesis 480
+  int camera_height = 72;               // fast preset; thesis 270
   double camera_hfov_rad = 1.5;
   double camera_min_range_m = 0.2;
   double camera_max_range_m = 10.0;

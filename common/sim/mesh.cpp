@@ -299,17 +299,17 @@ Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen:
     return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
   }
   const double denom = va + vb + vc;
-  if (!(denom > 0)) return a;  // a degenerate (zero-area) triangle
+  if (!(denom > 0)) return a;                        // a degenerate (zero-area) triangle
   return a + ab * (vb / denom) + ac * (vc / denom);  // inside the face
 }
 
 ClosestPoint closest_point_on_mesh(const TriangleMesh& mesh, const Eigen::Vector3d& p) {
   ClosestPoint best{p, std::numeric_limits<double>::infinity()};
   for (const Eigen::Vector3i& t : mesh.triangles) {
-    const Eigen::Vector3d q = closest_point_on_triangle(
-        p, mesh.vertices[static_cast<std::size_t>(t[0])].cast<double>(),
-        mesh.vertices[static_cast<std::size_t>(t[1])].cast<double>(),
-        mesh.vertices[static_cast<std::size_t>(t[2])].cast<double>());
+    const Eigen::Vector3d q =
+        closest_point_on_triangle(p, mesh.vertices[static_cast<std::size_t>(t[0])].cast<double>(),
+                                  mesh.vertices[static_cast<std::size_t>(t[1])].cast<double>(),
+                                  mesh.vertices[static_cast<std::size_t>(t[2])].cast<double>());
     const double d = (q - p).norm();
     if (d < best.distance_m) best = {q, d};
   }

@@ -17,8 +17,8 @@ double clip_unit(float a) {
 }  // namespace
 
 std::array<float, kStateDim> build_state_observation(const BodyState& s,
-                                                        const Eigen::Vector3d& p_WG,
-                                                        double position_scale) {
+                                                     const Eigen::Vector3d& p_WG,
+                                                     double position_scale) {
   // Normalising guards against integrator drift; for a unit quaternion it only rounds.
   Eigen::Quaterniond q_WB = s.q_WB.normalized();
   // q and -q are the same rotation; fixing w >= 0 keeps the observation single-valued.

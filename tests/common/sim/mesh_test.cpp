@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <random>
 #include <map>
+#include <random>
 #include <utility>
 
 namespace navrl::sim {
@@ -256,7 +256,8 @@ TEST(ClosestPoint, TriangleBeatsADenseSamplingFromEveryRegion) {
   for (int trial = 0; trial < 300; ++trial) {
     const Eigen::Vector3d a(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng));
     // Every tenth triangle degenerate: c on the line ab.
-    const Eigen::Vector3d c = trial % 10 == 0 ? a + 0.3 * (b - a) : Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d c =
+        trial % 10 == 0 ? a + 0.3 * (b - a) : Eigen::Vector3d(u(rng), u(rng), u(rng));
     const Eigen::Vector3d p(2 * u(rng), 2 * u(rng), 2 * u(rng));
     const Eigen::Vector3d q = closest_point_on_triangle(p, a, b, c);
     double best = std::numeric_limits<double>::infinity();
