@@ -577,7 +577,8 @@ int run_compare(const Config& cfg, const EvalOptions& o, int workers) {
     for (const auto& [name, pick] :
          std::vector<std::pair<std::string, int Row::*>>{{"timeout", &Row::timeouts},
                                                          {"goal reached", &Row::goal_reached},
-                                                         {"collision", &Row::collisions}}) {
+                                                         {"collision", &Row::collisions},
+                                                         {"out of bounds", &Row::out_of_bounds}}) {
       const Row &a = rows[0], &b = rows[1];
       const double pa = a.rate(a.*pick), pb = b.rate(b.*pick);
       const auto ca = wilson(a.*pick, a.episodes), cb = wilson(b.*pick, b.episodes);
