@@ -83,7 +83,9 @@ TEST(Env, ClimbingEndsOutOfBoundsWithItsPenalty) {
     StepInfo info;
     for (int t = 0; t < 50 && info.end.outcome == sim::Outcome::kNone; ++t) {
       info = env.step(up);
-      if (info.end.outcome == sim::Outcome::kNone) ASSERT_EQ(info.reward.p_bounds, 0.0) << t;
+      if (info.end.outcome == sim::Outcome::kNone) {
+        ASSERT_EQ(info.reward.p_bounds, 0.0) << t;
+      }
     }
     EXPECT_EQ(info.end.outcome, sim::Outcome::kOutOfBounds);
     EXPECT_TRUE(info.end.terminated);
