@@ -233,12 +233,13 @@ class Learner {
     broadcast_policy();
     // --- validation, in a child process: the new policy if a round is due, and the result
     // of one that finished.
-    if (!feed_ && validator_.due(state_.iteration())) {
-      validator_.start(state_.iteration(), state_.policy_file(wall_s()));
-    }
+    // Polled first, so a round that has just finished does not make the next one skip.
     const std::optional<ValidationResult> validation = validator_.poll();
     if (validation)
       state_.set_best_validation(validator_.best_score(), validator_.best_iteration());
+    if (!feed_ && validator_.due(state_.iteration())) {
+      validator_.start(state_.iteration(), state_.policy_file(wall_s()));
+    }
 
     // --- 6. metrics ---
     IterationReport r = report();

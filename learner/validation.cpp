@@ -22,9 +22,20 @@ Validator::Validator(const Config& cfg, fs::path run_dir)
 
 Validator::~Validator() = default;  // ChildProcess terminates a running child
 
-bool Validator::due(std::uint64_t iteration) const {
-  return enabled() && !child_ && iteration > 0 &&
-         iteration % static_cast<std::uint64_t>(every_) == 0;
+bool Validator::due(std::uint64_t iteration) {
+  if (!enabled() || iteration == 0 || iteration % static_cast<std::uint64_t>(every_) != 0) {
+    return false;
+  }
+  if (!child_) return true;
+  ++skipped_;
+  const double running_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  std::cerr << "learner: validation of iteration " << iteration << " skipped: the round of "
+            << "iteration " << running_iteration_ << " is still running after " << std::fixed
+            << std::setprecision(0) << running_s << " s (" << skipped_
+            << " skipped so far; raise learner.validate_every or lower "
+            << "learner.validate_episodes)\n";
+  return false;
 }
 
 void Validator::start(std::uint64_t iteration, const nets::PolicyFile& candidate) {

@@ -39,8 +39,11 @@ class Validator {
   ~Validator();  // stops a running round
 
   bool enabled() const { return every_ > 0; }
-  // A round is due after this iteration (and none is running).
-  bool due(std::uint64_t iteration) const;
+  // A round is due after this iteration and none is running. A round that falls due while
+  // the previous one still runs is skipped, logged on stderr and counted (skipped()): raise
+  // learner.validate_every or lower learner.validate_episodes if that happens often.
+  bool due(std::uint64_t iteration);
+  std::uint64_t skipped() const { return skipped_; }
   // Writes the candidate and starts the child. Throws std::runtime_error if it cannot.
   void start(std::uint64_t iteration, const nets::PolicyFile& candidate);
   // A finished round's result (once), else nullopt. A round whose child failed is reported
@@ -64,6 +67,7 @@ class Validator {
   std::chrono::steady_clock::time_point started_;
   double best_score_ = -1;
   std::uint64_t best_iteration_ = 0;
+  std::uint64_t skipped_ = 0;
 };
 
 }  // namespace navrl::learner

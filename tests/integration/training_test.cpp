@@ -4,8 +4,9 @@
 // chunks injected by this test process are counted and dropped; control and weights that
 // this test process publishes as another learner, or numbered far ahead, are refused; an
 // actor joining late without VAE fine-tuning still gets the encoder published at the start;
-// `navrl train` fills a run directory, resumes from its checkpoint, and ends with the reason
-// when all its actors stop on their own.
+// `navrl train` fills a run directory, resumes from its checkpoint, validates in the
+// background and keeps the best policy, and ends with the reason when all its actors stop
+// on their own.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -340,6 +341,48 @@ TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
   ASSERT_EQ(c.rows.size(), 6u) << slurp(dir + "/train2.log");
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(c.get(i, "iteration"), std::to_string(i + 1));
   EXPECT_NE(slurp(run + "/logs/learner.log").find("resumed from"), std::string::npos);
+}
+
+// Validation runs beside training in `navrl eval` children: rounds that finish write their
+// JSON and keep the best policy as checkpoints/best.ckpt (which `navrl eval` flies); a round
+// that falls due while the previous one still runs is skipped and says so.
+TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
+  const std::string dir = tmp_dir("validate");
+  constexpr int kIterations = 40;
+  const std::string cfg =
+      write_config(dir, "validate-" + std::to_string(getpid()), "async", kIterations);
+  const std::string run = dir + "/run";
+  const LogsOnFailure logs{{dir + "/train.log", run + "/validation/eval.log"}};
+  auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "1", "--set",
+                  "learner.validate_every=2", "--set", "learner.validate_episodes=2", "--set",
+                  "learner.validate_levels=0,1", "--set", "learner.validate_nice=0"},
+                 dir + "/train.log");
+  ASSERT_EQ(t->wait(240s).value_or(-1), 0);
+  const std::string log = slurp(run + "/logs/learner.log");
+  EXPECT_EQ(log.find(" failed (exit"), std::string::npos);
+  EXPECT_EQ(log.find("has no goal_reached_rate"), std::string::npos);
+  int validated = 0, skipped = 0;
+  for (int it = 2; it <= kIterations; it += 2) {
+    const bool json = fs::exists(run + "/validation/it" + std::to_string(it) + ".json");
+    const bool skip =
+        log.find("validation of iteration " + std::to_string(it) + " skipped") != std::string::npos;
+    EXPECT_FALSE(json && skip) << "iteration " << it;
+    validated += json;
+    skipped += skip;
+  }
+  // Every due round ran or was skipped, except the one still running at the end.
+  EXPECT_GE(validated + skipped, kIterations / 2 - 1) << validated << " validated, " << skipped
+                                                      << " skipped";
+  ASSERT_GE(validated, 1);
+  ASSERT_TRUE(fs::exists(run + "/checkpoints/best.ckpt"));
+  const Csv c = read_csv(run + "/metrics.csv");
+  int scored = 0;
+  for (std::size_t row = 0; row < c.rows.size(); ++row) scored += !c.get(row, "val_goal_reached").empty();
+  EXPECT_GE(scored, 1);
+  auto e = start({"eval", "--checkpoint", run + "/checkpoints/best.ckpt", "--layouts", "level0",
+                  "--episodes", "2", "--no-baseline", "-o", dir + "/eval"},
+                 dir + "/eval.log");
+  EXPECT_EQ(e->wait(120s).value_or(-1), 0) << slurp(dir + "/eval.log");
 }
 
 std::string last_line_of(const std::string& text) {
