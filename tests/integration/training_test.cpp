@@ -371,13 +371,14 @@ TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
     skipped += skip;
   }
   // Every due round ran or was skipped, except the one still running at the end.
-  EXPECT_GE(validated + skipped, kIterations / 2 - 1) << validated << " validated, " << skipped
-                                                      << " skipped";
+  EXPECT_GE(validated + skipped, kIterations / 2 - 1)
+      << validated << " validated, " << skipped << " skipped";
   ASSERT_GE(validated, 1);
   ASSERT_TRUE(fs::exists(run + "/checkpoints/best.ckpt"));
   const Csv c = read_csv(run + "/metrics.csv");
   int scored = 0;
-  for (std::size_t row = 0; row < c.rows.size(); ++row) scored += !c.get(row, "val_goal_reached").empty();
+  for (std::size_t row = 0; row < c.rows.size(); ++row)
+    scored += !c.get(row, "val_goal_reached").empty();
   EXPECT_GE(scored, 1);
   auto e = start({"eval", "--checkpoint", run + "/checkpoints/best.ckpt", "--layouts", "level0",
                   "--episodes", "2", "--no-baseline", "-o", dir + "/eval"},
