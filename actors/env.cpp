@@ -55,6 +55,8 @@ EnvParams make_env_params(const SimConfig& s) {
   p.sensor = depth_sensor_params(s);
   p.level = s.level;
   p.layout_jitter_m = s.layout_jitter_m;
+  p.obstacle_cap_m = s.obstacle_cap_m;
+  p.obstacle_cap_fraction = s.obstacle_cap_fraction;
   if (!s.layout.empty()) {
     p.fixed_layout = true;
     try {
@@ -122,7 +124,14 @@ void Env::reset(std::uint64_t seed) {
                           params_.curriculum.spawn_z_max_m);
     }
   }
-  const sim::TriangleMesh mesh = sim::build_scene_mesh(layout_);
+  cap_m_ = params_.obstacle_cap_m;
+  if (cap_m_ > 0 && params_.obstacle_cap_fraction < 1) {
+    // Drawn only when some episodes go without, so other runs keep their random streams.
+    if (std::uniform_real_distribution<double>(0, 1)(rng_) >= params_.obstacle_cap_fraction) {
+      cap_m_ = 0;
+    }
+  }
+  const sim::TriangleMesh mesh = sim::build_scene_mesh(layout_, cap_m_);
   world_.set_scene(mesh);
   scene_.set_mesh(mesh);
   world_.reset_drone(layout_.p_WB_spawn, layout_.spawn_yaw_rad);

@@ -44,6 +44,8 @@ struct EnvParams {
   // `level`, uniformly, so earlier skills keep being practised.
   double review_fraction = 0.0;
   bool fixed_layout = false;   // true: every episode uses `layout` (spawn/goal as in the file)
+  double obstacle_cap_m = 0;         // sim.obstacle_cap_m (sim/scene.h)
+  double obstacle_cap_fraction = 1;  // of the episodes, drawn at reset
   double layout_jitter_m = 0;  // fixed layouts: spawn/goal y, z moved per episode (seeded)
   sim::WorldLayout layout;
   // Curriculum worlds must pass this check or are regenerated (resolution 0: no check).
@@ -80,6 +82,8 @@ class Env {
   const std::vector<float>& clean_depth() const { return sensor_.identity() ? depth_ : clean_; }
   const sim::BodyState& body() const { return body_; }
   const sim::WorldLayout& layout() const { return layout_; }
+  // The obstacle cap of this episode's world (sim/scene.h): obstacle_cap_m or 0.
+  double obstacle_cap_m() const { return cap_m_; }
   const StepInfo& info() const { return info_; }
   double episode_return() const { return episode_return_; }
   // p_WB at reset and after every step (for EpisodeEnd messages and top-down plots).
@@ -108,6 +112,7 @@ class Env {
   sim::DepthScene scene_;
   sim::DepthCamera camera_;
   sim::WorldLayout layout_;
+  double cap_m_ = 0;
   std::mt19937_64 rng_;
   sim::BodyState body_;
   std::array<float, kStateDim> state_obs_{};

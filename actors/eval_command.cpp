@@ -65,6 +65,7 @@ struct EvalOptions {
   std::vector<std::string> baselines{"straight"};
   bool baseline = true;
   std::string obstacle_height;  // "" keeps the run's sim.obstacle_height; auto|asset|ceiling
+  double obstacle_cap_m = 0;    // the evaluated worlds' sim.obstacle_cap_m, whatever the run's
   std::string config_file;      // the parent's effective config, for the workers
 };
 
@@ -166,6 +167,9 @@ Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoi
   }
   // Both obstacle-height variants of the same worlds, whatever the run was trained on.
   if (!o.obstacle_height.empty()) l.sim.obstacle_height = o.obstacle_height;
+  // The caps describe the evaluated world, not the policy: every episode has the same.
+  l.sim.obstacle_cap_m = o.obstacle_cap_m;
+  l.sim.obstacle_cap_fraction = 1;
   // The sensor describes the study, not the policy: the stereo parameters and the latency
   // come from this command line (--set sim.stereo_*=...), the model from the study.
   l.sim.stereo_edge_jump = cfg.sim.stereo_edge_jump;
@@ -227,6 +231,11 @@ std::vector<std::string> worker_args(const EvalOptions& o, const std::string& ch
   a.insert(a.end(), {"--seed", std::to_string(o.seed), "--jitter", std::to_string(o.jitter),
                      "--batch", std::to_string(o.batch)});
   if (!o.obstacle_height.empty()) a.insert(a.end(), {"--obstacle-height", o.obstacle_height});
+  if (o.obstacle_cap_m > 0) {
+    std::ostringstream cap;
+    cap << std::setprecision(17) << o.obstacle_cap_m;
+    a.insert(a.end(), {"--obstacle-cap", cap.str()});
+  }
   // The parent's --config/--set (the scripted policy's worlds come from them).
   if (!o.config_file.empty()) a.insert(a.end(), {"--config", o.config_file});
   return a;
@@ -796,6 +805,10 @@ void add_eval_options(CLI::App& cmd, EvalOptions& o) {
                  "override sim.obstacle_height of the evaluated worlds (the run's or the "
                  "checkpoint's): auto, asset or ceiling")
       ->check(CLI::IsMember({"auto", "asset", "ceiling"}));
+  cmd.add_option("--obstacle-cap", o.obstacle_cap_m,
+                 "sim.obstacle_cap_m of the evaluated worlds, whatever the run trained with "
+                 "(default 0: obstacles end at the height bound) [m]")
+      ->check(CLI::Range(0.0, 10.0));
   cmd.add_option("--batch", o.batch, "envs per worker stepped together")
       ->check(CLI::Range(1, 1024));
 }

@@ -123,6 +123,13 @@ void SimConfig::describe(config::Fields& f) {
   f.add("obstacle_height", obstacle_height, config::one_of({"auto", "asset", "ceiling"}),
         "asset (thesis-like heights), ceiling (every obstacle reaches the enclosure top) or "
         "auto (the layout file's obstacle_height; level_obstacle_height for levels)");
+  f.add("obstacle_cap_m", obstacle_cap_m, range(0, 10),
+        "ceiling-height obstacles continue this far above the height bound (a box over each "
+        "one's footprint), as the walls do, so the camera never sees open space above an "
+        "obstacle it may not fly over (0: they end at the bound) [m]");
+  f.add("obstacle_cap_fraction", obstacle_cap_fraction, range(0, 1),
+        "the share of episodes whose world has the obstacle caps, drawn per episode (the "
+        "rest have none); navrl eval flies every episode of a study with the same cap");
   f.add("level_obstacle_height", level_obstacle_height, config::any(),
         "obstacle height of curriculum levels 0-7 under auto: asset or ceiling, one value "
         "for all or 8 comma-separated");

@@ -98,6 +98,11 @@ struct SimConfig {
   // says (fixed layouts) or level_obstacle_height (curriculum levels).
   std::string obstacle_height = "auto";
   std::string level_obstacle_height = "ceiling";  // one value, or 8 comma-separated (levels 0-7)
+  // Ceiling-height obstacles continue this far above the height bound, as the walls do, so
+  // the camera never shows open space above an obstacle the drone may not fly over
+  // (sim/scene.h). 0: they end at the bound.
+  double obstacle_cap_m = 0.0;
+  double obstacle_cap_fraction = 1.0;  // training: the share of episodes with the caps
   // Curriculum worlds are regenerated until a conservative 3-D search at this grid size
   // proves them solvable (sim/solvability.h); 0 turns the check off.
   double world_check_resolution_m = 0.2;

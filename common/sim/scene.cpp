@@ -1,6 +1,7 @@
 #include "sim/scene.h"
 
 #include <cmath>
+#include <limits>
 
 namespace navrl::sim {
 
@@ -12,7 +13,31 @@ TriangleMesh build_obstacle_mesh(const WorldLayout& layout) {
   return mesh;
 }
 
-TriangleMesh build_scene_mesh(const WorldLayout& layout) {
+TriangleMesh build_obstacle_caps(const WorldLayout& layout, double cap_m) {
+  TriangleMesh caps;
+  if (cap_m <= 0 || layout.obstacle_height != ObstacleHeight::kCeiling) return caps;
+  const auto bottom = static_cast<float>(layout.height_m);
+  const auto top = static_cast<float>(layout.height_m + cap_m);
+  for (const ObstacleSpec& o : layout.obstacles) {
+    const TriangleMesh m_W = o.mesh_W(layout.height_m);
+    if (m_W.vertices.empty()) continue;
+    // The footprint in the obstacle's frame: W -> O is the inverse yaw about p_WO.
+    const Eigen::Matrix3f R_WO = yaw_rotation(o.yaw_rad).toRotationMatrix().cast<float>();
+    const Eigen::Vector3f p_WO = o.p_WO.cast<float>();
+    Eigen::Vector2f lo = Eigen::Vector2f::Constant(std::numeric_limits<float>::max());
+    Eigen::Vector2f hi = -lo;
+    for (const Eigen::Vector3f& v_W : m_W.vertices) {
+      const Eigen::Vector3f v_O = R_WO.transpose() * (v_W - p_WO);
+      lo = lo.cwiseMin(v_O.head<2>());
+      hi = hi.cwiseMax(v_O.head<2>());
+    }
+    const float z0 = bottom - p_WO.z(), z1 = top - p_WO.z();
+    caps.append(make_box({lo.x(), lo.y(), z0}, {hi.x(), hi.y(), z1}).transformed(R_WO, p_WO));
+  }
+  return caps;
+}
+
+TriangleMesh build_scene_mesh(const WorldLayout& layout, double cap_m) {
   TriangleMesh mesh = build_obstacle_mesh(layout);
   const float hx = static_cast<float>(layout.size_x_m / 2);
   const float hy = static_cast<float>(layout.size_y_m / 2);
@@ -25,6 +50,7 @@ TriangleMesh build_scene_mesh(const WorldLayout& layout) {
   mesh.append(make_box({-hx, hy, 0}, {hx, hy + t, top}));            // y = +Y/2
   // Ground: a thin slab whose top face is z = 0.
   mesh.append(make_box({-hx - t, -hy - t, -t}, {hx + t, hy + t, 0}));
+  mesh.append(build_obstacle_caps(layout, cap_m));  // last: the mesh below is the uncapped one
   return mesh;
 }
 

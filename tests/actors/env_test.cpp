@@ -293,6 +293,43 @@ TEST(Env, CurriculumWorldsAreCountedWithTheirRegenerations) {
   EXPECT_GT(walled.world_regenerations(), 0u);
 }
 
+TEST(Env, ObstacleCapsAreDrawnPerEpisodeAndChangeOnlyTheImage) {
+  EnvParams open_p = params_for(5), capped_p = params_for(5), mixed_p = params_for(5);
+  capped_p.obstacle_cap_m = 1.0;
+  mixed_p.obstacle_cap_m = 1.0;
+  mixed_p.obstacle_cap_fraction = 0.5;
+  Env open(open_p, device()), capped(capped_p, device()), mixed(mixed_p, device());
+  int mixed_capped = 0, images_differ = 0;
+  for (std::uint64_t seed = 0; seed < 40; ++seed) {
+    open.reset(seed);
+    capped.reset(seed);
+    mixed.reset(seed);
+    // With every episode capped nothing is drawn: the same world, spawn and state.
+    EXPECT_EQ(capped.obstacle_cap_m(), 1.0);
+    EXPECT_EQ(open.obstacle_cap_m(), 0.0);
+    ASSERT_EQ(capped.layout().obstacles.size(), open.layout().obstacles.size());
+    EXPECT_EQ(capped.layout().obstacles[0].p_WO, open.layout().obstacles[0].p_WO);
+    EXPECT_EQ(capped.state_obs(), open.state_obs());
+    images_differ += capped.depth() != open.depth();
+    EXPECT_TRUE(mixed.obstacle_cap_m() == 0.0 || mixed.obstacle_cap_m() == 1.0);
+    mixed_capped += mixed.obstacle_cap_m() > 0;
+  }
+  EXPECT_GT(images_differ, 0);  // some spawn views reach above the 3 m bound
+  EXPECT_GT(mixed_capped, 10);
+  EXPECT_LT(mixed_capped, 30);
+  // Flown the same way, capped and open worlds give the same physics and rewards.
+  open.reset(7);
+  capped.reset(7);
+  for (int t = 0; t < 30 && !open.info().end.terminated; ++t) {
+    const auto act = actions_for(t, 1);
+    open.step(act.data());
+    capped.step(act.data());
+    ASSERT_EQ(open.state_obs(), capped.state_obs()) << "step " << t;
+    ASSERT_EQ(open.info().end.outcome, capped.info().end.outcome) << "step " << t;
+    ASSERT_EQ(open.info().reward.total, capped.info().reward.total) << "step " << t;
+  }
+}
+
 TEST(EnvPool, RepeatsExactlyForTheSameSeedsAndAutoResets) {
   EnvPool a(params_for(3), 3, 11, 2);
   EnvPool b(params_for(3), 3, 11, 2);

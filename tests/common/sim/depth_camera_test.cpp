@@ -153,6 +153,39 @@ TEST_P(DepthCameraTest, InsideOutBoxShowsFromBothSides) {
   EXPECT_NEAR(z_at(outside, m, m.height / 2, m.width / 2), 4.0, kTol);  // the near face
 }
 
+TEST_P(DepthCameraTest, ObstacleCapsFillTheOpenSpaceAboveCeilingHeightObstacles) {
+  // A ceiling-height fence 4 m ahead of a camera at 2.5 m: without caps the rays passing over
+  // its 3 m top see nothing (1.0); with a 1 m cap those between 3 and 4 m at the fence hit
+  // the cap at the fence's depth, and the image below the bound is the same.
+  WorldLayout w;  // 16 x 8 x 3 m: the far wall at x = 8 m is 12 m away, beyond the range
+  w.obstacle_height = ObstacleHeight::kCeiling;
+  ObstacleSpec fence;
+  fence.type = AssetType::kFence;
+  fence.p_WO = Eigen::Vector3d(0, 0, 0);
+  w.obstacles = {fence};
+  const CameraModel m = model();
+  const Eigen::Vector3d p_WB(-4.0, 0.0, 2.5);
+  const auto open = render(build_scene_mesh(w, 0.0), m, origin_mount_, p_WB);
+  const auto capped = render(build_scene_mesh(w, 1.0), m, origin_mount_, p_WB);
+  const double f = m.focal_px();
+  int filled = 0;
+  for (int r = 0; r < m.height; ++r) {
+    // Height of the centre column's ray where it crosses the fence plane (x = -0.04).
+    const double up = (m.height / 2.0 - (r + 0.5)) / f;
+    const double z_at_fence = p_WB.z() + up * (4.0 - 0.04);
+    const float a = open[static_cast<std::size_t>(r) * m.width + m.width / 2];
+    const float b = capped[static_cast<std::size_t>(r) * m.width + m.width / 2];
+    if (z_at_fence < 2.98 || z_at_fence > 4.02) {
+      EXPECT_FLOAT_EQ(a, b) << "row " << r << " at " << z_at_fence << " m";
+    } else if (z_at_fence > 3.02 && z_at_fence < 3.98) {
+      EXPECT_FLOAT_EQ(a, 1.0f) << "row " << r;
+      EXPECT_NEAR(b * m.max_range_m, 4.0 - 0.04, kTol) << "row " << r;
+      ++filled;
+    }
+  }
+  EXPECT_GE(filled, 10);
+}
+
 INSTANTIATE_TEST_SUITE_P(Renderers, DepthCameraTest,
                          ::testing::Values(DepthRenderer::kRaster, DepthRenderer::kRayCast),
                          [](const ::testing::TestParamInfo<DepthRenderer>& info) {

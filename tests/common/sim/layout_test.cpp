@@ -577,5 +577,39 @@ TEST(NearestSurface, NamesTheObstacleWallOrGroundAndHonoursTheObstacleHeight) {
   EXPECT_NEAR(nearest_surface(w, {0.3, 0.0, 2.5}).distance_m, std::hypot(0.26, 0.9), 1e-3);
 }
 
+TEST(ObstacleCaps, SitAboveTheBoundOverEachFootprintAndOnlyForCeilingHeightWorlds) {
+  WorldLayout w;  // 16 x 8 x 3 m
+  w.obstacle_height = ObstacleHeight::kCeiling;
+  ObstacleSpec fence, pyramid;
+  fence.type = AssetType::kFence;  // x in [-0.04, 0.04], y in [-1, 1] in its frame
+  fence.p_WO = Eigen::Vector3d(1.0, 2.0, 0.0);
+  fence.yaw_rad = M_PI / 2;  // rotated: x_W in [0, 2], y_W in [1.96, 2.04]
+  pyramid.type = AssetType::kPyramid;  // a 1.6 m square base, apex at the bound
+  pyramid.p_WO = Eigen::Vector3d(-3.0, 0.0, 0.0);
+  w.obstacles = {fence, pyramid};
+  EXPECT_TRUE(build_obstacle_caps(w, 0.0).vertices.empty());
+  const TriangleMesh caps = build_obstacle_caps(w, 1.5);
+  ASSERT_EQ(caps.vertices.size(), 2 * make_box({0, 0, 0}, {1, 1, 1}).vertices.size());
+  for (const Eigen::Vector3f& v : caps.vertices) {
+    EXPECT_TRUE(std::abs(v.z() - 3.0f) < 1e-5f || std::abs(v.z() - 4.5f) < 1e-5f) << v.z();
+  }
+  const std::size_t half = caps.vertices.size() / 2;
+  Eigen::AlignedBox3f fence_cap, pyramid_cap;
+  for (std::size_t i = 0; i < caps.vertices.size(); ++i) {
+    (i < half ? fence_cap : pyramid_cap).extend(caps.vertices[i]);
+  }
+  EXPECT_TRUE(fence_cap.min().isApprox(Eigen::Vector3f(0.0f, 1.96f, 3.0f), 1e-4f));
+  EXPECT_TRUE(fence_cap.max().isApprox(Eigen::Vector3f(2.0f, 2.04f, 4.5f), 1e-4f));
+  EXPECT_TRUE(pyramid_cap.min().isApprox(Eigen::Vector3f(-3.8f, -0.8f, 3.0f), 1e-4f));
+  EXPECT_TRUE(pyramid_cap.max().isApprox(Eigen::Vector3f(-2.2f, 0.8f, 4.5f), 1e-4f));
+  // The scene below the bound is unchanged: the capped mesh is the uncapped one plus caps.
+  const TriangleMesh open = build_scene_mesh(w, 0.0), capped = build_scene_mesh(w, 1.5);
+  ASSERT_EQ(capped.vertices.size(), open.vertices.size() + caps.vertices.size());
+  EXPECT_TRUE(std::equal(open.vertices.begin(), open.vertices.end(), capped.vertices.begin()));
+  // Obstacles at their asset height can be flown over: no caps.
+  w.obstacle_height = ObstacleHeight::kAsset;
+  EXPECT_TRUE(build_obstacle_caps(w, 1.5).vertices.empty());
+}
+
 }  // namespace
 }  // namespace navrl::sim
