@@ -288,7 +288,8 @@ struct EvalEnv {
 };
 const EvalEnv kEvalEnvs[] = {{"easy", 7, 20, 10, 160},   {"medium", 9, 20, 10, 160},
                              {"hard", 12, 20, 10, 160},  {"hard-swapped", 12, 20, 10, 160},
-                             {"large", 25, 30, 15, 250}, {"wall-door", 5, 20, 10, 160}};
+                             {"large", 25, 30, 15, 250}, {"wall-door", 5, 20, 10, 160},
+                             {"slalom", 6, 20, 10, 160}, {"forest", 14, 20, 10, 160}};
 
 TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
   for (const EvalEnv& env : kEvalEnvs) {
@@ -583,7 +584,7 @@ TEST(ObstacleCaps, SitAboveTheBoundOverEachFootprintAndOnlyForCeilingHeightWorld
   ObstacleSpec fence, pyramid;
   fence.type = AssetType::kFence;  // x in [-0.04, 0.04], y in [-1, 1] in its frame
   fence.p_WO = Eigen::Vector3d(1.0, 2.0, 0.0);
-  fence.yaw_rad = M_PI / 2;  // rotated: x_W in [0, 2], y_W in [1.96, 2.04]
+  fence.yaw_rad = M_PI / 2;            // rotated: x_W in [0, 2], y_W in [1.96, 2.04]
   pyramid.type = AssetType::kPyramid;  // a 1.6 m square base, apex at the bound
   pyramid.p_WO = Eigen::Vector3d(-3.0, 0.0, 0.0);
   w.obstacles = {fence, pyramid};

@@ -290,7 +290,7 @@ TEST(ShippedLayouts, TheStraightLineIsBlockedIn3DInEvery20x10Layout) {
     EXPECT_TRUE(straight_line_blocked(l, build_obstacle_mesh(l), kBody));
     ++checked;
   }
-  EXPECT_EQ(checked, 5);  // easy, medium, hard, hard-swapped, wall-door
+  EXPECT_EQ(checked, 7);  // easy, medium, hard, hard-swapped, wall-door, slalom, forest
 }
 
 TEST(GeneratedWorlds, EveryLevelHandsOutOnlySolvableWorlds) {
