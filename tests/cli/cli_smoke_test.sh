@@ -102,6 +102,20 @@ rows = list(csv.DictReader(open(sys.argv[1])))
 assert [r['rate'] for r in rows] == ['timeout', 'goal reached', 'collision', 'out of bounds'], rows
 assert all(float(r['diff']) == 0 and r['a'] == r['b'] for r in rows), rows
 " "$tmp/evcmp/compare.csv"
+# --obstacle-cap reaches the workers: with the open space above the obstacles filled, the
+# reference climbs out of level-7 worlds far more often (59 % against 1 % over 500 episodes).
+for cap in 0 1; do
+  check "eval obstacle cap $cap" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" --episodes 24 \
+    --layouts level7 --workers 2 --no-baseline --obstacle-cap $cap -o "$tmp/evcap$cap" \
+    --json "$tmp/evcap$cap.json"
+done
+check "capped worlds leave the bounds more" 0 python3 -c "
+import json, sys
+o, c = (json.load(open(f))['level7'] for f in sys.argv[1:])
+assert c['out_of_bounds'] >= o['out_of_bounds'] + 5, (o['out_of_bounds'], c['out_of_bounds'])
+" "$tmp/evcap0.json" "$tmp/evcap1.json"
+check "eval obstacle cap out of range" 2 "$navrl" eval --straight --obstacle-cap 11
+expect_output "obstacle cap range message" "obstacle-cap"
 check "eval the sensor-noise study" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" --episodes 2 \
   --layouts level5 --studies sensor_noise --workers 1 --no-baseline -o "$tmp/evsensor"
 check "sensor-noise table" 0 test -s "$tmp/evsensor/sensor_noise/table.md"
