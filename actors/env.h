@@ -43,10 +43,10 @@ struct EnvParams {
   // Curriculum review (mixed-level sampling): this fraction of resets draws a level below
   // `level`, uniformly, so earlier skills keep being practised.
   double review_fraction = 0.0;
-  bool fixed_layout = false;   // true: every episode uses `layout` (spawn/goal as in the file)
-  double obstacle_cap_m = 0;         // sim.obstacle_cap_m (sim/scene.h)
+  bool fixed_layout = false;  // true: every episode uses `layout` (spawn/goal as in the file)
+  double obstacle_cap_m = 0;  // sim.obstacle_cap_m (sim/scene.h)
   double obstacle_cap_fraction = 1;  // of the episodes, drawn at reset
-  double layout_jitter_m = 0;  // fixed layouts: spawn/goal y, z moved per episode (seeded)
+  double layout_jitter_m = 0;        // fixed layouts: spawn/goal y, z moved per episode (seeded)
   sim::WorldLayout layout;
   // Curriculum worlds must pass this check or are regenerated (resolution 0: no check).
   sim::SolvabilityParams world_check;
