@@ -355,7 +355,7 @@ TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   const LogsOnFailure logs{{dir + "/train.log", run + "/validation/eval.log"}};
   auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "1", "--set",
                   "learner.validate_every=2", "--set", "learner.validate_episodes=2", "--set",
-                  "learner.validate_levels=0,1", "--set", "learner.validate_nice=0"},
+                  "learner.validate_levels=0,1"},
                  dir + "/train.log");
   ASSERT_EQ(t->wait(240s).value_or(-1), 0);
   const std::string log = slurp(run + "/logs/learner.log");
