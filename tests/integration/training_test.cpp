@@ -348,7 +348,7 @@ TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
 // that falls due while the previous one still runs is skipped and says so.
 TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   const std::string dir = tmp_dir("validate");
-  constexpr int kIterations = 40;
+  constexpr int kIterations = 120;
   const std::string cfg =
       write_config(dir, "validate-" + std::to_string(getpid()), "async", kIterations);
   const std::string run = dir + "/run";
