@@ -2,6 +2,7 @@
 
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 
 #include "cli/app.h"
 #include "util/json.h"
@@ -18,7 +19,31 @@ Validator::Validator(const Config& cfg, fs::path run_dir)
       episodes_(cfg.learner.validate_episodes),
       nice_(cfg.learner.validate_nice),
       levels_(parse_levels(cfg.learner.validate_levels).value_or(std::vector<int>{})),
-      seed_(cfg.learner.validate_seed) {}
+      seed_(cfg.learner.validate_seed) {
+  // The run's worlds: without caps, with them, or both when only part of the episodes has them.
+  if (cfg.sim.obstacle_cap_m <= 0) {
+    caps_ = {0.0};
+  } else if (cfg.sim.obstacle_cap_fraction >= 1) {
+    caps_ = {cfg.sim.obstacle_cap_m};
+  } else {
+    caps_ = {0.0, cfg.sim.obstacle_cap_m};
+  }
+}
+
+namespace {
+
+std::string cap_text(double cap_m) {
+  std::ostringstream s;
+  s << std::setprecision(17) << cap_m;
+  return s.str();
+}
+
+}  // namespace
+
+std::string Validator::json_of(std::uint64_t iteration, std::size_t pass) const {
+  const std::string suffix = caps_[pass] > 0 ? "_cap" + cap_text(caps_[pass]) : "";
+  return (dir_ / ("it" + std::to_string(iteration) + suffix + ".json")).string();
+}
 
 Validator::~Validator() = default;  // ChildProcess terminates a running child
 
@@ -41,21 +66,39 @@ bool Validator::due(std::uint64_t iteration) {
 void Validator::start(std::uint64_t iteration, const nets::PolicyFile& candidate) {
   fs::create_directories(dir_);
   write_file_atomic((dir_ / "candidate.ckpt").string(), nets::encode_policy_file(candidate));
+  running_iteration_ = iteration;
+  started_ = std::chrono::steady_clock::now();
+  pass_ = 0;
+  pass_rates_.clear();
+  start_pass();
+}
+
+void Validator::start_pass() {
   std::string layouts;
   for (const int l : levels_) layouts += (layouts.empty() ? "level" : ",level") + std::to_string(l);
-  const std::string json = (dir_ / ("it" + std::to_string(iteration) + ".json")).string();
+  const double cap = caps_[pass_];
+  std::vector<std::string> argv{cli::self_executable(),
+                                "eval",
+                                "--checkpoint",
+                                (dir_ / "candidate.ckpt").string(),
+                                "--layouts",
+                                layouts,
+                                "--episodes",
+                                std::to_string(episodes_),
+                                "--seed",
+                                std::to_string(seed_),
+                                "--workers",
+                                "1",
+                                "--no-baseline",
+                                "-o",
+                                (dir_ / (cap > 0 ? "round_cap" + cap_text(cap) : "round")).string(),
+                                "--json",
+                                json_of(running_iteration_, pass_)};
+  if (cap > 0) argv.insert(argv.end(), {"--obstacle-cap", cap_text(cap)});
   SpawnOptions o;
   o.log_file = (dir_ / "eval.log").string();
   o.nice = nice_;
-  child_ = std::make_unique<ChildProcess>(
-      std::vector<std::string>{cli::self_executable(), "eval", "--checkpoint",
-                               (dir_ / "candidate.ckpt").string(), "--layouts", layouts,
-                               "--episodes", std::to_string(episodes_), "--seed",
-                               std::to_string(seed_), "--workers", "1", "--no-baseline", "-o",
-                               (dir_ / "round").string(), "--json", json},
-      o);
-  running_iteration_ = iteration;
-  started_ = std::chrono::steady_clock::now();
+  child_ = std::make_unique<ChildProcess>(argv, o);
 }
 
 std::optional<ValidationResult> Validator::poll() {
@@ -63,15 +106,12 @@ std::optional<ValidationResult> Validator::poll() {
   const std::optional<int> code = child_->wait(std::chrono::milliseconds(0));
   if (!code) return std::nullopt;
   child_.reset();
-  const std::string json = (dir_ / ("it" + std::to_string(running_iteration_) + ".json")).string();
+  const std::string json = json_of(running_iteration_, pass_);
   if (*code != 0) {
     std::cerr << "learner: validation of iteration " << running_iteration_ << " failed (exit "
               << *code << "); see " << (dir_ / "eval.log").string() << "\n";
     return std::nullopt;
   }
-  ValidationResult r;
-  r.iteration = running_iteration_;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
   for (const int l : levels_) {
     const std::optional<double> rate =
         read_json_number(json, {"level" + std::to_string(l), "goal_reached_rate"});
@@ -80,9 +120,17 @@ std::optional<ValidationResult> Validator::poll() {
                 << " has no goal_reached_rate for level" << l << "\n";
       return std::nullopt;
     }
-    r.level_rates.push_back(*rate);
-    r.score += *rate / static_cast<double>(levels_.size());
+    pass_rates_.push_back(*rate);
   }
+  if (++pass_ < caps_.size()) {  // the same candidate in the next pass' worlds
+    start_pass();
+    return std::nullopt;
+  }
+  ValidationResult r;
+  r.iteration = running_iteration_;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  r.level_rates = pass_rates_;
+  for (const double rate : r.level_rates) r.score += rate / static_cast<double>(r.level_rates.size());
   if (r.score > best_score_) {
     best_score_ = r.score;
     best_iteration_ = r.iteration;
@@ -93,8 +141,10 @@ std::optional<ValidationResult> Validator::poll() {
   }
   std::cerr << std::fixed << std::setprecision(3) << "learner: validation of iteration "
             << r.iteration << ": goal reached " << r.score << " (";
-  for (std::size_t i = 0; i < levels_.size(); ++i) {
-    std::cerr << (i ? ", " : "") << "level " << levels_[i] << " " << r.level_rates[i];
+  for (std::size_t i = 0; i < r.level_rates.size(); ++i) {
+    const double cap = caps_[i / levels_.size()];
+    std::cerr << (i ? ", " : "") << "level " << levels_[i % levels_.size()]
+              << (cap > 0 ? " capped " + cap_text(cap) + " m" : "") << " " << r.level_rates[i];
   }
   std::cerr << "; " << episodes_ << " episodes each, " << std::setprecision(0) << r.seconds << " s)"
             << (r.best ? ", the best so far: checkpoints/best.ckpt" : "") << "\n";

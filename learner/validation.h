@@ -8,8 +8,15 @@
 // rate over those levels; it goes to metrics.csv, and the best policy so far is
 // checkpoints/best.ckpt (a policy file, nets/policy_file.h). One round runs at a time.
 //
+// Validation flies the run's worlds: a run with obstacle caps (sim.obstacle_cap_m > 0) is
+// validated on capped worlds, and one that has them in only part of its episodes
+// (sim.obstacle_cap_fraction < 1) on both, one `navrl eval` pass after the other; the score
+// is then the mean over the levels of both passes, so best.ckpt cannot trade one world for
+// the other.
+//
 // Files: <run>/validation/candidate.ckpt (the policy being validated), it<N>.json (eval's
-// results, keyed by levelN), eval.log, round/ (eval's report of the last round).
+// results of worlds without caps, keyed by levelN), it<N>_cap<M>.json (with M m caps),
+// eval.log, round/ and round_cap<M>/ (eval's reports of the last round).
 
 #include <chrono>
 #include <cstdint>
@@ -28,7 +35,7 @@ namespace navrl::learner {
 struct ValidationResult {
   std::uint64_t iteration = 0;  // of the validated policy
   double score = 0;             // mean goal-reached rate over the levels
-  std::vector<double> level_rates;
+  std::vector<double> level_rates;  // per pass (Validator::caps()), then per level
   bool best = false;  // it became checkpoints/best.ckpt
   double seconds = 0;
 };
@@ -50,6 +57,9 @@ class Validator {
   // on stderr and yields no result.
   std::optional<ValidationResult> poll();
 
+  // The obstacle cap of each pass of a round ([m], 0: none), from the run's sim config.
+  const std::vector<double>& caps() const { return caps_; }
+
   double best_score() const { return best_score_; }
   std::uint64_t best_iteration() const { return best_iteration_; }
   void restore(double best_score, std::uint64_t best_iteration) {
@@ -61,9 +71,14 @@ class Validator {
   std::filesystem::path dir_, best_path_;
   int every_, episodes_, nice_;
   std::vector<int> levels_;
+  std::vector<double> caps_;
   std::int64_t seed_;
   std::unique_ptr<ChildProcess> child_;
   std::uint64_t running_iteration_ = 0;
+  std::size_t pass_ = 0;             // index into caps_ of the running pass
+  std::vector<double> pass_rates_;   // the finished passes' rates of the running round
+  void start_pass();
+  std::string json_of(std::uint64_t iteration, std::size_t pass) const;
   std::chrono::steady_clock::time_point started_;
   double best_score_ = -1;
   std::uint64_t best_iteration_ = 0;

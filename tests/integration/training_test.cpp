@@ -345,7 +345,8 @@ TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
 
 // Validation runs beside training in `navrl eval` children: rounds that finish write their
 // JSON and keep the best policy as checkpoints/best.ckpt (which `navrl eval` flies); a round
-// that falls due while the previous one still runs is skipped and says so.
+// that falls due while the previous one still runs is skipped and says so. The run has
+// obstacle caps in half its episodes, so each round flies worlds without and with them.
 TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   const std::string dir = tmp_dir("validate");
   constexpr int kIterations = 120;
@@ -355,7 +356,8 @@ TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   const LogsOnFailure logs{{dir + "/train.log", run + "/validation/eval.log"}};
   auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "1", "--set",
                   "learner.validate_every=2", "--set", "learner.validate_episodes=2", "--set",
-                  "learner.validate_levels=0,1"},
+                  "learner.validate_levels=1", "--set", "sim.obstacle_cap_m=1", "--set",
+                  "sim.obstacle_cap_fraction=0.5"},
                  dir + "/train.log");
   ASSERT_EQ(t->wait(240s).value_or(-1), 0);
   const std::string log = slurp(run + "/logs/learner.log");
@@ -363,10 +365,15 @@ TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   EXPECT_EQ(log.find("has no goal_reached_rate"), std::string::npos);
   int validated = 0, skipped = 0;
   for (int it = 2; it <= kIterations; it += 2) {
-    const bool json = fs::exists(run + "/validation/it" + std::to_string(it) + ".json");
+    const std::string stem = run + "/validation/it" + std::to_string(it);
+    // The capped pass starts once the uncapped one has written its results.
+    const bool json = fs::exists(stem + "_cap1.json");
+    if (json) {
+      EXPECT_TRUE(fs::exists(stem + ".json")) << "iteration " << it;
+    }
     const bool skip =
         log.find("validation of iteration " + std::to_string(it) + " skipped") != std::string::npos;
-    EXPECT_FALSE(json && skip) << "iteration " << it;
+    EXPECT_FALSE((json || fs::exists(stem + ".json")) && skip) << "iteration " << it;
     validated += json;
     skipped += skip;
   }
@@ -381,6 +388,7 @@ TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
     return;
   }
   EXPECT_GE(validated, 1);
+  EXPECT_NE(log.find("level 1 capped 1 m "), std::string::npos) << log;
   const Csv c = read_csv(run + "/metrics.csv");
   int scored = 0;
   for (std::size_t row = 0; row < c.rows.size(); ++row)
