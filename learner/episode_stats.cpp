@@ -74,7 +74,9 @@ Curriculum::Curriculum(int level, int max_level, std::string metric, double thre
       window_(window) {}
 
 void Curriculum::add(const EpisodeRecord& r) {
-  if (r.level == level_) window_.add(r);
+  if (r.level != level_) return;
+  window_.add(r);
+  ++added_;
 }
 
 double Curriculum::success_rate() const {
@@ -103,6 +105,7 @@ bool Curriculum::demote() {
 void Curriculum::set_level(int level) {
   level_ = level;
   window_.clear();
+  added_ = 0;
 }
 
 }  // namespace navrl::learner

@@ -33,6 +33,7 @@ class EpisodeWindow {
   void clear() { records_.clear(); }
   std::size_t size() const { return records_.size(); }
   bool full() const { return records_.size() >= capacity_; }
+  std::size_t capacity() const { return capacity_; }
   OutcomeRates rates() const;
   // Text round trip of the records (checkpoints); restore throws std::runtime_error.
   std::string serialize() const;
@@ -54,6 +55,9 @@ class Curriculum {
   // The promotion metric over the window at this level (0 while empty).
   double success_rate() const;
   std::size_t episodes_at_level() const { return window_.size(); }
+  std::size_t window() const { return window_.capacity(); }
+  // Episodes of this level added since the level was set (not kept in checkpoints).
+  std::uint64_t episodes_added() const { return added_; }
   // True once the window is full and the success rate reaches the threshold.
   bool passed() const;
   // Moves to the next level (if below max_level) and starts a new window; false at the top.
@@ -71,6 +75,7 @@ class Curriculum {
   std::string metric_;
   double threshold_;
   EpisodeWindow window_;
+  std::uint64_t added_ = 0;
 };
 
 }  // namespace navrl::learner

@@ -9,6 +9,15 @@
 namespace navrl::learner {
 
 bool RunProgress::after_update(Curriculum& curriculum, double wall_s, std::uint64_t env_steps) {
+  if (confirm_from_ && curriculum.level() != confirm_level_) confirm_from_.reset();
+  const bool confirming =
+      confirm_from_ && curriculum.episodes_added() - *confirm_from_ >= curriculum.window();
+  if (confirming && !curriculum.passed()) {
+    log_ << "learner: level " << confirm_level_ << " not confirmed: " << learner_.promote_metric
+         << " rate " << std::fixed << std::setprecision(3) << curriculum.success_rate()
+         << " over the next " << curriculum.window() << " episodes; training on\n";
+    confirm_from_.reset();
+  }
   if (curriculum.failing(learner_.demote_threshold)) {
     // Aerial Gym's rule (up above 0.7, down below 0.6): a level the policy keeps failing is
     // left for the one below until that passes again.
@@ -30,7 +39,15 @@ bool RunProgress::after_update(Curriculum& curriculum, double wall_s, std::uint6
          << env_steps << " env steps\n";
   }
   if (train_.until_level >= 0 && level >= train_.until_level) {
-    curriculum_stop_ = "level " + std::to_string(level) + " passed its promotion threshold";
+    if (!confirm_from_) {
+      confirm_from_ = curriculum.episodes_added();
+      confirm_level_ = level;
+      log_ << "learner: level " << level << " passed; train.until_level stops the run if it "
+           << "passes again over the next " << curriculum.window() << " episodes\n";
+    } else if (confirming) {
+      curriculum_stop_ = "level " + std::to_string(level) +
+                         " passed its promotion threshold over two disjoint windows";
+    }
     return false;
   }
   if (!curriculum.promote()) return false;  // at the top level: keep training there

@@ -2,12 +2,15 @@
 // A run's progress rules, decided after each update: when a curriculum level has passed
 // (learner.promote_*; the time and env steps of each pass are kept for summary.json and
 // checkpoints), when to promote, when to demote (learner.demote_threshold), and when the
-// run stops (train.*: until_level,
-// until_success, max_iterations, the max_minutes budget). DDS- and torch-free.
+// run stops (train.*: until_level, until_success, max_iterations, the max_minutes budget).
+// The until-level stop needs the level to pass twice: once, then again over the next full
+// window of fresh episodes, so one lucky window of a sliding check cannot end a run.
+// DDS- and torch-free.
 
 #include <cstdint>
 #include <iosfwd>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "config/config.h"
@@ -42,6 +45,9 @@ class RunProgress {
   std::ostream& log_;
   std::map<int, LevelPassed> passed_;
   std::string curriculum_stop_;
+  // The until-level stop, armed by a first pass: Curriculum::episodes_added() then.
+  std::optional<std::uint64_t> confirm_from_;
+  int confirm_level_ = -1;
   std::uint64_t demotions_ = 0;
 };
 

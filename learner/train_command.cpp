@@ -345,7 +345,8 @@ void register_train_command(cli::CommandRegistry& registry) {
   cmd.add_option("--max-minutes", o->max_minutes, "wall-clock budget (train.max_minutes, 0: none)")
       ->check(CLI::Range(0.0, 1e7));
   cmd.add_option("--until-level", o->until_level,
-                 "stop once this level passes its promotion threshold (train.until_level)")
+                 "stop once this level passes its promotion threshold, confirmed over a second "
+                 "window (train.until_level)")
       ->check(CLI::Range(-1, 7));
   cmd.add_option("--actors", o->actors, "actor processes (train.actors, 0: one per free core)")
       ->check(CLI::Range(0, 1024));

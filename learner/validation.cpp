@@ -130,7 +130,8 @@ std::optional<ValidationResult> Validator::poll() {
   r.iteration = running_iteration_;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
   r.level_rates = pass_rates_;
-  for (const double rate : r.level_rates) r.score += rate / static_cast<double>(r.level_rates.size());
+  for (const double rate : r.level_rates)
+    r.score += rate / static_cast<double>(r.level_rates.size());
   if (r.score > best_score_) {
     best_score_ = r.score;
     best_iteration_ = r.iteration;

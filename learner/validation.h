@@ -33,10 +33,10 @@
 namespace navrl::learner {
 
 struct ValidationResult {
-  std::uint64_t iteration = 0;  // of the validated policy
-  double score = 0;             // mean goal-reached rate over the levels
+  std::uint64_t iteration = 0;      // of the validated policy
+  double score = 0;                 // mean goal-reached rate over the levels
   std::vector<double> level_rates;  // per pass (Validator::caps()), then per level
-  bool best = false;  // it became checkpoints/best.ckpt
+  bool best = false;                // it became checkpoints/best.ckpt
   double seconds = 0;
 };
 
@@ -75,8 +75,8 @@ class Validator {
   std::int64_t seed_;
   std::unique_ptr<ChildProcess> child_;
   std::uint64_t running_iteration_ = 0;
-  std::size_t pass_ = 0;             // index into caps_ of the running pass
-  std::vector<double> pass_rates_;   // the finished passes' rates of the running round
+  std::size_t pass_ = 0;            // index into caps_ of the running pass
+  std::vector<double> pass_rates_;  // the finished passes' rates of the running round
   void start_pass();
   std::string json_of(std::uint64_t iteration, std::size_t pass) const;
   std::chrono::steady_clock::time_point started_;

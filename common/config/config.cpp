@@ -283,7 +283,8 @@ void TrainConfig::describe(config::Fields& f) {
   f.add("cpus", cpus, config::any(), "cores 'a,b,...': learner first, then actors; empty: auto");
   f.add("max_minutes", max_minutes, range(0, 1e7), "wall-clock budget [min] (0: none)");
   f.add("until_level", until_level, range(-1, 7),
-        "stop once this level passes its promotion threshold (-1: never)");
+        "stop once this level passes its promotion threshold, confirmed over a second window (-1: "
+        "never)");
   f.add("until_success", until_success, range(0, 1),
         "stop once the promotion rate at the current level reaches this (0: never)");
   f.add("max_iterations", max_iterations, range(0, 1e9), "PPO iterations (0: no limit)");

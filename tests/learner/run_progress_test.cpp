@@ -46,7 +46,49 @@ TEST(RunProgress, UntilLevelStopsInsteadOfPromoting) {
   c.add(success(0));
   EXPECT_FALSE(p.after_update(c, 1.0, 10));
   EXPECT_EQ(c.level(), 0);
-  EXPECT_EQ(p.stop_reason(c, 1), "level 0 passed its promotion threshold");
+  EXPECT_EQ(p.stop_reason(c, 1), "");  // passed once: a second, disjoint window must confirm
+  c.add(success(0));
+  EXPECT_FALSE(p.after_update(c, 2.0, 20));
+  EXPECT_EQ(p.stop_reason(c, 2), "");  // the window still holds an episode of the first
+  c.add(success(0));
+  EXPECT_FALSE(p.after_update(c, 3.0, 30));
+  EXPECT_EQ(c.level(), 0);
+  EXPECT_EQ(p.stop_reason(c, 3),
+            "level 0 passed its promotion threshold over two disjoint windows");
+  EXPECT_EQ(p.passed().at(0).wall_s, 1.0);  // the pass is the first one
+}
+
+EpisodeRecord failure(int level) {
+  EpisodeRecord r = success(level);
+  r.outcome = sim::Outcome::kCollision;
+  r.goal_reached = false;
+  return r;
+}
+
+TEST(RunProgress, UntilLevelRearmsWhenTheConfirmingWindowFails) {
+  TrainConfig train;
+  train.until_level = 0;
+  LearnerConfig learner;
+  std::ostringstream log;
+  RunProgress p(train, learner, log);
+  Curriculum c(0, 7, "goal_reached", 0.9, 2);
+  c.add(success(0));
+  c.add(success(0));
+  p.after_update(c, 1.0, 10);  // armed
+  c.add(failure(0));
+  c.add(success(0));
+  EXPECT_FALSE(p.after_update(c, 2.0, 20));
+  EXPECT_EQ(p.stop_reason(c, 2), "");
+  EXPECT_NE(log.str().find("level 0 not confirmed: goal_reached rate 0.500 over the next 2"),
+            std::string::npos)
+      << log.str();
+  c.add(success(0));
+  p.after_update(c, 3.0, 30);  // passes again: armed anew, not stopped
+  EXPECT_EQ(p.stop_reason(c, 3), "");
+  c.add(success(0));
+  c.add(success(0));
+  p.after_update(c, 4.0, 40);
+  EXPECT_NE(p.stop_reason(c, 4), "");
 }
 
 TEST(RunProgress, IterationAndTimeBudgets) {
