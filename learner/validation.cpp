@@ -32,9 +32,11 @@ Validator::Validator(const Config& cfg, fs::path run_dir)
 
 namespace {
 
-std::string cap_text(double cap_m) {
+// The cap as eval's --obstacle-cap reads it back exactly (digits = 17), or for file names and
+// the log (6 significant digits: 0.3, not 0.29999999999999999).
+std::string cap_text(double cap_m, int digits = 6) {
   std::ostringstream s;
-  s << std::setprecision(17) << cap_m;
+  s << std::setprecision(digits) << cap_m;
   return s.str();
 }
 
@@ -94,7 +96,7 @@ void Validator::start_pass() {
                                 (dir_ / (cap > 0 ? "round_cap" + cap_text(cap) : "round")).string(),
                                 "--json",
                                 json_of(running_iteration_, pass_)};
-  if (cap > 0) argv.insert(argv.end(), {"--obstacle-cap", cap_text(cap)});
+  if (cap > 0) argv.insert(argv.end(), {"--obstacle-cap", cap_text(cap, 17)});
   SpawnOptions o;
   o.log_file = (dir_ / "eval.log").string();
   o.nice = nice_;
