@@ -136,6 +136,34 @@ struct PpoTrainer::Impl {
     sync_buffers();
   }
 
+  // ppo.ema_decay: the average of each parameter, in net->parameters() order.
+  void update_average() {
+    if (cfg.ema_decay <= 0) return;
+    torch::NoGradGuard no_grad;
+    const std::vector<torch::Tensor> params = net->parameters();
+    if (average.empty()) {
+      for (const torch::Tensor& p : params) average.push_back(p.detach().clone());
+      return;
+    }
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      average[i].mul_(cfg.ema_decay).add_(params[i].detach(), 1.0 - cfg.ema_decay);
+    }
+  }
+
+  // The network saved with `weights` in place of its parameters, which are put back.
+  std::vector<std::uint8_t> save_with(const std::vector<torch::Tensor>& weights) {
+    torch::NoGradGuard no_grad;
+    std::vector<torch::Tensor> params = net->parameters();
+    std::vector<torch::Tensor> trained;
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      trained.push_back(params[i].detach().clone());
+      params[i].copy_(weights[i]);
+    }
+    std::vector<std::uint8_t> blob = nets::save_module(*net, net->architecture());
+    for (std::size_t i = 0; i < params.size(); ++i) params[i].copy_(trained[i]);
+    return blob;
+  }
+
   void set_lr(double v) {
     lr = v;
     for (auto& group : adam.param_groups()) {
@@ -149,6 +177,7 @@ struct PpoTrainer::Impl {
   nets::RunningStats obs_stats, value_stats;
   double lr;
   std::mt19937_64 rng;
+  std::vector<torch::Tensor> average;  // empty: off, or no update yet
 };
 
 PpoTrainer::PpoTrainer(const PpoConfig& cfg, std::uint64_t seed, int rnn_units) {
@@ -311,12 +340,19 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   stats.entropy = e_sum / k;
   stats.clip_fraction = clip_sum / k;
   stats.lr = m.lr;
+  m.update_average();
   stats.update_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return stats;
 }
 
 std::vector<std::uint8_t> PpoTrainer::policy_blob() const {
   return nets::save_module(*impl_->net, architecture());
+}
+
+std::vector<std::uint8_t> PpoTrainer::averaged_policy_blob() const {
+  // Saving swaps the parameters and puts them back; nothing is modified.
+  Impl& m = *impl_;
+  return m.average.empty() ? policy_blob() : m.save_with(m.average);
 }
 
 std::vector<std::uint8_t> PpoTrainer::checkpoint() const {
@@ -326,12 +362,14 @@ std::vector<std::uint8_t> PpoTrainer::checkpoint() const {
   rng << m.rng;
   std::ostringstream lr;
   lr << std::hexfloat << m.lr;
-  return pack_sections({{"policy", nets::save_module(*m.net, m.net->architecture())},
-                        {"adam", nets::save_optimizer(m.adam)},
-                        {"obs_stats", to_bytes(m.obs_stats.serialize())},
-                        {"value_stats", to_bytes(m.value_stats.serialize())},
-                        {"lr", to_bytes(lr.str())},
-                        {"rng", to_bytes(rng.str())}});
+  Sections s{{"policy", nets::save_module(*m.net, m.net->architecture())},
+             {"adam", nets::save_optimizer(m.adam)},
+             {"obs_stats", to_bytes(m.obs_stats.serialize())},
+             {"value_stats", to_bytes(m.value_stats.serialize())},
+             {"lr", to_bytes(lr.str())},
+             {"rng", to_bytes(rng.str())}};
+  if (!m.average.empty()) s.emplace("average", m.save_with(m.average));
+  return pack_sections(s);
 }
 
 void PpoTrainer::restore(const std::vector<std::uint8_t>& bytes) {
@@ -346,6 +384,13 @@ void PpoTrainer::restore(const std::vector<std::uint8_t>& bytes) {
   std::istringstream rng(to_text(section(s, "rng", what)));
   rng >> m.rng;
   m.sync_buffers();
+  m.average.clear();
+  if (m.cfg.ema_decay > 0 && s.count("average")) {
+    // The average's network, loaded into a copy of this one, keeps only its parameters.
+    nets::PolicyNet copy(m.cfg.initial_log_std, m.net->rnn_units());
+    nets::load_module(*copy, architecture(), section(s, "average", what));
+    for (const torch::Tensor& p : copy->parameters()) m.average.push_back(p.detach().clone());
+  }
 }
 
 void PpoTrainer::restore_from_mlp(const std::vector<std::uint8_t>& bytes) {

@@ -82,11 +82,16 @@ class PpoTrainer {
   PpoStats update(const PpoBatch& batch);
   // The policy with current normaliser statistics (WeightsKind POLICY).
   std::vector<std::uint8_t> policy_blob() const;
+  // The same with the moving average of the weights (ppo.ema_decay) in place of the trained
+  // ones, the normalisers' statistics current; policy_blob() while the average is off or has
+  // seen no update yet. The average starts at the weights after the first update.
+  std::vector<std::uint8_t> averaged_policy_blob() const;
   std::string architecture() const;
   int rnn_units() const;
   double lr() const;
 
-  // Networks, optimiser, normalisers, lr and RNG state; bit-exact round trip.
+  // Networks, optimiser, normalisers, lr, RNG state and the weights' average; bit-exact
+  // round trip. A checkpoint without an average (written with the average off) restarts it.
   std::vector<std::uint8_t> checkpoint() const;
   void restore(const std::vector<std::uint8_t>& bytes);
   // Recurrent trainer from an MLP policy's checkpoint (a warm start): its trunk, heads,

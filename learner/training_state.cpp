@@ -222,7 +222,7 @@ void TrainingState::record_published_encoder() {
 
 nets::PolicyFile TrainingState::policy_file(double wall_s) const {
   nets::PolicyFile p;
-  p.policy = ppo_.policy_blob();
+  p.policy = ppo_.averaged_policy_blob();
   p.vae_model = trained_vae(vae_by_encoder_, policy_encoder_version_, vae_);
   p.config_yaml = to_yaml(cfg_);
   p.counters = {{"iteration", static_cast<double>(iteration_)},
@@ -230,7 +230,8 @@ nets::PolicyFile TrainingState::policy_file(double wall_s) const {
                 {"encoder_version", static_cast<double>(policy_encoder_version_)},
                 {"env_steps", static_cast<double>(env_steps_)},
                 {"level", static_cast<double>(curriculum_.level())},
-                {"wall_s", wall_s}};
+                {"wall_s", wall_s},
+                {"ema_decay", cfg_.ppo.ema_decay}};
   p.trainer = ppo_.checkpoint();
   for (const auto& [level, at] : progress_.passed()) {
     p.counters["passed_" + std::to_string(level) + "_wall_s"] = at.wall_s;

@@ -55,7 +55,11 @@ class TrainingState {
   // The encoder now published: its VAE is kept (with the one before it) so the policy can
   // be saved with the VAE it was trained with.
   void record_published_encoder();
-  // The policy with its VAE and the run's configuration (nets/policy_file.h).
+  // The policy with its VAE and the run's configuration (nets/policy_file.h). With
+  // ppo.ema_decay > 0 the policy is the weights' moving average (counter "ema_decay"),
+  // paired with the VAE of the newest update: the average spans the encoder versions that
+  // VAE fine-tuning made meanwhile (learner.vae_every 0 keeps one). The trainer state holds
+  // the trained weights and the average, so --init-from trains on from the trained ones.
   nets::PolicyFile policy_file(double wall_s) const;
   // VAE fine-tuning (vae_finetune.h): due after this iteration? start a round; a finished
   // round (or, with wait, once it has) makes a new encoder version.

@@ -198,6 +198,9 @@ void PpoConfig::describe(config::Fields& f) {
         "KL of the adaptive lr: against the policy of the previous pass over each minibatch "
         "(rl_games refreshes the stored mu/sigma) or against the behaviour policy");
   f.add("initial_log_std", initial_log_std, range(-5, 2), "initial policy log sigma");
+  f.add("ema_decay", ema_decay, range(0, 0.99999),
+        "validation and best.ckpt fly a moving average of the weights, w_avg <- d w_avg + "
+        "(1 - d) w per update (0: off, the trained weights)");
 }
 
 void PolicyConfig::describe(config::Fields& f) {

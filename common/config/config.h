@@ -161,6 +161,10 @@ struct PpoConfig {
   std::string minibatch_order = "contiguous";  // contiguous (rl_games) | shuffled
   std::string kl_reference = "previous_pass";  // previous_pass (rl_games) | behaviour
   double initial_log_std = 0.0;
+  // Validation, and so checkpoints/best.ckpt, fly an exponential moving average of the
+  // trained weights (Polyak averaging: w_avg <- d w_avg + (1 - d) w after each update;
+  // 0.99 averages over ~100 updates), the actors the trained weights themselves. 0: off.
+  double ema_decay = 0.0;
 
   void describe(config::Fields& f);
 };

@@ -250,6 +250,66 @@ TEST(PpoTrainer, NormaliserStatisticsTravelWithThePolicy) {
   EXPECT_NEAR(net->value_std[0].item<double>(), 2.69, 0.2);
 }
 
+// A policy blob's parameters, in PolicyNet::parameters() order, and its state normaliser.
+std::vector<torch::Tensor> parameters_of(const std::vector<std::uint8_t>& blob) {
+  nets::PolicyNet net;
+  nets::load_module(*net, nets::kPolicyArchitecture, blob);
+  std::vector<torch::Tensor> p;
+  for (const torch::Tensor& t : net->parameters()) p.push_back(t.detach().clone());
+  p.push_back(net->obs_mean.clone());
+  return p;
+}
+
+TEST(PpoTrainer, AveragedWeightsFollowTheUpdatesByEmaDecayAndSurviveACheckpoint) {
+  PpoConfig cfg;
+  cfg.minibatch = 64;
+  cfg.mini_epochs = 2;
+  cfg.ema_decay = 0.75;
+  PpoTrainer t(cfg, 5);
+  EXPECT_EQ(t.averaged_policy_blob(), t.policy_blob());  // no update yet: the weights
+  t.update(synthetic_batch(256, 1));
+  EXPECT_EQ(t.averaged_policy_blob(), t.policy_blob());  // the average starts here
+  const std::vector<torch::Tensor> w1 = parameters_of(t.policy_blob());
+  t.update(synthetic_batch(256, 2));
+  const std::vector<torch::Tensor> w2 = parameters_of(t.policy_blob());
+  const std::vector<torch::Tensor> avg = parameters_of(t.averaged_policy_blob());
+  ASSERT_EQ(avg.size(), w1.size());
+  double moved = 0;
+  for (std::size_t i = 0; i + 1 < avg.size(); ++i) {  // 0.75 w1 + 0.25 w2
+    EXPECT_TRUE(torch::allclose(avg[i], 0.75 * w1[i] + 0.25 * w2[i], 1e-5, 1e-6)) << i;
+    moved = std::max(moved, (w2[i] - w1[i]).abs().max().item<double>());
+  }
+  EXPECT_GT(moved, 1e-4);                            // the updates moved the weights
+  EXPECT_TRUE(torch::equal(avg.back(), w2.back()));  // the normalisers are the current ones
+  // The average travels in the checkpoint and goes on from there bit-exactly.
+  PpoTrainer resumed(cfg, 99);
+  resumed.restore(t.checkpoint());
+  EXPECT_EQ(resumed.averaged_policy_blob(), t.averaged_policy_blob());
+  const PpoBatch next = synthetic_batch(256, 3);
+  t.update(next);
+  resumed.update(next);
+  EXPECT_EQ(resumed.averaged_policy_blob(), t.averaged_policy_blob());
+  EXPECT_NE(t.averaged_policy_blob(), t.policy_blob());
+}
+
+TEST(PpoTrainer, WithoutAnAverageThePolicyIsTheTrainedWeights) {
+  PpoConfig cfg;
+  cfg.minibatch = 64;
+  cfg.mini_epochs = 2;
+  PpoTrainer off(cfg, 5);  // ema_decay 0
+  off.update(synthetic_batch(256, 1));
+  off.update(synthetic_batch(256, 2));
+  EXPECT_EQ(off.averaged_policy_blob(), off.policy_blob());
+  EXPECT_EQ(unpack_sections(off.checkpoint(), "test").count("average"), 0u);
+  // A checkpoint without an average restarts it at the next update in a trainer that has one.
+  cfg.ema_decay = 0.9;
+  PpoTrainer on(cfg, 6);
+  on.restore(off.checkpoint());
+  EXPECT_EQ(on.averaged_policy_blob(), on.policy_blob());
+  on.update(synthetic_batch(256, 3));
+  EXPECT_EQ(on.averaged_policy_blob(), on.policy_blob());
+}
+
 TEST(PpoTrainer, CorruptCheckpointIsRefused) {
   PpoTrainer t(PpoConfig{}, 1);
   std::vector<std::uint8_t> ck = t.checkpoint();
