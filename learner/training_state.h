@@ -58,8 +58,9 @@ class TrainingState {
   // The policy with its VAE and the run's configuration (nets/policy_file.h). With
   // ppo.ema_decay > 0 the policy is the weights' moving average (counter "ema_decay"),
   // paired with the VAE of the newest update: the average spans the encoder versions that
-  // VAE fine-tuning made meanwhile (learner.vae_every 0 keeps one). The trainer state holds
-  // the trained weights and the average, so --init-from trains on from the trained ones.
+  // VAE fine-tuning made meanwhile (learner.vae_every 0 keeps one). In the encoded file the
+  // average replaces the trainer state's weights (nets/policy_file.h), so --init-from
+  // trains on from the policy that validation flew.
   nets::PolicyFile policy_file(double wall_s) const;
   // VAE fine-tuning (vae_finetune.h): due after this iteration? start a round; a finished
   // round (or, with wait, once it has) makes a new encoder version.

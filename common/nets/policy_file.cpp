@@ -13,12 +13,16 @@ std::vector<std::uint8_t> encode_policy_file(const PolicyFile& p) {
   std::ostringstream counters;
   counters << std::hexfloat;
   for (const auto& [k, v] : p.counters) counters << k << ' ' << v << '\n';
-  // The trainer state holds the same "policy" section; a policy-only file gets just that.
-  return pack_sections(
-      {{"ppo", p.trainer.empty() ? pack_sections({{"policy", p.policy}}) : p.trainer},
-       {"policy_vae", p.vae_model},
-       {"config", to_bytes(p.config_yaml)},
-       {"counters", to_bytes(counters.str())}});
+  // The trainer state has a "policy" section of its own, the trained weights; the file's is
+  // p.policy (the weights' average with ppo.ema_decay), so that is what eval flies and what
+  // --init-from trains on from. A policy-only file gets just that section.
+  Sections ppo;
+  if (!p.trainer.empty()) ppo = unpack_sections(p.trainer, "policy file: trainer state");
+  ppo["policy"] = p.policy;
+  return pack_sections({{"ppo", pack_sections(ppo)},
+                        {"policy_vae", p.vae_model},
+                        {"config", to_bytes(p.config_yaml)},
+                        {"counters", to_bytes(counters.str())}});
 }
 
 PolicyFile read_policy_file(const std::string& path) {

@@ -6,7 +6,9 @@
 // are section containers (util/sections.h) with the same section names:
 //   ppo         sections with "policy": the POLICY blob; in checkpoints and in the policy
 //               files the learner writes, the whole PPO trainer state beside it (Adam,
-//               normaliser counts, lr, RNG: learner/ppo.h), so a run can start from it
+//               normaliser counts, lr, RNG: learner/ppo.h), so a run can start from it.
+//               A policy file's "policy" is PolicyFile::policy, which replaces the
+//               trainer state's own weights (the weights' average with ppo.ema_decay)
 //   policy_vae  the VAE model blob of the encoder version the policy was last trained with
 //               (checkpoints before it only have "vae", the learner's current VAE)
 //   vae         (checkpoints) VaeTrainer::checkpoint()

@@ -61,6 +61,25 @@ TEST(TrainingState, InitFromAPolicyFileTakesItsTrainerVaeLevelAndCounters) {
   EXPECT_EQ(b.policy_blob(), a.policy_blob());
 }
 
+// With ppo.ema_decay the file holds the weights' average: eval flies it (read_policy_file)
+// and a run started from the file trains on from it.
+TEST(TrainingState, APolicyFileOfAnAveragingRunHoldsTheAverage) {
+  Config cfg;
+  cfg.ppo.ema_decay = 0.5;
+  TrainingState a(cfg);
+  a.load_vae();
+  for (std::uint64_t it = 0; it < 2; ++it)
+    a.update(synthetic_batch(static_cast<std::size_t>(cfg.ppo.steps_per_iteration), it), 0);
+  const nets::PolicyFile p = a.policy_file(0);
+  ASSERT_NE(p.policy, a.policy_blob());  // the average of two different updates
+  const fs::path file = temp_file("averaged.ckpt");
+  write_file_atomic(file.string(), nets::encode_policy_file(p));
+  EXPECT_EQ(nets::read_policy_file(file.string()).policy, p.policy);
+  TrainingState b(cfg);
+  b.init_from(file.string());
+  EXPECT_EQ(b.policy_blob(), p.policy);
+}
+
 TEST(TrainingState, InitFromRefusesAPolicyWithoutTrainerStateAndDamagedFiles) {
   Config cfg;
   TrainingState a(cfg);
