@@ -47,10 +47,9 @@ class Validator {
 
   bool enabled() const { return every_ > 0; }
   // A round is due after this iteration and none is running. A round that falls due while
-  // the previous one still runs is skipped, logged on stderr and counted (skipped()): raise
+  // the previous one still runs is skipped and logged on stderr with the count so far: raise
   // learner.validate_every or lower learner.validate_episodes if that happens often.
   bool due(std::uint64_t iteration);
-  std::uint64_t skipped() const { return skipped_; }
   // Writes the candidate and starts the child. Throws std::runtime_error if it cannot.
   void start(std::uint64_t iteration, const nets::PolicyFile& candidate);
   // A finished round's result (once), else nullopt. A round whose child failed is reported

@@ -35,13 +35,21 @@ TEST(RunProgress, PromotesWhenTheWindowPassesAndRecordsWhen) {
   EXPECT_EQ(p.stop_reason(c, 1), "");
 }
 
-TEST(RunProgress, UntilLevelStopsInsteadOfPromoting) {
-  TrainConfig train;
-  train.until_level = 0;
+// A run told to stop at level 0, whose curriculum passes a level on a window of 2 at 0.9.
+struct UntilLevel0 : ::testing::Test {
+  static TrainConfig until_level_0() {
+    TrainConfig t;
+    t.until_level = 0;
+    return t;
+  }
+  TrainConfig train = until_level_0();  // RunProgress keeps a copy: set before p
   LearnerConfig learner;
   std::ostringstream log;
-  RunProgress p(train, learner, log);
-  Curriculum c(0, 7, "goal_reached", 0.9, 2);
+  RunProgress p{train, learner, log};
+  Curriculum c{0, 7, "goal_reached", 0.9, 2};
+};
+
+TEST_F(UntilLevel0, StopsInsteadOfPromoting) {
   c.add(success(0));
   c.add(success(0));
   EXPECT_FALSE(p.after_update(c, 1.0, 10));
@@ -65,13 +73,7 @@ EpisodeRecord failure(int level) {
   return r;
 }
 
-TEST(RunProgress, UntilLevelRearmsWhenTheConfirmingWindowFails) {
-  TrainConfig train;
-  train.until_level = 0;
-  LearnerConfig learner;
-  std::ostringstream log;
-  RunProgress p(train, learner, log);
-  Curriculum c(0, 7, "goal_reached", 0.9, 2);
+TEST_F(UntilLevel0, RearmsWhenTheConfirmingWindowFails) {
   c.add(success(0));
   c.add(success(0));
   p.after_update(c, 1.0, 10);  // armed
