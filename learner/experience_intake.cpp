@@ -47,6 +47,23 @@ void ExperienceIntake::poll_heartbeats(std::chrono::milliseconds wait) {
   }
 }
 
+std::size_t ExperienceIntake::await_stops(std::chrono::milliseconds wait,
+                                          const std::function<void()>& repeat) {
+  if (feed_) return 0;
+  const auto until = Clock::now() + wait;
+  auto next_repeat = Clock::now() + std::chrono::seconds(1);
+  drain_status();
+  while (actors_.alive() > 0 && Clock::now() < until) {
+    if (Clock::now() >= next_repeat) {
+      repeat();
+      next_repeat += std::chrono::seconds(1);
+    }
+    io_.status.wait_for_data(std::chrono::milliseconds(50));
+    drain_status();
+  }
+  return actors_.alive();
+}
+
 bool ExperienceIntake::full(std::uint32_t sync_chunks) const {
   return assembler_.full(actors_.ids(), sync_chunks, feed_ != nullptr);
 }

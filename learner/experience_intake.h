@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 
 #include "config/config.h"
 #include "learner/actor_registry.h"
@@ -32,6 +33,11 @@ class ExperienceIntake {
   void poll();
   // Heartbeats only, for `wait` (a restarted learner looks for actors that kept running).
   void poll_heartbeats(std::chrono::milliseconds wait);
+  // The end of a run: heartbeats until every actor alive has said STOPPING (or fallen
+  // silent) or `wait` has passed, after a signal too; `repeat` runs every second while some
+  // are left (the learner says STOP again: one sample can miss a loaded actor before the
+  // learner's participant is gone). Returns the actors still alive.
+  std::size_t await_stops(std::chrono::milliseconds wait, const std::function<void()>& repeat);
 
   // The iteration can be updated on (assembler's rule, with the actors alive).
   bool full(std::uint32_t sync_chunks) const;

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <thread>
 
 #include "config/config_io.h"
 #include "learner/experience_intake.h"
@@ -97,10 +98,11 @@ class Learner {
     // own by this line.
     std::cerr << "learner: " << stop_reason_ << "; " << kStoppingActors << "\n";
     broadcast_control(msg::STOP);
+    finish_validation();
     save_checkpoint();
     metrics_->plot((dir_ / "plots" / "training.png").string());
     write_summary((dir_ / "summary.json").string(), summary());
-    io_.control.wait_for_acknowledgments(std::chrono::seconds(2));
+    see_the_actors_stop();
     std::cout << "learner: " << stop_reason_ << " after " << state_.iteration() << " iterations, "
               << state_.env_steps() << " env steps, " << format_duration(wall_s())
               << "; results in " << dir_.string() << " (metrics.csv, plots/training.png, "
@@ -279,6 +281,35 @@ class Learner {
                 << actors.max_policy_version() << ")\n";
     }
     state_.adopt_versions(actors.max_policy_version(), actors.max_encoder_version());
+  }
+
+  // A run that ends on its budget or its level takes in the validation round still running
+  // (on the cores the stopped actors leave), so its last policy is not lost to best.ckpt;
+  // a signal ends the wait (and the round).
+  void finish_validation() {
+    if (!validator_.running() || stop_requested()) return;
+    std::cerr << "learner: waiting for the validation round of iteration "
+              << validator_.running_iteration() << " to finish (a signal ends it)\n";
+    while (validator_.running() && !stop_requested()) {
+      if (validator_.poll()) {
+        state_.set_best_validation(validator_.best_score(), validator_.best_iteration());
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  }
+
+  // Waits (at most 10 s) for every actor alive to say STOPPING, repeating the STOP each
+  // second; an actor that never does is named (`navrl train` ends it after its grace).
+  void see_the_actors_stop() {
+    const std::size_t left =
+        intake_.await_stops(std::chrono::seconds(10), [this] { broadcast_control(msg::STOP); });
+    if (left > 0) {
+      std::cerr << "learner: " << left << " actor(s) did not confirm the STOP within 10 s:";
+      for (const std::uint32_t id : intake_.actors().ids()) std::cerr << " " << id;
+      std::cerr << "\n";
+    }
+    io_.control.wait_for_acknowledgments(std::chrono::seconds(2));
   }
 
   void broadcast_policy() {

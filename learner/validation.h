@@ -55,6 +55,9 @@ class Validator {
   // A finished round's result (once), else nullopt. A round whose child failed is reported
   // on stderr and yields no result.
   std::optional<ValidationResult> poll();
+  // A round is running (its child has not been polled as finished), and of which iteration.
+  bool running() const { return child_ != nullptr; }
+  std::uint64_t running_iteration() const { return running_iteration_; }
 
   // The obstacle cap of each pass of a round ([m], 0: none), from the run's sim config.
   const std::vector<double>& caps() const { return caps_; }

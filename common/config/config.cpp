@@ -270,7 +270,8 @@ void LearnerConfig::describe(config::Fields& f) {
         "sync: update without a missing actor's chunk after this [s]");
   f.add("threads", threads, range(1, 1024), "libtorch intra-op threads");
   f.add("validate_every", validate_every, range(0, 1 << 24),
-        "validate the policy every this many iterations (0: never) [iterations]");
+        "validate the policy every this many iterations (0: never; a run that ends on its "
+        "budget or level waits for the round still running) [iterations]");
   f.add("validate_episodes", validate_episodes, range(1, 100000), "validation episodes per level");
   f.add("validate_levels", validate_levels, config::any(),
         "comma-separated curriculum levels of the validation worlds, e.g. 5,7");

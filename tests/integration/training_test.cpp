@@ -19,6 +19,7 @@
 
 #include "actors/actor_endpoints.h"
 #include "actors/learner_follower.h"
+#include "learner/learner.h"
 #include "messages/experience_layout.h"
 #include "messages/weights_codec.h"
 #include "nets/policy_inference.h"
@@ -345,11 +346,12 @@ TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
 
 // Validation runs beside training in `navrl eval` children: rounds that finish write their
 // JSON and keep the best policy as checkpoints/best.ckpt (which `navrl eval` flies); a round
-// that falls due while the previous one still runs is skipped and says so. The run has
+// that falls due while the previous one still runs is skipped and says so, and the run waits
+// at its end for the round still running. The run has
 // obstacle caps in half its episodes, so each round flies worlds without and with them.
 TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   const std::string dir = tmp_dir("validate");
-  constexpr int kIterations = 120;
+  constexpr int kIterations = 60;
   const std::string cfg =
       write_config(dir, "validate-" + std::to_string(getpid()), "async", kIterations);
   const std::string run = dir + "/run";
@@ -377,23 +379,24 @@ TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
     validated += json;
     skipped += skip;
   }
-  // Every due round ran or was skipped, except the one still running at the end.
-  EXPECT_GE(validated + skipped, kIterations / 2 - 1)
+  // Every due round ran or was skipped: the run waits for the one still running at its end.
+  EXPECT_GE(validated + skipped, kIterations / 2)
       << validated << " validated, " << skipped << " skipped";
-  // Whether a round finishes before the run ends depends on the machine's load (a parallel
-  // ctest on 2 cores can hold the niced child back for the whole run); a round the learner
-  // took in kept its policy as best.ckpt, scored in metrics.csv, and navrl eval flies it.
-  if (!fs::exists(run + "/checkpoints/best.ckpt")) {
-    std::cerr << "no validation round finished before the run ended (" << skipped << " skipped)\n";
-    return;
-  }
+  // Rounds the learner took in kept their policy as best.ckpt and are scored in metrics.csv,
+  // bar the last one (taken in after the last iteration), and navrl eval flies best.ckpt.
+  ASSERT_TRUE(fs::exists(run + "/checkpoints/best.ckpt")) << log;
   EXPECT_GE(validated, 1);
   EXPECT_NE(log.find("level 1 capped 1 m "), std::string::npos) << log;
+  int taken_in = 0;
+  for (std::size_t at = log.find(": goal reached "); at != std::string::npos;
+       at = log.find(": goal reached ", at + 1)) {
+    ++taken_in;
+  }
   const Csv c = read_csv(run + "/metrics.csv");
   int scored = 0;
   for (std::size_t row = 0; row < c.rows.size(); ++row)
     scored += !c.get(row, "val_goal_reached").empty();
-  EXPECT_GE(scored, 1);
+  EXPECT_GE(scored, taken_in - 1) << taken_in << " rounds taken in";
   auto e = start({"eval", "--checkpoint", run + "/checkpoints/best.ckpt", "--layouts", "level0",
                   "--episodes", "2", "--no-baseline", "-o", dir + "/eval"},
                  dir + "/eval.log");
@@ -544,6 +547,15 @@ TEST(Training, ControlAndWeightsOfAnotherLearnerOrFarAheadAreRefused) {
             std::string::npos);
   EXPECT_NE(learner_log.find("a control sample in this learner's name"), std::string::npos);
   EXPECT_EQ(read_json_number(run + "/summary.json", {"other_learners"}).value_or(-1), 2);
+  // The learner saw each actor confirm its STOP (it repeats the STOP until they do).
+  const std::size_t stopping = learner_log.find(learner::kStoppingActors);
+  ASSERT_NE(stopping, std::string::npos) << learner_log;
+  for (int a = 0; a < 2; ++a) {
+    EXPECT_NE(learner_log.find("learner: actor " + std::to_string(a) + " stopped", stopping),
+              std::string::npos)
+        << learner_log.substr(stopping);
+  }
+  EXPECT_EQ(learner_log.find("did not confirm the STOP"), std::string::npos);
 }
 
 TEST(Training, TrainEndsWithTheReasonWhenAllItsActorsStopOnTheirOwn) {
