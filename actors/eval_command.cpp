@@ -65,8 +65,10 @@ struct EvalOptions {
   std::vector<std::string> baselines{"straight"};
   bool baseline = true;
   std::string obstacle_height;  // "" keeps the run's sim.obstacle_height; auto|asset|ceiling
-  double obstacle_cap_m = 0;    // the evaluated worlds' sim.obstacle_cap_m, whatever the run's
-  std::string config_file;      // the parent's effective config, for the workers
+  // The evaluated worlds' sim.obstacle_cap_m, whatever the run's; < 0: this command line's
+  // (--set sim.obstacle_cap_m, default 0).
+  double obstacle_cap_m = -1;
+  std::string config_file;  // the parent's effective config, for the workers
 };
 
 struct WorkerOptions {
@@ -168,7 +170,7 @@ Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoi
   // Both obstacle-height variants of the same worlds, whatever the run was trained on.
   if (!o.obstacle_height.empty()) l.sim.obstacle_height = o.obstacle_height;
   // The caps describe the evaluated world, not the policy: every episode has the same.
-  l.sim.obstacle_cap_m = o.obstacle_cap_m;
+  l.sim.obstacle_cap_m = o.obstacle_cap_m >= 0 ? o.obstacle_cap_m : cfg.sim.obstacle_cap_m;
   l.sim.obstacle_cap_fraction = 1;
   // The sensor describes the study, not the policy: the stereo parameters and the latency
   // come from this command line (--set sim.stereo_*=...), the model from the study.
@@ -807,7 +809,8 @@ void add_eval_options(CLI::App& cmd, EvalOptions& o) {
       ->check(CLI::IsMember({"auto", "asset", "ceiling"}));
   cmd.add_option("--obstacle-cap", o.obstacle_cap_m,
                  "sim.obstacle_cap_m of the evaluated worlds, whatever the run trained with "
-                 "(default 0: obstacles end at the height bound) [m]")
+                 "(default: --set sim.obstacle_cap_m, else 0: obstacles end at the height "
+                 "bound); every episode has the cap [m]")
       ->check(CLI::Range(0.0, 10.0));
   cmd.add_option("--batch", o.batch, "envs per worker stepped together")
       ->check(CLI::Range(1, 1024));

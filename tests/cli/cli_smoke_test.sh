@@ -114,6 +114,16 @@ import json, sys
 o, c = (json.load(open(f))['level7'] for f in sys.argv[1:])
 assert c['out_of_bounds'] >= o['out_of_bounds'] + 5, (o['out_of_bounds'], c['out_of_bounds'])
 " "$tmp/evcap0.json" "$tmp/evcap1.json"
+# Without --obstacle-cap the command line's sim.obstacle_cap_m sets the cap: the same episodes.
+check "eval obstacle cap from --set" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" \
+  --episodes 24 --layouts level7 --workers 2 --no-baseline --set sim.obstacle_cap_m=1 \
+  -o "$tmp/evcapset" --json "$tmp/evcapset.json"
+check "--set sim.obstacle_cap_m flies the --obstacle-cap worlds" 0 python3 -c "
+import json, sys
+f, s = (json.load(open(p))['level7'] for p in sys.argv[1:])
+keys = [k for k in f if k.endswith('_rate') or k in ('out_of_bounds', 'collisions', 'episodes')]
+assert keys and all(f[k] == s[k] for k in keys), [(k, f[k], s[k]) for k in keys]
+" "$tmp/evcap1.json" "$tmp/evcapset.json"
 check "eval obstacle cap out of range" 2 "$navrl" eval --straight --obstacle-cap 11
 expect_output "obstacle cap range message" "obstacle-cap"
 check "eval the sensor-noise study" 0 "$navrl" eval --checkpoint "$tmp/policy.ckpt" --episodes 2 \
