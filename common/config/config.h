@@ -239,7 +239,7 @@ struct TrainConfig {
   int actors = 0;              // actor processes; 0 = one per free core
   std::string cpus;            // "0,1,..." cores for learner then actors; "" = auto
   double max_minutes = 15.0;   // wall-clock budget (0: none)
-  int until_level = -1;        // stop once this level passes its promotion threshold
+  int until_level = -1;        // stop once this level passes its threshold twice (two windows)
   double until_success = 0.0;  // stop once the promote metric over the window reaches it
   int max_iterations = 0;      // 0: no limit
   bool restart_actors = true;  // restart a crashed actor
