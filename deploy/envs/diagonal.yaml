@@ -2,7 +2,7 @@
 # policy flew it): spawn low in one corner (-7, -3.5, 1.0), goal high in the opposite one
 # (7, 3.5, 2.2), so the drone must climb 1.2 m while crossing the enclosure diagonally
 # (15.6 m). On the diagonal stand a fence across it at (-2.5, -1.2) turned 60 degrees, a
-# pyramid at (1.0, 0.6) and a pine tree at (4.0, 2.2); a chair at (-4.5, 2.5) and a stone at
+# pyramid at (1.0, 0.6) and a pine tree at (4.0, 2.2); a chair at (-3.8, 2.5) and a stone at
 # (2.5, -3.0) sit off the line. Every obstacle reaches the 3 m top. Format:
 # common/sim/layout.h.
 name: diagonal
@@ -16,5 +16,5 @@ obstacles:
   - {type: fence, position: [-2.5, -1.2], yaw: 1.0471975511965976, scale: [1, 1, 1]}
   - {type: pyramid, position: [1.0, 0.6], yaw: 0.3, scale: [1, 1, 1]}
   - {type: pine_tree, position: [4.0, 2.2], yaw: 0.0, scale: [1, 1, 1]}
-  - {type: chair, position: [-4.5, 2.5], yaw: 0.7, scale: [1, 1, 1]}
+  - {type: chair, position: [-3.8, 2.5], yaw: 0.7, scale: [1, 1, 1]}
   - {type: stone, position: [2.5, -3.0], yaw: 0.0, scale: [1, 1, 1]}

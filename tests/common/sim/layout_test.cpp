@@ -285,11 +285,14 @@ struct EvalEnv {
   int obstacles;
   double size_x_m, size_y_m;
   int max_steps;
+  bool axis_ends = true;  // spawn and goal on the x axis at 1.5 m, 3 m from the end walls
 };
-const EvalEnv kEvalEnvs[] = {{"easy", 7, 20, 10, 160},   {"medium", 9, 20, 10, 160},
-                             {"hard", 12, 20, 10, 160},  {"hard-swapped", 12, 20, 10, 160},
-                             {"large", 25, 30, 15, 250}, {"wall-door", 5, 20, 10, 160},
-                             {"slalom", 6, 20, 10, 160}, {"forest", 14, 20, 10, 160}};
+const EvalEnv kEvalEnvs[] = {{"easy", 7, 20, 10, 160},      {"medium", 9, 20, 10, 160},
+                             {"hard", 12, 20, 10, 160},     {"hard-swapped", 12, 20, 10, 160},
+                             {"large", 25, 30, 15, 250},    {"wall-door", 5, 20, 10, 160},
+                             {"slalom", 6, 20, 10, 160},    {"forest", 14, 20, 10, 160},
+                             {"pillars", 9, 20, 10, 160},   {"diagonal", 5, 20, 10, 160, false},
+                             {"arch-gate", 6, 20, 10, 160}, {"clusters", 7, 20, 10, 160}};
 
 TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
   for (const EvalEnv& env : kEvalEnvs) {
@@ -304,10 +307,16 @@ TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
     EXPECT_EQ(l.max_steps, env.max_steps);
     // The policy must go around (DESIGN.md §4): every shipped layout says so.
     EXPECT_EQ(l.obstacle_height, ObstacleHeight::kCeiling);
-    // Spawn 3 m from the -x wall facing +x, goal 3 m from the +x wall, both at 1.5 m.
-    EXPECT_EQ(l.p_WB_spawn, Eigen::Vector3d(-0.5 * env.size_x_m + 3, 0, 1.5));
+    // Spawn 3 m from the -x wall facing +x, goal 3 m from the +x wall, both at 1.5 m; the
+    // diagonal layout's ends are in opposite corners, low and high.
     EXPECT_EQ(l.spawn_yaw_rad, 0.0);
-    EXPECT_EQ(l.p_WG, Eigen::Vector3d(0.5 * env.size_x_m - 3, 0, 1.5));
+    if (env.axis_ends) {
+      EXPECT_EQ(l.p_WB_spawn, Eigen::Vector3d(-0.5 * env.size_x_m + 3, 0, 1.5));
+      EXPECT_EQ(l.p_WG, Eigen::Vector3d(0.5 * env.size_x_m - 3, 0, 1.5));
+    } else {
+      EXPECT_EQ(l.p_WB_spawn, Eigen::Vector3d(-7, -3.5, 1.0));
+      EXPECT_EQ(l.p_WG, Eigen::Vector3d(7, 3.5, 2.2));
+    }
   }
 }
 

@@ -290,7 +290,9 @@ TEST(ShippedLayouts, TheStraightLineIsBlockedIn3DInEvery20x10Layout) {
     EXPECT_TRUE(straight_line_blocked(l, build_obstacle_mesh(l), kBody));
     ++checked;
   }
-  EXPECT_EQ(checked, 7);  // easy, medium, hard, hard-swapped, wall-door, slalom, forest
+  // easy, medium, hard, hard-swapped, wall-door, slalom, forest, pillars, diagonal,
+  // arch-gate, clusters
+  EXPECT_EQ(checked, 11);
 }
 
 TEST(GeneratedWorlds, EveryLevelHandsOutOnlySolvableWorlds) {
