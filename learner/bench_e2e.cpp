@@ -147,6 +147,7 @@ int run_bench_e2e(Config cfg, const E2eOptions& o) {
   cfg.sim.level = o.level;
   cfg.learner.max_level = o.level;
   cfg.learner.demote_threshold = 0;
+  cfg.learner.validate_every = 0;  // a validation child would share the timed cores
   const TrainCores placement = train_cores(cfg);
   const int n_actors = static_cast<int>(placement.actors.size());
   std::set<int> cores(placement.actors.begin(), placement.actors.end());

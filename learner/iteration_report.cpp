@@ -122,6 +122,19 @@ std::map<std::string, double> metrics_row(const IterationReport& r) {
   return row;
 }
 
+std::map<std::string, double> validation_row(const IterationReport& r) {
+  static const char* const kKept[] = {
+      "iteration",       "wall_s",           "env_steps",     "level",   "policy_version",
+      "encoder_version", "val_goal_reached", "val_iteration", "val_best"};
+  const std::map<std::string, double> full = metrics_row(r);
+  std::map<std::string, double> row;
+  for (const char* key : kKept) {
+    const auto at = full.find(key);
+    if (at != full.end()) row.insert(*at);
+  }
+  return row;
+}
+
 std::string status_line(const IterationReport& r) {
   const OutcomeRates& o = r.outcomes;
   std::ostringstream line;

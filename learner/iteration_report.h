@@ -47,6 +47,10 @@ const std::vector<std::string>& metrics_columns();
 // only in the iteration a validation round finished; val_iteration is the iteration of the
 // policy it flew). Every key is one of metrics_columns().
 std::map<std::string, double> metrics_row(const IterationReport& r);
+// The row of a validation round taken in after the last iteration (the round a run waits
+// for at its end): the counters (iteration, wall_s, env_steps, level, versions) and the
+// val_* columns only, so it repeats no iteration's losses or rates.
+std::map<std::string, double> validation_row(const IterationReport& r);
 // "it 12 | 25k steps 3400/s | level 1 success 93.0% (300 ep) | goal ... | left 14m".
 std::string status_line(const IterationReport& r);
 

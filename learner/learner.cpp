@@ -236,9 +236,7 @@ class Learner {
     // --- validation, in a child process: the new policy if a round is due, and the result
     // of one that finished.
     // Polled first, so a round that has just finished does not make the next one skip.
-    const std::optional<ValidationResult> validation = validator_.poll();
-    if (validation)
-      state_.set_best_validation(validator_.best_score(), validator_.best_iteration());
+    const std::optional<ValidationResult> validation = take_validation();
     if (!feed_ && validator_.due(state_.iteration())) {
       validator_.start(state_.iteration(), state_.policy_file(wall_s()));
     }
@@ -286,17 +284,29 @@ class Learner {
   // A run that ends on its budget or its level takes in the validation round still running
   // (on the cores the stopped actors leave), so its last policy is not lost to best.ckpt;
   // a signal ends the wait (and the round).
+  // Its score goes into metrics.csv as a row of its own (validation_row).
   void finish_validation() {
     if (!validator_.running() || stop_requested()) return;
     std::cerr << "learner: waiting for the validation round of iteration "
               << validator_.running_iteration() << " to finish (a signal ends it)\n";
     while (validator_.running() && !stop_requested()) {
-      if (validator_.poll()) {
-        state_.set_best_validation(validator_.best_score(), validator_.best_iteration());
+      if (std::optional<ValidationResult> validation = take_validation()) {
+        IterationReport r = report();
+        r.validation = std::move(validation);
+        metrics_->add(validation_row(r));
         return;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
+  }
+
+  // A finished validation round's result (once), its best score kept in the training state
+  // (and so in the next checkpoint).
+  std::optional<ValidationResult> take_validation() {
+    std::optional<ValidationResult> validation = validator_.poll();
+    if (validation)
+      state_.set_best_validation(validator_.best_score(), validator_.best_iteration());
+    return validation;
   }
 
   // Waits (at most 10 s) for every actor alive to say STOPPING, repeating the STOP each

@@ -382,8 +382,9 @@ TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   // Every due round ran or was skipped: the run waits for the one still running at its end.
   EXPECT_GE(validated + skipped, kIterations / 2)
       << validated << " validated, " << skipped << " skipped";
-  // Rounds the learner took in kept their policy as best.ckpt and are scored in metrics.csv,
-  // bar the last one (taken in after the last iteration), and navrl eval flies best.ckpt.
+  // Rounds the learner took in kept their policy as best.ckpt and are scored in metrics.csv
+  // (the one the run waited for in a row of its own after the last iteration's), and navrl
+  // eval flies best.ckpt.
   ASSERT_TRUE(fs::exists(run + "/checkpoints/best.ckpt")) << log;
   EXPECT_GE(validated, 1);
   EXPECT_NE(log.find("level 1 capped 1 m "), std::string::npos) << log;
@@ -396,7 +397,17 @@ TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   int scored = 0;
   for (std::size_t row = 0; row < c.rows.size(); ++row)
     scored += !c.get(row, "val_goal_reached").empty();
-  EXPECT_GE(scored, taken_in - 1) << taken_in << " rounds taken in";
+  EXPECT_EQ(scored, taken_in) << taken_in << " rounds taken in";
+  const std::string waited = "waiting for the validation round of iteration ";
+  if (const std::size_t at = log.find(waited); at != std::string::npos) {
+    const std::string it =
+        log.substr(at + waited.size(), log.find(' ', at + waited.size()) - at - waited.size());
+    ASSERT_GE(c.rows.size(), 2u);
+    const std::size_t last = c.rows.size() - 1;
+    EXPECT_EQ(c.get(last, "val_iteration"), it) << "the round the run waited for";
+    EXPECT_EQ(c.get(last, "iteration"), c.get(last - 1, "iteration"));
+    EXPECT_TRUE(c.get(last, "goal_reached_rate").empty()) << "a validation row repeats no rates";
+  }
   auto e = start({"eval", "--checkpoint", run + "/checkpoints/best.ckpt", "--layouts", "level0",
                   "--episodes", "2", "--no-baseline", "-o", dir + "/eval"},
                  dir + "/eval.log");
