@@ -172,6 +172,8 @@ Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoi
   // The caps describe the evaluated world, not the policy: every episode has the same.
   l.sim.obstacle_cap_m = o.obstacle_cap_m >= 0 ? o.obstacle_cap_m : cfg.sim.obstacle_cap_m;
   l.sim.obstacle_cap_fraction = 1;
+  // So do the walls of random worlds (sim.wall_fraction): the command line's.
+  l.sim.wall_fraction = cfg.sim.wall_fraction;
   // The sensor describes the study, not the policy: the stereo parameters and the latency
   // come from this command line (--set sim.stereo_*=...), the model from the study.
   l.sim.stereo_edge_jump = cfg.sim.stereo_edge_jump;

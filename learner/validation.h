@@ -12,7 +12,8 @@
 // validated on capped worlds, and one that has them in only part of its episodes
 // (sim.obstacle_cap_fraction < 1) on both, one `navrl eval` pass after the other; the score
 // is then the mean over the levels of both passes, so best.ckpt cannot trade one world for
-// the other.
+// the other. With walls in part of the curriculum worlds (sim.wall_fraction > 0) every pass
+// draws them in the same share of its worlds.
 //
 // Files: <run>/validation/candidate.ckpt (the policy being validated), it<N>.json (eval's
 // results of worlds without caps, keyed by levelN), it<N>_cap<M>.json (with M m caps),
@@ -75,6 +76,7 @@ class Validator {
   std::vector<int> levels_;
   std::vector<double> caps_;
   std::int64_t seed_;
+  double wall_fraction_;  // sim.wall_fraction, passed on to each pass
   std::unique_ptr<ChildProcess> child_;
   std::uint64_t running_iteration_ = 0;
   std::size_t pass_ = 0;            // index into caps_ of the running pass

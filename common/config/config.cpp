@@ -130,6 +130,10 @@ void SimConfig::describe(config::Fields& f) {
   f.add("obstacle_cap_fraction", obstacle_cap_fraction, range(0, 1),
         "the share of episodes whose world has the obstacle caps, drawn per episode (the "
         "rest have none); navrl eval flies every episode of a study with the same cap");
+  f.add("wall_fraction", wall_fraction, range(0, 1),
+        "the share of curriculum worlds of levels 3-7 with a wall of fences across the "
+        "enclosure and one opening (a 1.4-2.6 m gap or a U-arch door), drawn per world; "
+        "navrl eval flies the command line's, whatever the policy trained with");
   f.add("level_obstacle_height", level_obstacle_height, config::any(),
         "obstacle height of curriculum levels 0-7 under auto: asset or ceiling, one value "
         "for all or 8 comma-separated");

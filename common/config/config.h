@@ -103,6 +103,9 @@ struct SimConfig {
   // (sim/scene.h). 0: they end at the bound.
   double obstacle_cap_m = 0.0;
   double obstacle_cap_fraction = 1.0;  // training: the share of episodes with the caps
+  // The share of curriculum worlds (levels 3-7) with a wall of fences across the enclosure
+  // and one opening, a gap or a U-arch door (sim/layout.h); 0: none.
+  double wall_fraction = 0.0;
   // Curriculum worlds are regenerated until a conservative 3-D search at this grid size
   // proves them solvable (sim/solvability.h); 0 turns the check off.
   double world_check_resolution_m = 0.2;

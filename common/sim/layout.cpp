@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <optional>
 #include <stdexcept>
 
 namespace navrl::sim {
@@ -43,6 +44,14 @@ constexpr double kLevel2JitterY_m = 0.3;        // off the straight spawn-goal l
 // count is always exact (it rarely matters: 25 obstacles in 18 x 14 m hardly ever collide).
 constexpr double kMinCentreSpacing_m = 0.6;
 constexpr int kMaxPlacementTries = 100;
+// Walls (CurriculumParams::wall_fraction).
+constexpr int kWallMinLevel = 3;
+constexpr int kWallObstacles = 4;          // random obstacles a wall stands in for
+constexpr double kWallPieceWidth_m = 2.0;  // a fence's and a U-arch's width at scale 1
+constexpr double kWallGapMin_m = 1.4;      // 0.5 m body, 0.2 m margin each side, room
+constexpr double kWallGapMax_m = 2.6;
+constexpr double kWallOpeningToSide_m = 1.0;  // the opening's edges from the side walls
+constexpr double kWallClear_m = 1.0;          // other obstacles' centres from the wall's line
 
 constexpr std::array<AssetType, 6> kProceduralAssets = {AssetType::kFence, AssetType::kPineTree,
                                                         AssetType::kUArch, AssetType::kChair,
@@ -66,6 +75,7 @@ void check_params(const CurriculumParams& p, const LevelSpec& spec) {
   require(p.wall_margin_m >= 0 && p.wall_margin_m < 0.5 * spec.size_y_m,
           "wall_margin_m must be in [0, Y/2)");
   require(p.scale_min > 0 && p.scale_min <= p.scale_max, "need 0 < scale_min <= scale_max");
+  require(p.wall_fraction >= 0 && p.wall_fraction <= 1, "wall_fraction must be in [0, 1]");
 }
 
 ObstacleSpec random_obstacle(std::mt19937_64& rng, const CurriculumParams& p) {
@@ -259,6 +269,51 @@ TriangleMesh ObstacleSpec::mesh_W(double min_top_m) const {
   return m_W;
 }
 
+namespace {
+
+// Fences at x (yaw 0: each spans y +-1 m) covering y in [a, b] without a hole, overlapping
+// where b - a is not a multiple of 2 m. A run shorter than one fence sticks out beyond the
+// side wall (a when `outer_is_a`, else b), never into the opening.
+void add_fence_run(std::vector<ObstacleSpec>& out, double x, double a, double b, bool outer_is_a) {
+  const double length = b - a;
+  if (length <= 0) return;
+  const int n = static_cast<int>(std::ceil(length / kWallPieceWidth_m - 1e-9));
+  const double half = 0.5 * kWallPieceWidth_m;
+  for (int k = 0; k < n; ++k) {
+    ObstacleSpec f;
+    f.type = AssetType::kFence;
+    f.yaw_rad = 0;
+    f.scale = Eigen::Vector3d::Ones();
+    const double y = n == 1 ? (outer_is_a ? b - half : a + half)
+                            : a + half + k * (length - kWallPieceWidth_m) / (n - 1);
+    f.p_WO = {x, y, 0};
+    out.push_back(f);
+  }
+}
+
+// A wall across the enclosure at a random x in [-band, band], with one opening; returns its x.
+double add_wall(WorldLayout& l, std::mt19937_64& rng, double band) {
+  const double hy = 0.5 * l.size_y_m;
+  const double x = uniform(rng, -band + kWallClear_m, band - kWallClear_m);
+  const bool door = uniform(rng, 0, 1) < 0.5;
+  const double width = door ? kWallPieceWidth_m : uniform(rng, kWallGapMin_m, kWallGapMax_m);
+  const double reach = hy - 0.5 * width - kWallOpeningToSide_m;
+  const double y = uniform(rng, -reach, reach);
+  add_fence_run(l.obstacles, x, -hy, y - 0.5 * width, true);
+  add_fence_run(l.obstacles, x, y + 0.5 * width, hy, false);
+  if (door) {
+    ObstacleSpec arch;
+    arch.type = AssetType::kUArch;
+    arch.yaw_rad = 0;
+    arch.scale = Eigen::Vector3d::Ones();
+    arch.p_WO = {x, y, 0};
+    l.obstacles.push_back(arch);
+  }
+  return x;
+}
+
+}  // namespace
+
 WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumParams& params) {
   if (level < 0 || level >= kNumLevels) {
     throw std::invalid_argument("generate_level: level must be in 0-" +
@@ -308,11 +363,20 @@ WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumPara
   }
 
   const double band = hx - params.end_zone_m;
-  for (int k = 0; k < spec.obstacles; ++k) {
+  int obstacles = spec.obstacles;
+  std::optional<double> wall_x;
+  // Drawn only when walls are on, so runs without them keep their random streams.
+  if (level >= kWallMinLevel && params.wall_fraction > 0 &&
+      uniform(rng, 0, 1) < params.wall_fraction) {
+    wall_x = add_wall(l, rng, band);
+    obstacles = std::max(0, obstacles - kWallObstacles);
+  }
+  for (int k = 0; k < obstacles; ++k) {
     ObstacleSpec o = random_obstacle(rng, params);
     for (int attempt = 0; attempt < kMaxPlacementTries; ++attempt) {
       o.p_WO = {uniform(rng, -band, band), uniform(rng, -y_max, y_max), 0};
       const bool clear =
+          (!wall_x || std::abs(o.p_WO.x() - *wall_x) >= kWallClear_m) &&
           std::all_of(l.obstacles.begin(), l.obstacles.end(), [&](const ObstacleSpec& other) {
             return (other.p_WO - o.p_WO).head<2>().norm() >= kMinCentreSpacing_m;
           });

@@ -61,6 +61,9 @@ struct CurriculumParams {
   double wall_margin_m = 0.5;  // spawn/goal/obstacle centres keep this far from side walls
   double scale_min = 0.8;      // random per-obstacle size factor
   double scale_max = 1.2;
+  // The share of the worlds of levels 3-7 with a wall across the enclosure (sim.wall_fraction;
+  // see generate_level). 0: none, and no draw, so other runs keep their random streams.
+  double wall_fraction = 0;
   // Per level 0-7 (sim.level_obstacle_height): ceiling everywhere by default, so a policy
   // must learn to go around.
   std::array<ObstacleHeight, kNumLevels> obstacle_height = {
@@ -81,7 +84,11 @@ struct CurriculumParams {
 //   7     25        30x15  ends                                   250
 // Obstacles lie in the middle band |x| <= X/2 - end_zone with random y, yaw and scale, at
 // the level's obstacle_height. The drone spawns at x = -X/2 + spawn_inset facing +x, the goal
-// at x = +X/2 - spawn_inset. Nothing here checks that the world can be solved:
+// at x = +X/2 - spawn_inset. With probability wall_fraction a world of level 3-7 also gets a
+// wall: fences (yaw 0, scale 1) across the whole width at a random x in the band, with one
+// opening, a gap 1.4-2.6 m wide or a U-arch door (even odds), at a random y at least 1 m
+// from the side walls; it stands in for 4 of the level's obstacles, and the others keep 1 m
+// off its line. Nothing here checks that the world can be solved:
 // generate_solvable_level (sim/solvability.h) does, and regenerates. Throws
 // std::invalid_argument for a level outside 0-7.
 WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumParams& params = {});

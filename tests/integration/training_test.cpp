@@ -348,7 +348,8 @@ TEST(Training, TrainFillsTheRunDirectoryAndResumes) {
 // JSON and keep the best policy as checkpoints/best.ckpt (which `navrl eval` flies); a round
 // that falls due while the previous one still runs is skipped and says so, and the run waits
 // at its end for the round still running. The run has
-// obstacle caps in half its episodes, so each round flies worlds without and with them.
+// obstacle caps in half its episodes, so each round flies worlds without and with them, and
+// walls in half its worlds, which each pass hands on to its `navrl eval`.
 TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   const std::string dir = tmp_dir("validate");
   constexpr int kIterations = 60;
@@ -359,7 +360,7 @@ TEST(Training, TrainValidatesInTheBackgroundKeepsTheBestAndLogsSkippedRounds) {
   auto t = start({"train", "--config", cfg, "--run-dir", run, "--actors", "1", "--set",
                   "learner.validate_every=2", "--set", "learner.validate_episodes=2", "--set",
                   "learner.validate_levels=1", "--set", "sim.obstacle_cap_m=1", "--set",
-                  "sim.obstacle_cap_fraction=0.5"},
+                  "sim.obstacle_cap_fraction=0.5", "--set", "sim.wall_fraction=0.5"},
                  dir + "/train.log");
   ASSERT_EQ(t->wait(240s).value_or(-1), 0);
   const std::string log = slurp(run + "/logs/learner.log");

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -223,6 +225,116 @@ TEST(GenerateLevel, InconsistentParamsAreRejected) {
   p = {};
   p.wall_margin_m = 6;  // wider than half of Y = 10
   EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
+  p = {};
+  p.wall_fraction = 1.5;
+  EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
+}
+
+// The wall of a world drawn with wall_fraction > 0: the fences and the arch standing at yaw 0
+// and scale 1 on one x (none when nothing stands there), sorted by y.
+struct Wall {
+  double x = 0;
+  std::vector<const ObstacleSpec*> pieces;
+};
+std::optional<Wall> wall_of(const WorldLayout& l) {
+  std::map<double, Wall> by_x;
+  for (const ObstacleSpec& o : l.obstacles) {
+    const bool piece = o.type == AssetType::kFence || o.type == AssetType::kUArch;
+    if (piece && o.yaw_rad == 0 && o.scale == Eigen::Vector3d::Ones()) {
+      by_x[o.p_WO.x()].x = o.p_WO.x();
+      by_x[o.p_WO.x()].pieces.push_back(&o);
+    }
+  }
+  // Random obstacles are never at yaw exactly 0 and scale exactly 1 together with 2 others.
+  for (auto& [x, w] : by_x) {
+    if (w.pieces.size() >= 3) {
+      std::sort(w.pieces.begin(), w.pieces.end(), [](const ObstacleSpec* a, const ObstacleSpec* b) {
+        return a->p_WO.y() < b->p_WO.y();
+      });
+      return w;
+    }
+  }
+  return std::nullopt;
+}
+
+TEST(GenerateLevel, WallsCrossTheWholeWidthWithOneOpeningAndStandInForFourObstacles) {
+  CurriculumParams p;
+  p.wall_fraction = 1;
+  int doors = 0, gaps = 0;
+  for (int level = 3; level < kNumLevels; ++level) {
+    for (std::uint64_t seed = 0; seed < 50; ++seed) {
+      SCOPED_TRACE("level " + std::to_string(level) + " seed " + std::to_string(seed));
+      std::mt19937_64 rng(seed);
+      const WorldLayout l = generate_level(level, rng, p);
+      const std::optional<Wall> w = wall_of(l);
+      ASSERT_TRUE(w);
+      const double hy = 0.5 * l.size_y_m, band = 0.5 * l.size_x_m - p.end_zone_m;
+      EXPECT_LE(std::abs(w->x), band - 1.0);
+      // What the pieces leave open along y in [-hy, hy] (a piece spans y +-1 m).
+      std::vector<std::pair<double, double>> open;
+      double covered_to = -hy;
+      const ObstacleSpec* arch = nullptr;
+      for (const ObstacleSpec* o : w->pieces) {
+        if (o->type == AssetType::kUArch) {
+          EXPECT_EQ(arch, nullptr) << "one door";
+          arch = o;
+        }
+        if (o->p_WO.y() - 1.0 > covered_to + 1e-9) open.push_back({covered_to, o->p_WO.y() - 1});
+        covered_to = std::max(covered_to, o->p_WO.y() + 1.0);
+        EXPECT_GE(o->p_WO.y(), -hy - 1e-9);
+        EXPECT_LE(o->p_WO.y(), hy + 1e-9);
+      }
+      if (covered_to < hy - 1e-9) open.push_back({covered_to, hy});
+      if (arch) {
+        ++doors;
+        EXPECT_TRUE(open.empty()) << "the door is the only way through";
+        EXPECT_GE(arch->p_WO.y() - 1.0, -hy + 1.0 - 1e-9);
+        EXPECT_LE(arch->p_WO.y() + 1.0, hy - 1.0 + 1e-9);
+      } else {
+        ++gaps;
+        ASSERT_EQ(open.size(), 1u);
+        const double width = open[0].second - open[0].first;
+        EXPECT_GE(width, 1.4 - 1e-9);
+        EXPECT_LE(width, 2.6 + 1e-9);
+        EXPECT_GE(open[0].first, -hy + 1.0 - 1e-9);
+        EXPECT_LE(open[0].second, hy - 1.0 + 1e-9);
+      }
+      // The level's obstacles less four, 1 m off the wall's line.
+      const int others = static_cast<int>(l.obstacles.size() - w->pieces.size());
+      std::mt19937_64 plain_rng(seed);
+      const int level_obstacles =
+          static_cast<int>(generate_level(level, plain_rng).obstacles.size());
+      EXPECT_EQ(others, std::max(0, level_obstacles - 4));
+      for (const ObstacleSpec& o : l.obstacles) {
+        const bool piece = std::find(w->pieces.begin(), w->pieces.end(), &o) != w->pieces.end();
+        if (!piece) EXPECT_GE(std::abs(o.p_WO.x() - w->x), 1.0 - 1e-9);
+      }
+    }
+  }
+  EXPECT_GT(doors, 50);  // even odds over 250 worlds
+  EXPECT_GT(gaps, 50);
+}
+
+TEST(GenerateLevel, WallsComeInTheirShareOfWorldsAndNeverBelowLevelThree) {
+  CurriculumParams p;
+  p.wall_fraction = 0.3;
+  std::mt19937_64 rng(7);
+  int walls = 0;
+  for (int k = 0; k < 400; ++k) walls += wall_of(generate_level(5, rng, p)).has_value();
+  EXPECT_NEAR(walls / 400.0, 0.3, 0.07);  // ~3 sigma
+  p.wall_fraction = 1;
+  for (int level = 0; level < 3; ++level) {
+    for (int k = 0; k < 20; ++k) EXPECT_FALSE(wall_of(generate_level(level, rng, p))) << level;
+  }
+  // Without walls nothing is drawn: the worlds are those of the default parameters.
+  p.wall_fraction = 0;
+  std::mt19937_64 a(11), b(11);
+  for (int k = 0; k < 20; ++k) {
+    const WorldLayout x = generate_level(5, a, p), y = generate_level(5, b);
+    ASSERT_EQ(x.obstacles.size(), y.obstacles.size());
+    for (std::size_t i = 0; i < x.obstacles.size(); ++i)
+      EXPECT_EQ(x.obstacles[i].p_WO, y.obstacles[i].p_WO);
+  }
 }
 
 // ---- ObstacleSpec ------------------------------------------------------------------------

@@ -316,6 +316,31 @@ TEST(GeneratedWorlds, EveryLevelHandsOutOnlySolvableWorlds) {
   }
 }
 
+TEST(GeneratedWorlds, WallWorldsAreHandedOutSolvableAtBothObstacleHeights) {
+  // A wall leaves one opening; the generator's check must still hand out only worlds that
+  // the fine search proves solvable, and most draws must be solvable as they are.
+  SolvabilityParams reset_check;
+  reset_check.resolution_m = 0.2;
+  int regenerations = 0, worlds = 0;
+  for (int level = 3; level < kNumLevels; ++level) {
+    for (ObstacleHeight h : {ObstacleHeight::kCeiling, ObstacleHeight::kAsset}) {
+      CurriculumParams p;
+      p.wall_fraction = 1;
+      p.obstacle_height.fill(h);
+      for (std::uint64_t seed = 0; seed < 3; ++seed) {
+        SCOPED_TRACE("level " + std::to_string(level) + " " + obstacle_height_name(h) + " seed " +
+                     std::to_string(seed));
+        std::mt19937_64 rng(seed);
+        const GeneratedWorld w = generate_solvable_level(level, rng, p, kBody, reset_check);
+        EXPECT_TRUE(check_solvable(w.layout, kBody).solvable);
+        regenerations += w.regenerations;
+        ++worlds;
+      }
+    }
+  }
+  EXPECT_LT(regenerations, 3 * worlds) << "walls make most draws unsolvable";
+}
+
 TEST(GeneratedWorlds, UnsolvableDrawsAreRegeneratedAndCounted) {
   // Nine obstacles scaled 4-5x (fences 8-10 m wide) in the 10 m wide level-5 world at ceiling
   // height often wall it off (6 of 16 draws for these seeds); the generator must redraw
