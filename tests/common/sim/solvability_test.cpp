@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <utility>
 
 #include "sim/occupancy.h"
 #include "sim/scene.h"
@@ -295,49 +296,40 @@ TEST(ShippedLayouts, TheStraightLineIsBlockedIn3DInEvery20x10Layout) {
   EXPECT_EQ(checked, 11);
 }
 
-TEST(GeneratedWorlds, EveryLevelHandsOutOnlySolvableWorlds) {
-  // The generator's reset check (2-D columns, else 3-D, at 0.2 m) and then the fine search
-  // (0.1 m) on what it handed out: both are conservative, so the fine one must agree.
+// Hands out `seeds` worlds of each level from `first_level` at both obstacle heights, with
+// walls in `wall_fraction` of them, through the generator's reset check (2-D columns, else
+// 3-D, at 0.2 m), and expects the fine search (0.1 m) to agree: both are conservative.
+// Returns the regenerations and the worlds handed out.
+std::pair<int, int> expect_solvable_worlds(int first_level, std::uint64_t seeds,
+                                           double wall_fraction) {
   SolvabilityParams reset_check;
   reset_check.resolution_m = 0.2;
-  for (int level = 0; level < kNumLevels; ++level) {
+  int regenerations = 0, worlds = 0;
+  for (int level = first_level; level < kNumLevels; ++level) {
     for (ObstacleHeight h : {ObstacleHeight::kCeiling, ObstacleHeight::kAsset}) {
       CurriculumParams p;
+      p.wall_fraction = wall_fraction;
       p.obstacle_height.fill(h);
-      for (std::uint64_t seed = 0; seed < 4; ++seed) {
+      for (std::uint64_t seed = 0; seed < seeds; ++seed) {
         SCOPED_TRACE("level " + std::to_string(level) + " " + obstacle_height_name(h) + " seed " +
-                     std::to_string(seed));
+                     std::to_string(seed) + " walls " + std::to_string(wall_fraction));
         std::mt19937_64 rng(seed);
         const GeneratedWorld w = generate_solvable_level(level, rng, p, kBody, reset_check);
         const SolvabilityReport r = check_solvable(w.layout, kBody);
         EXPECT_TRUE(r.solvable) << r.reason;
-      }
-    }
-  }
-}
-
-TEST(GeneratedWorlds, WallWorldsAreHandedOutSolvableAtBothObstacleHeights) {
-  // A wall leaves one opening; the generator's check must still hand out only worlds that
-  // the fine search proves solvable, and most draws must be solvable as they are.
-  SolvabilityParams reset_check;
-  reset_check.resolution_m = 0.2;
-  int regenerations = 0, worlds = 0;
-  for (int level = 3; level < kNumLevels; ++level) {
-    for (ObstacleHeight h : {ObstacleHeight::kCeiling, ObstacleHeight::kAsset}) {
-      CurriculumParams p;
-      p.wall_fraction = 1;
-      p.obstacle_height.fill(h);
-      for (std::uint64_t seed = 0; seed < 3; ++seed) {
-        SCOPED_TRACE("level " + std::to_string(level) + " " + obstacle_height_name(h) + " seed " +
-                     std::to_string(seed));
-        std::mt19937_64 rng(seed);
-        const GeneratedWorld w = generate_solvable_level(level, rng, p, kBody, reset_check);
-        EXPECT_TRUE(check_solvable(w.layout, kBody).solvable);
         regenerations += w.regenerations;
         ++worlds;
       }
     }
   }
+  return {regenerations, worlds};
+}
+
+TEST(GeneratedWorlds, EveryLevelHandsOutOnlySolvableWorlds) { expect_solvable_worlds(0, 4, 0); }
+
+TEST(GeneratedWorlds, WallWorldsAreHandedOutSolvableAtBothObstacleHeights) {
+  // A wall leaves one opening; most draws must still be solvable as they are.
+  const auto [regenerations, worlds] = expect_solvable_worlds(3, 3, 1);
   EXPECT_LT(regenerations, 3 * worlds) << "walls make most draws unsolvable";
 }
 
