@@ -404,7 +404,8 @@ const EvalEnv kEvalEnvs[] = {{"easy", 7, 20, 10, 160},      {"medium", 9, 20, 10
                              {"large", 25, 30, 15, 250},    {"wall-door", 5, 20, 10, 160},
                              {"slalom", 6, 20, 10, 160},    {"forest", 14, 20, 10, 160},
                              {"pillars", 9, 20, 10, 160},   {"diagonal", 5, 20, 10, 160, false},
-                             {"arch-gate", 6, 20, 10, 160}, {"clusters", 7, 20, 10, 160}};
+                             {"arch-gate", 6, 20, 10, 160}, {"clusters", 7, 20, 10, 160},
+                             {"funnel", 7, 20, 10, 160},    {"staggered", 10, 20, 10, 160}};
 
 TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
   for (const EvalEnv& env : kEvalEnvs) {

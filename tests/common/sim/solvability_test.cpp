@@ -292,8 +292,8 @@ TEST(ShippedLayouts, TheStraightLineIsBlockedIn3DInEvery20x10Layout) {
     ++checked;
   }
   // easy, medium, hard, hard-swapped, wall-door, slalom, forest, pillars, diagonal,
-  // arch-gate, clusters
-  EXPECT_EQ(checked, 11);
+  // arch-gate, clusters, funnel, staggered
+  EXPECT_EQ(checked, 13);
 }
 
 // Hands out `seeds` worlds of each level from `first_level` at both obstacle heights, with
