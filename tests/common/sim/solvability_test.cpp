@@ -3,6 +3,7 @@
 #include "sim/solvability.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -39,9 +40,12 @@ WorldLayout open_box() {
 // An axis-aligned box obstacle [lo, hi] in W, through an OBJ file (the mesh obstacle type),
 // so that the tests have exact, closed-form geometry.
 ObstacleSpec box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
+  // ctest runs each test in a process of its own, two at a time: the pid keeps their files
+  // apart (one truncating a file the other was reading made a test fail now and then).
   static int counter = 0;
   const fs::path path =
-      fs::temp_directory_path() / ("navrl_solvability_box_" + std::to_string(counter++) + ".obj");
+      fs::temp_directory_path() / ("navrl_solvability_box_" + std::to_string(getpid()) + "_" +
+                                   std::to_string(counter++) + ".obj");
   const TriangleMesh m = make_box(lo, hi);
   std::ofstream out(path);
   for (const Eigen::Vector3f& v : m.vertices) {
