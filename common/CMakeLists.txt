@@ -71,6 +71,7 @@ add_library(navrl_common STATIC
     util/npz.cpp
     util/paths.cpp
     util/cpu_affinity.cpp
+    util/heap.cpp
     dds/bench_dds.cpp
     log/experience_log.cpp
     log/log_commands.cpp

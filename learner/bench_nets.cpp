@@ -1,6 +1,6 @@
 // `navrl bench nets` (DESIGN.md §3): images/s per core of the VAE encoder (libtorch's module
-// forward vs the fast path) at both presets and batch 1/8/32, VAE training images/s, and
-// actor-critic forward/backward, pinned to one core.
+// forward vs the fast path) at both presets and batch 1/8/32, VAE training images/s (one core
+// in fp32 and bf16, then all cores), and actor-critic forward/backward, pinned to one core.
 #include <torch/torch.h>
 
 #include <chrono>
@@ -40,6 +40,7 @@ double rate(Fn fn, int per_call, double seconds) {
 }
 
 int run_bench_nets(double seconds, const std::string& json) {
+  const std::vector<int> allowed_at_start = allowed_cores();
   pin_to_core(current_core(), "bench nets");
   at::set_num_threads(1);
   JsonObject js;
@@ -87,29 +88,52 @@ int run_bench_nets(double seconds, const std::string& json) {
       if (bf16) js.add("encoder_bf16_img_per_s" + sfx, fb);
     }
   }
-  // VAE training, fast preset, batch 32, the default loss (BCE, depth-weighted, edge, KL).
-  {
+  // VAE training with the default loss (BCE, depth-weighted, edge, KL; IP-Basic targets made
+  // in the step): fast preset batch 32, thesis preset batch 8, fp32 and (where the CPU has it)
+  // bf16 mixed precision on this one core, then vae.precision's default on all of this
+  // process's cores (issue #19's figure: vae_train_img_per_s_thesis).
+  const auto vae_rate = [&](int h, int w, int batch, const char* precision) {
     VaeConfig cfg;
-    VaeTrainer trainer(72, 128, cfg, 1);
-    std::vector<float> depth(32 * 72 * 128);
+    cfg.precision = precision;
+    VaeTrainer trainer(h, w, cfg, 1);
+    std::vector<float> depth(static_cast<std::size_t>(batch) * h * w);
     for (float& v : depth) v = u(rng);
-    const double r = rate([&] { trainer.train_step(depth.data(), 32); }, 32, seconds);
-    std::cout << std::left << std::setw(16) << "VAE train step" << std::setw(10) << "128x72"
-              << std::right << std::setw(7) << 32 << std::setprecision(1) << std::setw(12) << r
-              << "   (images/s, IP-Basic targets included)\n";
-    js.add("vae_train_img_per_s_fast", r);
+    return rate([&] { trainer.train_step(depth.data(), batch); }, batch, seconds);
+  };
+  for (auto [preset, h, w, batch] :
+       {std::tuple{"fast", 72, 128, 32}, std::tuple{"thesis", 270, 480, 8}}) {
+    const double f = vae_rate(h, w, batch, "fp32");
+    const double b = bf16 ? vae_rate(h, w, batch, "bf16") : 0;
+    std::cout << std::left << std::setw(16) << "VAE train step" << std::setw(10)
+              << (std::to_string(w) + "x" + std::to_string(h)) << std::right << std::setw(7)
+              << batch << std::setw(12) << "-" << std::fixed << std::setprecision(1)
+              << std::setw(12) << f << std::setw(10) << "-";
+    if (bf16) {
+      std::cout << std::setw(12) << b << std::setprecision(2) << std::setw(9) << b / f << "x";
+    } else {
+      std::cout << std::setw(12) << "-" << std::setw(10) << "-";
+    }
+    std::cout << "  (images/s, fp32 and bf16 mixed precision)\n" << std::flush;
+    js.add(std::string("vae_train_img_per_s_") + preset + "_1core_fp32", f);
+    if (bf16) js.add(std::string("vae_train_img_per_s_") + preset + "_1core_bf16", b);
   }
-  // The same at 480x270, batch 8 (issue #19 part 5), on this one core.
   {
-    VaeConfig cfg;
-    VaeTrainer trainer(270, 480, cfg, 1);
-    std::vector<float> depth(8 * 270 * 480);
-    for (float& v : depth) v = u(rng);
-    const double r = rate([&] { trainer.train_step(depth.data(), 8); }, 8, seconds);
-    std::cout << std::left << std::setw(16) << "VAE train step" << std::setw(10) << "480x270"
-              << std::right << std::setw(7) << 8 << std::setprecision(1) << std::setw(12) << r
-              << "   (images/s, one core)\n";
-    js.add("vae_train_img_per_s_thesis", r);
+    const std::vector<int> cores = allowed_at_start;
+    pin_to_cores(cores, "bench nets");
+    at::set_num_threads(static_cast<int>(cores.size()));
+    for (auto [preset, h, w, batch] :
+         {std::tuple{"fast", 72, 128, 32}, std::tuple{"thesis", 270, 480, 8}}) {
+      const double r = vae_rate(h, w, batch, "auto");
+      std::cout << std::left << std::setw(16) << "VAE train step" << std::setw(10)
+                << (std::to_string(w) + "x" + std::to_string(h)) << std::right << std::setw(7)
+                << batch << std::setprecision(1) << std::setw(12) << r << "   (images/s, "
+                << cores.size() << " cores, vae.precision auto = " << (bf16 ? "bf16" : "fp32")
+                << ")\n"
+                << std::flush;
+      js.add(std::string("vae_train_img_per_s_") + preset, r);
+    }
+    pin_to_core(cores.front(), "bench nets");
+    at::set_num_threads(1);
   }
   // Actor-critic: inference for an actor (batch 64) and a PPO minibatch step (1024).
   {

@@ -110,9 +110,10 @@ int run_stage(const std::vector<std::string>& argv, const std::string& what) {
 }
 
 int run_train(Config cfg, const TrainOptions& o) {
-  // The actors run on this machine: refuse actor.encoder_precision=bf16 here, once, rather
-  // than in every actor the supervisor would restart.
+  // The actors and the learner run on this machine: refuse bf16 on a CPU without it here,
+  // once, rather than in every process the supervisor would restart.
   nets::encoder_precision(cfg.actor.encoder_precision);
+  nets::precision_setting("vae.precision", cfg.vae.precision);
   if (!o.run_dir.empty()) cfg.run.run_dir = o.run_dir;
   if (o.max_minutes >= 0) cfg.train.max_minutes = o.max_minutes;
   if (o.until_level >= -1) cfg.train.until_level = o.until_level;

@@ -195,6 +195,8 @@ int run_vae_train(const Config& cfg, const VaeTrainOptions& o) {
   VaeTrainer::set_threads(cfg.vae.threads);
   VaeTrainer trainer(frames.height, frames.width, cfg.vae, static_cast<std::uint64_t>(cfg.run.seed),
                      frames.max_range_m);
+  std::cerr << "vae-train: " << trainer.precision() << " training steps (vae.precision "
+            << cfg.vae.precision << ")\n";
   if (configure_denoising(trainer, cfg, frames.max_range_m,
                           static_cast<std::uint64_t>(cfg.run.seed) ^ 0xD15EA5EULL)) {
     std::cerr << "vae-train: denoising: inputs through sim.depth_noise=" << cfg.sim.depth_noise

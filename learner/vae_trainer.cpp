@@ -7,16 +7,22 @@
 
 #include "config/depth_sensor_config.h"
 #include "nets/depth_filter.h"
+#include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
 #include "nets/vae.h"
 #include "nets/vae_inference.h"
 #include "nets/vae_loss.h"
 #include "sim/observation_layout.h"
+#include "util/heap.h"
 
 namespace navrl::learner {
 
 struct VaeTrainer::Impl {
-  Impl(int h, int w, const VaeConfig& c) : vae(h, w), adam(vae->parameters(), c.lr) {
+  Impl(int h, int w, const VaeConfig& c)
+      : vae(h, w),
+        adam(vae->parameters(), c.lr),
+        bf16(nets::precision_setting("vae.precision", c.precision) ==
+             nets::EncoderPrecision::kBf16) {
     loss.reconstruction = c.reconstruction;
     loss.depth_weighted = c.depth_weighted;
     loss.edge = c.edge;
@@ -28,6 +34,7 @@ struct VaeTrainer::Impl {
   torch::optim::Adam adam;
   nets::VaeEncoder anchor{nullptr};  // frozen copy for fine-tuning
   nets::VaeLossParams loss;
+  bool bf16;  // vae.precision: training steps in bf16 mixed precision
   nets::IpBasicParams filter;
   std::int64_t steps = 0;
   std::vector<float> targets, masks;  // scratch, reused between batches
@@ -62,8 +69,9 @@ struct VaeTrainer::Impl {
   }
 
   // Targets for the batch (from the clean images), the forward pass on the inputs (z sampled
-  // or mu) and the configured loss; `x` is the input tensor the loss saw.
-  nets::VaeLossTerms loss_of(const float* depth, int n, int h, int w, bool sample,
+  // or mu; in bf16 mixed precision if `mixed`) and the configured loss in fp32; `x` is the
+  // input tensor the loss saw.
+  nets::VaeLossTerms loss_of(const float* depth, int n, int h, int w, bool sample, bool mixed,
                              torch::Tensor* x_out = nullptr) {
     prepare(depth, n, h, w, loss.edge);
     const auto opts = torch::TensorOptions().dtype(torch::kFloat32);
@@ -73,8 +81,13 @@ struct VaeTrainer::Impl {
     const torch::Tensor target = torch::from_blob(targets.data(), {n, 1, h, w}, opts);
     const torch::Tensor mask =
         loss.edge ? torch::from_blob(masks.data(), {n, 1, h, w}, opts) : torch::Tensor();
-    const nets::VaeOutput out = vae->forward(x, sample);
-    return nets::vae_loss(out.reconstruction, target, mask, out.mu, out.log_var, loss);
+    nets::VaeOutput out;
+    {
+      nets::CpuBf16Autocast autocast(mixed);
+      out = vae->forward(x, sample);
+    }
+    return nets::vae_loss(out.reconstruction.to(torch::kFloat32), target, mask,
+                          out.mu.to(torch::kFloat32), out.log_var.to(torch::kFloat32), loss);
   }
 };
 
@@ -95,7 +108,8 @@ VaeLossValues values(const nets::VaeLossTerms& t, int n) {
 VaeTrainer::VaeTrainer(int height, int width, const VaeConfig& config, std::uint64_t seed,
                        double max_range_m)
     : height_(height), width_(width) {
-  torch::manual_seed(seed);  // seeded initialisation (and the reparametrisation noise)
+  torch::manual_seed(seed);       // seeded initialisation (and the reparametrisation noise)
+  keep_freed_memory_for_reuse();  // a step's activations are reused, not faulted in again
   impl_ = std::make_unique<Impl>(height, width, config);
   impl_->filter.max_range_m = max_range_m;
 }
@@ -120,7 +134,7 @@ void VaeTrainer::set_input_noise(const sim::DepthSensorParams& noise,
 VaeLossValues VaeTrainer::train_step(const float* depth, int n) {
   Impl& m = *impl_;
   m.vae->train();
-  const nets::VaeLossTerms t = m.loss_of(depth, n, height_, width_, /*sample=*/true);
+  const nets::VaeLossTerms t = m.loss_of(depth, n, height_, width_, /*sample=*/true, m.bf16);
   m.adam.zero_grad();
   t.total.backward();
   m.adam.step();
@@ -142,18 +156,20 @@ VaeLossValues VaeTrainer::finetune_step(const float* depth, int n, double anchor
   if (!m.anchor) set_anchor();
   m.vae->train();
   torch::Tensor x;  // what the encoder saw (noisy when denoising), anchored below
-  nets::VaeLossTerms t = m.loss_of(depth, n, height_, width_, /*sample=*/true, &x);
+  nets::VaeLossTerms t = m.loss_of(depth, n, height_, width_, /*sample=*/true, m.bf16, &x);
   torch::Tensor anchor_term;
   {
+    nets::CpuBf16Autocast autocast(m.bf16);
     torch::Tensor mu_old;
     {
       torch::NoGradGuard no_grad;
-      mu_old = m.anchor->forward(x).narrow(1, 0, kLatentDim);
+      mu_old = m.anchor->forward(x).narrow(1, 0, kLatentDim).to(torch::kFloat32);
     }
     // The encoder runs again in eval mode so BatchNorm uses the running statistics the
     // actors use: the anchor constrains the mu the policy actually sees.
     m.vae->encoder->eval();
-    const torch::Tensor mu_new = m.vae->encoder->forward(x).narrow(1, 0, kLatentDim);
+    const torch::Tensor mu_new =
+        m.vae->encoder->forward(x).narrow(1, 0, kLatentDim).to(torch::kFloat32);
     m.vae->encoder->train();
     anchor_term = (mu_new - mu_old).pow(2).sum(1).mean();
   }
@@ -172,7 +188,8 @@ VaeLossValues VaeTrainer::evaluate(const float* depth, int n) {
   Impl& m = *impl_;
   torch::NoGradGuard no_grad;
   m.vae->eval();
-  return values(m.loss_of(depth, n, height_, width_, /*sample=*/false), n);
+  // Always fp32: evaluation losses compare across precisions and machines.
+  return values(m.loss_of(depth, n, height_, width_, /*sample=*/false, /*mixed=*/false), n);
 }
 
 void VaeTrainer::reconstruct(const float* depth, int n, float* filtered, float* recon) {
@@ -230,6 +247,8 @@ std::vector<std::uint8_t> VaeTrainer::encoder_blob() const {
 std::string VaeTrainer::encoder_architecture() const { return impl_->vae->encoder->architecture(); }
 
 std::int64_t VaeTrainer::steps() const { return impl_->steps; }
+
+const char* VaeTrainer::precision() const { return impl_->bf16 ? "bf16" : "fp32"; }
 
 void VaeTrainer::seed_global_rng(std::uint64_t seed) { torch::manual_seed(seed); }
 

@@ -67,6 +67,8 @@ class VaeTrainer {
   // libtorch intra-op threads for this process (0: one per core). Libtorch picks one per
   // physical core by default, which is 1 on a 2-vCPU machine.
   static void set_threads(int threads);
+  // "bf16" (mixed precision) or "fp32": vae.precision resolved for this CPU.
+  const char* precision() const;
   int height() const { return height_; }
   int width() const { return width_; }
 

@@ -161,6 +161,9 @@ void VaeConfig::describe(config::Fields& f) {
   f.add("denoise", denoise,
         "train a denoising VAE: inputs through the sim.depth_noise model, targets IP-Basic of "
         "the clean image (thesis ch. 10)");
+  f.add("precision", precision, config::one_of({"auto", "fp32", "bf16"}),
+        "training-step arithmetic: bf16 mixed precision (AVX512-BF16 CPUs), fp32, or auto (bf16 "
+        "where the CPU has it)");
 }
 
 void PpoConfig::describe(config::Fields& f) {

@@ -130,6 +130,10 @@ struct VaeConfig {
   // Denoising VAE (thesis ch. 10): inputs pass through the sim.depth_noise model, targets
   // stay IP-Basic of the clean image.
   bool denoise = false;
+  // Arithmetic of the training steps (vae-train, pretraining, fine-tuning): bf16 runs the
+  // convolutions and linear layers in bf16 with fp32 weights, sums and loss (mixed precision;
+  // AVX512-BF16 CPUs only); fp32; auto: bf16 where the CPU has it.
+  std::string precision = "auto";
 
   void describe(config::Fields& f);
 };

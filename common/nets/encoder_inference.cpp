@@ -154,20 +154,23 @@ std::unique_ptr<EncoderInference> make_fast_encoder(const std::vector<std::uint8
   return cpu_has_avx512() ? make_avx512_encoder(weights) : make_opencv_encoder(weights);
 }
 
-EncoderPrecision encoder_precision(const std::string& name) {
+EncoderPrecision precision_setting(const std::string& key, const std::string& name) {
   if (name == "fp32") return EncoderPrecision::kFp32;
   if (name == "auto") {
     return cpu_has_avx512_bf16() ? EncoderPrecision::kBf16 : EncoderPrecision::kFp32;
   }
   if (name == "bf16") {
     if (!cpu_has_avx512_bf16()) {
-      throw std::invalid_argument(
-          "actor.encoder_precision = bf16, but this CPU has no AVX512-BF16; use fp32 or auto");
+      throw std::invalid_argument(key +
+                                  " = bf16, but this CPU has no AVX512-BF16; use fp32 or auto");
     }
     return EncoderPrecision::kBf16;
   }
-  throw std::invalid_argument("actor.encoder_precision '" + name +
-                              "' is not allowed; expected auto, fp32 or bf16");
+  throw std::invalid_argument(key + " '" + name + "' is not allowed; expected auto, fp32 or bf16");
+}
+
+EncoderPrecision encoder_precision(const std::string& name) {
+  return precision_setting("actor.encoder_precision", name);
 }
 
 const char* to_string(EncoderPrecision p) { return p == EncoderPrecision::kBf16 ? "bf16" : "fp32"; }

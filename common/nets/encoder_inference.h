@@ -33,8 +33,11 @@ std::unique_ptr<EncoderInference> make_torch_encoder(const std::vector<std::uint
 // sums in fp32 (AVX512-BF16 CPUs only); kFp32 reproduces libtorch to fp32 rounding.
 enum class EncoderPrecision { kFp32, kBf16 };
 
-// actor.encoder_precision: "fp32", "bf16", or "auto" (bf16 where this CPU has AVX512-BF16).
-// Throws std::invalid_argument for another name, and for "bf16" on a CPU without it.
+// A precision setting `key` ("actor.encoder_precision", "vae.precision"): "fp32", "bf16", or
+// "auto" (bf16 where this CPU has AVX512-BF16). Throws std::invalid_argument naming `key` for
+// another name, and for "bf16" on a CPU without it.
+EncoderPrecision precision_setting(const std::string& key, const std::string& name);
+// precision_setting("actor.encoder_precision", name).
 EncoderPrecision encoder_precision(const std::string& name);
 const char* to_string(EncoderPrecision p);
 

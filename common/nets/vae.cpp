@@ -1,5 +1,9 @@
 #include "nets/vae.h"
 
+#include <ATen/Parallel.h>
+#include <ATen/autocast_mode.h>
+
+#include <algorithm>
 #include <stdexcept>
 
 namespace navrl::nets {
@@ -7,30 +11,93 @@ namespace {
 
 namespace nn = torch::nn;
 
+// A transposed conv to one channel with stride 1 and padding p, computed directly:
+// y[n][0][i][j] = b + sum_c,kh,kw x[n][c][i+p-kh][j+p-kw] w[c][0][kh][kw]. oneDNN runs this
+// shape (the decoder's last layer, 16 -> 1 at full resolution) at a few GFLOP/s, as its
+// blocked kernels pad the one channel to 16; here each weight scales one contiguous input
+// row into the output row, a loop the compiler vectorises (an AVX-512 clone where the CPU
+// has it).
+__attribute__((target_clones("avx512f", "default"))) void deconv_one_channel_row(
+    const float* x, int c, int h, int w, const float* wt, int k, int p, float b, int i, float* y) {
+  std::fill(y, y + w, b);
+  for (int ch = 0; ch < c; ++ch) {
+    for (int kh = 0; kh < k; ++kh) {
+      const int r = i + p - kh;
+      if (r < 0 || r >= h) continue;
+      const float* xr = x + (static_cast<std::size_t>(ch) * h + r) * w;
+      for (int kw = 0; kw < k; ++kw) {
+        const float v = wt[(ch * k + kh) * k + kw];
+        const int off = p - kw;  // y[j] += v x[j + off] where 0 <= j + off < w
+        const int j0 = std::max(0, -off), j1 = std::min(w, w - off);
+        for (int j = j0; j < j1; ++j) y[j] += v * xr[j + off];
+      }
+    }
+  }
+}
+
+// x [N, C, H, W] fp32 contiguous, weight [C, 1, k, k]: y [N, 1, H, W] fp32.
+torch::Tensor deconv_one_channel(const torch::Tensor& x, const torch::Tensor& weight,
+                                 const torch::Tensor& bias, int padding) {
+  const int n = static_cast<int>(x.size(0)), c = static_cast<int>(x.size(1));
+  const int h = static_cast<int>(x.size(2)), w = static_cast<int>(x.size(3));
+  const int k = static_cast<int>(weight.size(2));
+  const torch::Tensor wt = weight.to(torch::kFloat32).contiguous();
+  const float b = bias.defined() ? bias.to(torch::kFloat32).item<float>() : 0.f;
+  torch::Tensor y = torch::empty({n, 1, h, w}, x.options().dtype(torch::kFloat32));
+  const float* xp = x.data_ptr<float>();
+  const float* wp = wt.data_ptr<float>();
+  float* yp = y.data_ptr<float>();
+  at::parallel_for(0, static_cast<std::int64_t>(n) * h, 16, [&](std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t r = r0; r < r1; ++r) {
+      const int img = static_cast<int>(r / h), i = static_cast<int>(r % h);
+      deconv_one_channel_row(xp + static_cast<std::size_t>(img) * c * h * w, c, h, w, wp, k,
+                             padding, b, i, yp + (static_cast<std::size_t>(img) * h + i) * w);
+    }
+  });
+  return y;
+}
+
 // The transposed convolution y = C^T x, with C = conv2d(., W, stride, padding): C^T is conv2d's
 // input gradient, so forward = backward-data of C with x as the output gradient; then
 // dL/dx = C dL/dy (a conv2d forward) and dL/dW = conv2d's weight gradient with input dL/dy and
 // output gradient x (<dL/dy, C_W^T x> = <C_W dL/dy, x>).
 class DeconvByConvGrad : public torch::autograd::Function<DeconvByConvGrad> {
  public:
-  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
-                               const torch::Tensor& w, const torch::Tensor& b,
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x_in,
+                               const torch::Tensor& w_in, const torch::Tensor& b_in,
                                std::vector<std::int64_t> stride, std::vector<std::int64_t> padding,
                                std::vector<std::int64_t> output_padding) {
+    // convolution_backward is not an autocast op: under CpuBf16Autocast cast here, as autocast
+    // casts conv2d's arguments. The gradients go back to the fp32 weights in backward().
+    const bool bf16 =
+        at::autocast::is_cpu_enabled() && at::autocast::get_autocast_cpu_dtype() == at::kBFloat16;
+    const auto cast = [&](const torch::Tensor& t) {
+      return bf16 && t.defined() ? t.to(at::kBFloat16) : t;
+    };
+    const torch::Tensor x = cast(x_in), w = cast(w_in), b = cast(b_in);
     const std::int64_t h =
         (x.size(2) - 1) * stride[0] - 2 * padding[0] + w.size(2) + output_padding[0];
     const std::int64_t wd =
         (x.size(3) - 1) * stride[1] - 2 * padding[1] + w.size(3) + output_padding[1];
-    // conv2d's "input": only its shape and options are read by the input gradient.
-    const torch::Tensor shape = torch::empty({x.size(0), w.size(1), h, wd}, x.options());
-    torch::Tensor y =
-        std::get<0>(at::convolution_backward(x, shape, w, c10::nullopt, stride, padding, {1, 1},
-                                             false, {0, 0}, 1, {true, false, false}));
-    if (b.defined()) y.add_(b.view({1, -1, 1, 1}));
+    torch::Tensor y;
+    if (w.size(1) == 1 && w.size(2) == w.size(3) && stride[0] == 1 && stride[1] == 1 &&
+        padding[0] == padding[1] && h == x.size(2) && wd == x.size(3)) {
+      // One output channel, stride 1, same size (the last layer): fp32, whatever x's type.
+      y = deconv_one_channel(x_in.to(torch::kFloat32).contiguous(), w_in, b_in,
+                             static_cast<int>(padding[0]));
+    } else {
+      // conv2d's "input": only its shape and options are read by the input gradient.
+      const torch::Tensor shape = torch::empty({x.size(0), w.size(1), h, wd}, x.options());
+      y = std::get<0>(at::convolution_backward(x, shape, w, c10::nullopt, stride, padding, {1, 1},
+                                               false, {0, 0}, 1, {true, false, false}));
+      if (b.defined()) y.add_(b.view({1, -1, 1, 1}));
+    }
     ctx->save_for_backward({x, w});
     ctx->saved_data["stride"] = stride;
     ctx->saved_data["padding"] = padding;
     ctx->saved_data["has_bias"] = b.defined();
+    ctx->saved_data["x_type"] = static_cast<std::int64_t>(x_in.scalar_type());
+    ctx->saved_data["w_type"] = static_cast<std::int64_t>(w_in.scalar_type());
     return y;
   }
 
@@ -41,12 +108,17 @@ class DeconvByConvGrad : public torch::autograd::Function<DeconvByConvGrad> {
     const torch::Tensor& w = saved[1];
     const std::vector<std::int64_t> stride = ctx->saved_data["stride"].toIntVector();
     const std::vector<std::int64_t> padding = ctx->saved_data["padding"].toIntVector();
-    const torch::Tensor gy = grads[0].contiguous();
-    const torch::Tensor gx = torch::conv2d(gy, w, {}, stride, padding);
-    const torch::Tensor gw = std::get<1>(at::convolution_backward(
-        x, gy, w, c10::nullopt, stride, padding, {1, 1}, false, {0, 0}, 1, {false, true, false}));
-    const torch::Tensor gb =
-        ctx->saved_data["has_bias"].toBool() ? gy.sum({0, 2, 3}) : torch::Tensor();
+    const torch::Tensor gy = grads[0].to(x.scalar_type()).contiguous();
+    const auto x_type = static_cast<at::ScalarType>(ctx->saved_data["x_type"].toInt());
+    const auto w_type = static_cast<at::ScalarType>(ctx->saved_data["w_type"].toInt());
+    const torch::Tensor gx = torch::conv2d(gy, w, {}, stride, padding).to(x_type);
+    const torch::Tensor gw =
+        std::get<1>(at::convolution_backward(x, gy, w, c10::nullopt, stride, padding, {1, 1}, false,
+                                             {0, 0}, 1, {false, true, false}))
+            .to(w_type);
+    const torch::Tensor gb = ctx->saved_data["has_bias"].toBool()
+                                 ? gy.sum({0, 2, 3}, false, at::kFloat).to(w_type)
+                                 : torch::Tensor();
     return {gx, gw, gb, torch::Tensor(), torch::Tensor(), torch::Tensor()};
   }
 };
@@ -161,6 +233,10 @@ torch::Tensor VaeDecoderImpl::forward(const torch::Tensor& z) {
       y = conv_transpose2d_by_conv(y, d->weight, d->bias, d->options.stride(),
                                    c10::get<torch::ExpandingArray<2>>(d->options.padding()),
                                    d->options.output_padding());
+    } else if (layer.ptr()->as<nn::SigmoidImpl>()) {
+      // In fp32 even under CpuBf16Autocast: a bf16 sigmoid rounds everything above ~0.998 to
+      // 1, where the clamped BCE has no gradient.
+      y = torch::sigmoid(y.to(at::kFloat));
     } else {
       y = layer.forward(y);
     }
@@ -186,6 +262,23 @@ VaeOutput VaeImpl::forward(const torch::Tensor& x, bool sample) {
 std::string VaeImpl::architecture() const {
   return "vae/" + std::to_string(encoder->height) + "x" + std::to_string(encoder->width) +
          "/latent" + std::to_string(kLatentDim);
+}
+
+CpuBf16Autocast::CpuBf16Autocast(bool on) : on_(on) {
+  if (!on_) return;
+  was_enabled_ = at::autocast::is_cpu_enabled();
+  was_dtype_ = at::autocast::get_autocast_cpu_dtype();
+  at::autocast::set_cpu_enabled(true);
+  at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+  at::autocast::increment_nesting();
+}
+
+CpuBf16Autocast::~CpuBf16Autocast() {
+  if (!on_) return;
+  // The bf16 weight copies are cached for one scope: the next step's weights have changed.
+  if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
+  at::autocast::set_cpu_enabled(was_enabled_);
+  at::autocast::set_autocast_cpu_dtype(was_dtype_);
 }
 
 std::int64_t parameter_count(const torch::nn::Module& m) {

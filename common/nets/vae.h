@@ -76,12 +76,31 @@ TORCH_MODULE(Vae);
 
 std::int64_t parameter_count(const torch::nn::Module& m);
 
+// While alive and `on`, the calling thread's libtorch ops run in bf16 mixed precision on the
+// CPU, as Python's torch.autocast("cpu", torch.bfloat16): convolutions and linear layers
+// compute from bf16 copies of their inputs and fp32 weights (oneDNN's AVX512-BF16 kernels,
+// fp32 sums), the other ops in their inputs' type; the backward pass returns fp32 gradients to
+// the fp32 weights. The VAE keeps its sigmoid, and the caller its loss, in fp32.
+class CpuBf16Autocast {
+ public:
+  explicit CpuBf16Autocast(bool on);
+  ~CpuBf16Autocast();
+  CpuBf16Autocast(const CpuBf16Autocast&) = delete;
+  CpuBf16Autocast& operator=(const CpuBf16Autocast&) = delete;
+
+ private:
+  bool on_;
+  bool was_enabled_ = false;
+  at::ScalarType was_dtype_ = at::kBFloat16;
+};
+
 // torch::conv_transpose2d(x, weight, bias, stride, padding, output_padding) (dilation 1, one
 // group) computed with a convolution's own kernels: the forward is conv2d's input gradient,
 // the backward a conv2d forward (dx) and conv2d's weight gradient (dW). On CPU libtorch 1.13
 // runs transposed convolutions through its slow im2col path ("SlowTranspose2d") but
 // convolutions and their gradients through oneDNN; the values agree to fp32 rounding
-// (tests/common/nets/vae_test.cpp). The decoder uses it for its seven transposed convs.
+// (tests/common/nets/vae_test.cpp). The decoder uses it for its seven transposed convs. Under
+// CpuBf16Autocast it computes in bf16 like conv2d does and returns fp32 weight gradients.
 torch::Tensor conv_transpose2d_by_conv(const torch::Tensor& x, const torch::Tensor& weight,
                                        const torch::Tensor& bias, torch::IntArrayRef stride,
                                        torch::IntArrayRef padding,

@@ -28,6 +28,20 @@ void pin_to_core(int core, const std::string& who) {
   }
 }
 
+void pin_to_cores(const std::vector<int>& cores, const std::string& who) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::string names;
+  for (int c : cores) {
+    if (c >= 0 && c < CPU_SETSIZE) CPU_SET(c, &set);
+    names += (names.empty() ? "" : ",") + std::to_string(c);
+  }
+  if (cores.empty() || sched_setaffinity(0, sizeof set, &set) != 0) {
+    throw std::runtime_error(who + ": cannot run on cores {" + names +
+                             "} (not in this process' allowed set?)");
+  }
+}
+
 int current_core() { return sched_getcpu(); }
 
 std::vector<int> allowed_cores() {

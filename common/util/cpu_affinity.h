@@ -11,6 +11,10 @@ namespace navrl {
 // std::runtime_error naming `who`, the core and the cores this machine has.
 void pin_to_core(int core, const std::string& who);
 
+// Lets the calling thread, and the threads it starts afterwards, run on any of `cores`.
+// Throws std::runtime_error naming `who` if the kernel refuses the set.
+void pin_to_cores(const std::vector<int>& cores, const std::string& who);
+
 // The same without throwing or allocating, for a forked child before exec; false if the
 // kernel refused.
 bool try_pin_to_core(int core) noexcept;

@@ -6,6 +6,7 @@
 #include <chrono>
 
 #include "actors/env_pool.h"
+#include "nets/folded_encoder.h"
 
 namespace navrl::learner {
 namespace {
@@ -30,7 +31,8 @@ std::vector<float> rendered_images() {
 TEST(VaeTrainer, OverfitsThirtyTwoRenderedImages) {
   // Depth-weighted MSE: unlike BCE against non-binary targets it has no entropy floor, and
   // unlike the MAE edge term its gradient shrinks near the optimum, so "falls by 5x"
-  // measures fitting (measured here: 5124 -> 1046 after 120 steps, ~50 images/s).
+  // measures fitting (measured here: 4491 -> 507 after 200 steps, 244 images/s with the
+  // default vae.precision on the Zen 5, bf16).
   const std::vector<float> images = rendered_images();
   VaeConfig cfg;
   cfg.reconstruction = "mse";
@@ -49,6 +51,51 @@ TEST(VaeTrainer, OverfitsThirtyTwoRenderedImages) {
   EXPECT_LT(final_loss, initial / 5.0);
   EXPECT_GT(last.reconstruction, 0.0);
   EXPECT_EQ(trainer.steps(), 200);
+}
+
+// vae.precision: bf16 mixed-precision steps fit the images as fp32 steps do. 100 steps of
+// batch 32 from the same initial weights and noise, depth-weighted MSE as above, losses
+// evaluated in fp32. Measured: 4491 -> fp32 1184, bf16 1285 (+8.6 %); bound 20 %.
+// (Gradients: Vae.Bf16MixedPrecisionGivesFp32sLossAndGradients.)
+TEST(VaeTrainer, Bf16StepsFitLikeFp32Steps) {
+  if (!nets::cpu_has_avx512_bf16()) GTEST_SKIP() << "this CPU has no AVX512-BF16";
+  const std::vector<float> images = rendered_images();
+  double initial = 0, fitted[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    VaeConfig cfg;
+    cfg.reconstruction = "mse";
+    cfg.edge = false;
+    cfg.precision = k == 0 ? "fp32" : "bf16";
+    VaeTrainer trainer(72, 128, cfg, 1);
+    EXPECT_STREQ(trainer.precision(), cfg.precision.c_str());
+    initial = trainer.evaluate(images.data(), 32).total;
+    torch_seed_for_test(4);
+    for (int step = 0; step < 100; ++step) trainer.train_step(images.data(), 32);
+    fitted[k] = trainer.evaluate(images.data(), 32).total;
+  }
+  std::cout << "VAE fit in 100 steps: " << initial << " -> fp32 " << fitted[0] << ", bf16 "
+            << fitted[1] << "\n";
+  EXPECT_LT(fitted[0], 0.5 * initial);
+  EXPECT_NEAR(fitted[1], fitted[0], 0.2 * fitted[0]);
+}
+
+TEST(VaeTrainer, PrecisionIsCheckedAgainstThisCpu) {
+  VaeConfig cfg;
+  cfg.precision = "fp16";
+  try {
+    VaeTrainer trainer(72, 128, cfg, 1);
+    ADD_FAILURE() << "fp16 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("vae.precision 'fp16'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("auto, fp32 or bf16"), std::string::npos) << e.what();
+  }
+  cfg.precision = "auto";
+  EXPECT_STREQ(VaeTrainer(72, 128, cfg, 1).precision(),
+               nets::cpu_has_avx512_bf16() ? "bf16" : "fp32");
+  cfg.precision = "bf16";
+  if (!nets::cpu_has_avx512_bf16()) {
+    EXPECT_THROW(VaeTrainer(72, 128, cfg, 1), std::invalid_argument);
+  }
 }
 
 TEST(VaeTrainer, CheckpointRestoresExactly) {

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include "nets/actor_critic.h"
+#include "nets/folded_encoder.h"
 #include "nets/net_blob.h"
+#include "nets/vae_loss.h"
 
 namespace navrl::nets {
 namespace {
@@ -216,6 +218,103 @@ TEST(Vae, TransposedConvByConvRefusesOtherShapes) {
                std::invalid_argument);
   EXPECT_THROW(conv_transpose2d_by_conv(torch::randn({4, 5, 5}), w, {}, {2, 2}, {1, 1}, {0, 0}),
                std::invalid_argument);
+}
+
+// Depth-like images: a floor gradient, boxes at several depths, far background at 1.
+torch::Tensor structured_depth(int n, int h, int w) {
+  torch::Tensor x = torch::ones({n, 1, h, w});
+  for (int i = 0; i < n; ++i) {
+    for (int r = h / 2; r < h; ++r) x[i][0][r].fill_(1.0 - 0.9 * (r - h / 2) / (h / 2.0));
+    for (int b = 0; b < 3; ++b) {
+      const int x0 = (17 * (i + 1) * (b + 2)) % (w - w / 4),
+                y0 = (11 * (i + 2) * (b + 1)) % (h / 2);
+      x[i][0].narrow(0, y0, h / 3).narrow(1, x0, w / 5).fill_(0.2 + 0.2 * b);
+    }
+  }
+  return x;
+}
+
+struct LossAndGradients {
+  double loss = 0;
+  std::vector<torch::Tensor> grads;
+};
+
+// The default loss (BCE, depth-weighted, edge, KL) on `x`, decoding mu, and the gradient of
+// every parameter; the forward pass under CpuBf16Autocast(bf16).
+LossAndGradients loss_and_gradients(Vae& vae, const torch::Tensor& x, bool bf16) {
+  VaeOutput out;
+  {
+    CpuBf16Autocast autocast(bf16);
+    out = vae->forward(x, /*sample=*/false);
+  }
+  VaeLossParams p;
+  const torch::Tensor mask = (x < 0.5).to(torch::kFloat32);
+  const VaeLossTerms t = vae_loss(out.reconstruction.to(torch::kFloat32), x, mask,
+                                  out.mu.to(torch::kFloat32), out.log_var.to(torch::kFloat32), p);
+  vae->zero_grad();
+  t.total.backward();
+  LossAndGradients r;
+  r.loss = t.total.item<double>();
+  for (const auto& param : vae->parameters()) r.grads.push_back(param.grad().clone());
+  return r;
+}
+
+// Issue #19 part 5: bf16 mixed-precision training steps give fp32's loss and gradients within
+// bf16's rounding. Measured at 128x72 (random init, structured images, the default loss):
+// loss within 2e-5; all gradients together 0.2 % off (relative L2, dominated by the
+// decoder's); per tensor the decoder's 0.02-10 % and cosine >= 0.9948, the encoder's 2-29 %
+// and cosine >= 0.956: the error grows as the gradient flows back through the bf16 layers
+// (each rounds its input gradient to 8 bits), as in any bf16 autocast. Bounds: loss 0.1 %,
+// overall 1 %, per tensor cosine 0.99 (decoder) and 0.93 (encoder); and not fp32's exactly
+// (the bf16 kernels ran). Biases that feed a BatchNorm have no gradient in exact arithmetic
+// (fp32 gives rounding noise, norm ~1e-7) and are skipped.
+TEST(Vae, Bf16MixedPrecisionGivesFp32sLossAndGradients) {
+  if (!cpu_has_avx512_bf16()) GTEST_SKIP() << "this CPU has no AVX512-BF16";
+  torch::manual_seed(8);
+  Vae vae(72, 128);
+  vae->train();
+  const torch::Tensor x = structured_depth(4, 72, 128);
+  const LossAndGradients f = loss_and_gradients(vae, x, false);
+  const LossAndGradients b = loss_and_gradients(vae, x, true);
+  EXPECT_NEAR(b.loss, f.loss, 1e-3 * std::abs(f.loss));
+  ASSERT_EQ(b.grads.size(), f.grads.size());
+  const std::size_t encoder_tensors = vae->encoder->parameters().size();
+  double diff2 = 0, norm2 = 0;
+  int compared = 0;
+  for (std::size_t i = 0; i < f.grads.size(); ++i) {
+    ASSERT_EQ(b.grads[i].scalar_type(), torch::kFloat32) << "parameter " << i;
+    diff2 += (b.grads[i] - f.grads[i]).pow(2).sum().item<double>();
+    norm2 += f.grads[i].pow(2).sum().item<double>();
+    const double norm = f.grads[i].norm().item<double>();
+    if (norm < 1e-5) continue;  // a bias before a BatchNorm
+    ++compared;
+    const double cos =
+        (b.grads[i] * f.grads[i]).sum().item<double>() / (b.grads[i].norm().item<double>() * norm);
+    EXPECT_GE(cos, i < encoder_tensors ? 0.93 : 0.99)
+        << "parameter " << i << (i < encoder_tensors ? " (encoder)" : " (decoder)");
+  }
+  const double rel = std::sqrt(diff2 / norm2);
+  std::cout << "bf16 vs fp32: loss " << b.loss << " vs " << f.loss << ", gradients relative L2 "
+            << rel << " over " << f.grads.size() << " tensors\n";
+  EXPECT_EQ(compared, static_cast<int>(f.grads.size()) - 3);  // the three blocks' conv1 biases
+  EXPECT_LE(rel, 0.01);
+  EXPECT_GT(rel, 1e-5) << "bf16 gave fp32's gradients: the bf16 kernels did not run";
+}
+
+TEST(Vae, Bf16AutocastEndsWithItsScope) {
+  if (!cpu_has_avx512_bf16()) GTEST_SKIP() << "this CPU has no AVX512-BF16";
+  torch::manual_seed(9);
+  Vae vae(72, 128);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = structured_depth(1, 72, 128);
+  {
+    CpuBf16Autocast autocast(true);
+    EXPECT_EQ(vae->encoder->forward(x).scalar_type(), torch::kBFloat16);
+    EXPECT_EQ(vae->forward(x, false).reconstruction.scalar_type(), torch::kFloat32);
+  }
+  EXPECT_EQ(vae->encoder->forward(x).scalar_type(), torch::kFloat32);
+  CpuBf16Autocast off(false);
+  EXPECT_EQ(vae->encoder->forward(x).scalar_type(), torch::kFloat32);
 }
 
 }  // namespace
