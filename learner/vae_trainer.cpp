@@ -62,10 +62,13 @@ struct VaeTrainer::Impl {
     const std::size_t px = static_cast<std::size_t>(h) * w;
     targets.resize(n * px);
     masks.resize(need_masks ? n * px : 0);
-    for (int i = 0; i < n; ++i) {
-      nets::ip_basic(depth + i * px, w, h, targets.data() + i * px, filter);
-      if (need_masks) nets::edge_mask(targets.data() + i * px, w, h, masks.data() + i * px);
-    }
+    // One image per task on libtorch's threads (each image's filter is independent).
+    at::parallel_for(0, n, 1, [&](std::int64_t i0, std::int64_t i1) {
+      for (std::int64_t i = i0; i < i1; ++i) {
+        nets::ip_basic(depth + i * px, w, h, targets.data() + i * px, filter);
+        if (need_masks) nets::edge_mask(targets.data() + i * px, w, h, masks.data() + i * px);
+      }
+    });
   }
 
   // Targets for the batch (from the clean images), the forward pass on the inputs (z sampled
