@@ -309,7 +309,7 @@ done
 
 # A very short bench nets; its JSON has the documented keys.
 check "bench nets" 0 "$navrl" bench nets --seconds 0.02 --json "$tmp/nets.json"
-for key in encoder_fast_img_per_s_thesis encoder_torch_img_per_s_thesis encoder_fast_img_per_s_fast vae_train_img_per_s_fast; do
+for key in encoder_fast_img_per_s_thesis encoder_torch_img_per_s_thesis encoder_fast_img_per_s_fast vae_train_img_per_s_fast vae_train_img_per_s_thesis vae_train_img_per_s_thesis_1core_fp32; do
   if grep -q "\"$key\": [0-9]" "$tmp/nets.json"; then passes=$((passes + 1)); else echo "FAIL bench nets json lacks $key"; failures=$((failures + 1)); fi
 done
 
@@ -342,6 +342,10 @@ done
 check "vae-train resume" 0 "$navrl" vae-train --data "$tmp/ds/depth.h5" -o "$tmp/vae" --resume \
   --set vae.epochs=2 --set vae.batch_size=16
 expect_output "resumed" "resumed at epoch 1"
+expect_output "vae-train names its precision" "training steps (vae.precision auto)"
+check "vae-train with an unknown precision" 2 "$navrl" vae-train --data "$tmp/ds/depth.h5" \
+  -o "$tmp/vae3" --set vae.precision=fp16
+expect_output "vae precision choices" "auto, fp32, bf16"
 if [ "$(wc -l < "$tmp/vae/losses.csv")" -eq 3 ]; then passes=$((passes + 1)); else echo "FAIL resume did not add one epoch"; failures=$((failures + 1)); fi
 head -c 1000 "$tmp/ds/depth.h5" > "$tmp/ds/cut.h5"
 check "truncated dataset" 1 "$navrl" vae-train --data "$tmp/ds/cut.h5" -o "$tmp/vae2"
