@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <vector>
 
 namespace navrl::nets {
 namespace {
@@ -14,22 +15,33 @@ namespace nn = torch::nn;
 // A transposed conv to one channel with stride 1 and padding p, computed directly:
 // y[n][0][i][j] = b + sum_c,kh,kw x[n][c][i+p-kh][j+p-kw] w[c][0][kh][kw]. oneDNN runs this
 // shape (the decoder's last layer, 16 -> 1 at full resolution) at a few GFLOP/s, as its
-// blocked kernels pad the one channel to 16; here each weight scales one contiguous input
-// row into the output row, a loop the compiler vectorises (an AVX-512 clone where the CPU
-// has it).
+// blocked kernels pad the one channel to 16. Here each input row that reaches output row i
+// is copied into a zero-padded row, and all k taps of one kernel row are summed into the
+// output row in one pass, a loop the compiler vectorises (an AVX-512 clone where the CPU has
+// it). `pad` holds w + 2p floats.
 __attribute__((target_clones("avx512f", "default"))) void deconv_one_channel_row(
-    const float* x, int c, int h, int w, const float* wt, int k, int p, float b, int i, float* y) {
+    const float* x, int c, int h, int w, const float* wt, int k, int p, float b, int i, float* y,
+    float* pad) {
   std::fill(y, y + w, b);
+  std::fill(pad, pad + w + 2 * p, 0.f);
   for (int ch = 0; ch < c; ++ch) {
     for (int kh = 0; kh < k; ++kh) {
       const int r = i + p - kh;
       if (r < 0 || r >= h) continue;
-      const float* xr = x + (static_cast<std::size_t>(ch) * h + r) * w;
-      for (int kw = 0; kw < k; ++kw) {
-        const float v = wt[(ch * k + kh) * k + kw];
-        const int off = p - kw;  // y[j] += v x[j + off] where 0 <= j + off < w
-        const int j0 = std::max(0, -off), j1 = std::min(w, w - off);
-        for (int j = j0; j < j1; ++j) y[j] += v * xr[j + off];
+      std::copy_n(x + (static_cast<std::size_t>(ch) * h + r) * w, w, pad + p);
+      const float* v = wt + (ch * k + kh) * k;
+      // y[j] += sum_kw v[kw] x[j + p - kw] = sum_kw v[kw] pad[j + 2p - kw]
+      if (k == 5 && p == 2) {
+        for (int j = 0; j < w; ++j) {
+          y[j] += v[0] * pad[j + 4] + v[1] * pad[j + 3] + v[2] * pad[j + 2] + v[3] * pad[j + 1] +
+                  v[4] * pad[j];
+        }
+      } else {
+        for (int kw = 0; kw < k; ++kw) {
+          const float vk = v[kw];
+          const float* src = pad + 2 * p - kw;
+          for (int j = 0; j < w; ++j) y[j] += vk * src[j];
+        }
       }
     }
   }
@@ -48,10 +60,12 @@ torch::Tensor deconv_one_channel(const torch::Tensor& x, const torch::Tensor& we
   const float* wp = wt.data_ptr<float>();
   float* yp = y.data_ptr<float>();
   at::parallel_for(0, static_cast<std::int64_t>(n) * h, 16, [&](std::int64_t r0, std::int64_t r1) {
+    std::vector<float> pad(static_cast<std::size_t>(w) + 2 * padding);
     for (std::int64_t r = r0; r < r1; ++r) {
       const int img = static_cast<int>(r / h), i = static_cast<int>(r % h);
       deconv_one_channel_row(xp + static_cast<std::size_t>(img) * c * h * w, c, h, w, wp, k,
-                             padding, b, i, yp + (static_cast<std::size_t>(img) * h + i) * w);
+                             padding, b, i, yp + (static_cast<std::size_t>(img) * h + i) * w,
+                             pad.data());
     }
   });
   return y;
