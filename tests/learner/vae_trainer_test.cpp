@@ -55,7 +55,8 @@ TEST(VaeTrainer, OverfitsThirtyTwoRenderedImages) {
 
 // vae.precision: bf16 mixed-precision steps fit the images as fp32 steps do. 100 steps of
 // batch 32 from the same initial weights and noise, depth-weighted MSE as above, losses
-// evaluated in fp32. Measured: 4491 -> fp32 1184, bf16 1285 (+8.6 %); bound 20 %.
+// evaluated in fp32. Measured: 4491 -> fp32 1158, bf16 1098 (-5 %; +8.6 % before a change of
+// fp32 summation order in the last layer); bound 20 %.
 // (Gradients: Vae.Bf16MixedPrecisionGivesFp32sLossAndGradients.)
 TEST(VaeTrainer, Bf16StepsFitLikeFp32Steps) {
   if (!nets::cpu_has_avx512_bf16()) GTEST_SKIP() << "this CPU has no AVX512-BF16";
