@@ -118,7 +118,7 @@ int run_bench_nets(double seconds, const std::string& json) {
     if (bf16) js.add(std::string("vae_train_img_per_s_") + preset + "_1core_bf16", b);
   }
   {
-    const std::vector<int> cores = allowed_at_start;
+    const std::vector<int>& cores = allowed_at_start;
     pin_to_cores(cores, "bench nets");
     at::set_num_threads(static_cast<int>(cores.size()));
     for (auto [preset, h, w, batch] :

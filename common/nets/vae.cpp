@@ -94,7 +94,7 @@ class DeconvByConvGrad : public torch::autograd::Function<DeconvByConvGrad> {
     const std::int64_t wd =
         (x.size(3) - 1) * stride[1] - 2 * padding[1] + w.size(3) + output_padding[1];
     torch::Tensor y;
-    const bool float_input = x_in.scalar_type() == at::kFloat || x.scalar_type() == at::kBFloat16;
+    const bool float_input = x.scalar_type() == at::kFloat || x.scalar_type() == at::kBFloat16;
     if (float_input && w.size(1) == 1 && w.size(2) == w.size(3) && stride[0] == 1 &&
         stride[1] == 1 && padding[0] == padding[1] && h == x.size(2) && wd == x.size(3)) {
       // One output channel, stride 1, same size (the last layer): fp32, whatever x's type.
