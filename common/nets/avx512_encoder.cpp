@@ -15,12 +15,15 @@
 // x86-64); make_avx512_encoder is only called where the CPU has it.
 //
 // bf16 variant (make_avx512_encoder(w, true), CPUs with AVX512-BF16): the planes that only
-// convolutions read (conv1's output, each block's relu(bn1(x)) and relu(conv1(.))) are stored
-// as bf16, and the convolutions reading them use bf16 weights: one vdpbf16ps adds the products
-// of two consecutive (kx, ic) pairs into fp32 accumulators, twice the multiply-adds of an FMA.
-// Sums, biases, the residual stream (conv2 and block outputs), BatchNorm, the shortcuts, conv1
-// (one input channel) and the linear layers stay fp32. Rounding to bf16 (8-bit mantissa,
-// relative error <= 2^-9 per value) is the only difference from the fp32 kernels.
+// convolutions read (the image, conv1's output, each block's relu(bn1(x)) and relu(conv1(.)))
+// are stored as bf16, and the convolutions reading them use bf16 weights: one vdpbf16ps adds
+// the products of two consecutive (kx, ic) pairs into fp32 accumulators, twice the
+// multiply-adds of an FMA. conv1 (one input channel, 5 taps per kernel row) pairs neighbouring
+// taps and pads each row to 6 with a zero weight. fc1 takes bf16 features and weights the same
+// way (half of its 8.8 MB of weights to stream). Sums, biases, the residual stream (conv2 and
+// block outputs), BatchNorm, the shortcuts and fc2 stay fp32. Rounding to bf16
+// (8-bit mantissa, relative error <= 2^-9 per value) is the only difference from the fp32
+// kernels.
 #include <immintrin.h>
 
 #include <algorithm>
@@ -89,6 +92,13 @@ NAVRL_AVX512_BF16 inline void store16_bf16(float* dst, __m512 v) { _mm512_storeu
 NAVRL_AVX512_BF16 inline void store16_bf16(Bf16* dst, __m512 v) {
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst),
                       reinterpret_cast<__m256i>(_mm512_cvtneps_pbh(v)));
+}
+
+// n floats to bf16 with vcvtneps2bf16 (the scalar to_bf16 for a tail of fewer than 16).
+NAVRL_AVX512_BF16 void to_bf16_row(const float* src, int n, Bf16* dst) {
+  int i = 0;
+  for (; i + kLanes <= n; i += kLanes) store16_bf16(dst + i, _mm512_loadu_ps(src + i));
+  for (; i < n; ++i) dst[i] = to_bf16(src[i]);
 }
 
 template <typename T>
@@ -198,8 +208,10 @@ NAVRL_AVX512 void conv_tile(const float* in, std::ptrdiff_t row_stride, int px_s
 }
 
 // The same tile on a bf16 input plane with bf16 weights: each step takes the pair (q, q + 1)
-// of a kernel row's (kx, ic) values (kc even), broadcasts it as one 32-bit word and adds both
-// products per lane with vdpbf16ps.
+// of a kernel row's (kx, ic) values, broadcasts it as one 32-bit word and adds both products
+// per lane with vdpbf16ps.
+//   kc: the row's K * C pairs rounded up to even; an odd K * C (conv1: C = 1, K = 5) reads one
+//   value past the row's last tap, whose weight is 0 (the plane's border covers the read)
 //   w: [K][kc / 2][NB * 16][2] bf16: the pair's two weights of each output channel side by side
 template <int R, int NB, typename Out>
 NAVRL_AVX512_BF16 void conv_tile_bf16(const Bf16* in, std::ptrdiff_t row_stride, int px_step,
@@ -263,9 +275,10 @@ constexpr auto kTiles = make_tiles<NB, In, Out>(std::make_integer_sequence<int, 
 
 struct PackedConv {
   int out = 0, in = 0, k = 0, stride = 1, pad = 0;
+  int kc = 0;                  // values per kernel row: K * C, rounded up to even for bf16
   int nb = 0;                  // zmm blocks of output channels per group: 2 (32 channels) or 4 (64)
   Buffer w, b;                 // fp32 w: [group][K][K][C][nb * 16], b: [out]
-  BufferOf<Bf16> w16;          // bf16 w: [group][K][K * C / 2][nb * 16][2] (bf16 packing only)
+  BufferOf<Bf16> w16;          // bf16 w: [group][K][kc / 2][nb * 16][2] (bf16 packing only)
   std::size_t group_size = 0;  // weights per group
   const float* weights(float) const { return w.get(); }
   const Bf16* weights(Bf16) const { return w16.get(); }
@@ -283,15 +296,12 @@ PackedConv pack(const FoldedConv& c, bool bf16 = false) {
     throw std::invalid_argument("avx512 encoder: " + std::to_string(p.out) +
                                 " output channels, need a multiple of 32");
   }
-  if (bf16 && p.in % 2 != 0) {
-    throw std::invalid_argument(
-        "avx512 encoder: a bf16 convolution needs an even number of "
-        "input channels, got " +
-        std::to_string(p.in));
-  }
+  // A bf16 kernel row with an odd number of values gets a zero weight at its end.
+  p.kc = p.k * p.in;
+  if (bf16) p.kc += p.kc % 2;
   p.nb = p.out % (4 * kLanes) == 0 ? 4 : 2;
   const int width = p.nb * kLanes;
-  p.group_size = static_cast<std::size_t>(p.k) * p.k * p.in * width;
+  p.group_size = static_cast<std::size_t>(p.k) * p.kc * width;
   const std::size_t groups = p.out / width;
   if (bf16) {
     p.w16 = make_buffer<Bf16>(p.group_size * groups);
@@ -305,7 +315,7 @@ PackedConv pack(const FoldedConv& c, bool bf16 = false) {
     for (int ic = 0; ic < p.in; ++ic) {
       for (int ky = 0; ky < p.k; ++ky) {
         for (int kx = 0; kx < p.k; ++kx) {
-          const std::size_t q = (static_cast<std::size_t>(ky) * p.k + kx) * p.in + ic;
+          const std::size_t q = static_cast<std::size_t>(ky) * p.kc + kx * p.in + ic;
           const float v = c.weight[((o * p.in + ic) * p.k + ky) * p.k + kx];
           if (bf16) {
             p.w16[group + ((q / 2) * width + o % width) * 2 + q % 2] = to_bf16(v);
@@ -324,7 +334,7 @@ void conv_rows(const PackedConv& c, const PlaneOf<In>& in, const PlaneOf<Out>& o
                bool relu) {
   constexpr int R = kMaxR<NB>;
   constexpr auto full = tile<R, NB, In, Out>();
-  const int kc = c.k * in.c(), px_step = c.stride * in.c();
+  const int px_step = c.stride * in.c();
   const In* weights = c.weights(In{});
   for (int oy = 0; oy < out.h(); ++oy) {
     const In* in_row = in.at(oy * c.stride - c.pad, -c.pad);
@@ -334,12 +344,12 @@ void conv_rows(const PackedConv& c, const PlaneOf<In>& in, const PlaneOf<Out>& o
       Out* out_row = out.at(oy, 0) + g * NB * kLanes;
       int ox = 0;
       for (; ox + R <= out.w(); ox += R) {
-        full(in_row + ox * px_step, in.row_stride(), px_step, kc, c.k, w, b, out_row + ox * c.out,
+        full(in_row + ox * px_step, in.row_stride(), px_step, c.kc, c.k, w, b, out_row + ox * c.out,
              c.out, accumulate, relu);
       }
       if (ox < out.w()) {
-        kTiles<NB, In, Out>[out.w() - ox](in_row + ox * px_step, in.row_stride(), px_step, kc, c.k,
-                                          w, b, out_row + ox * c.out, c.out, accumulate, relu);
+        kTiles<NB, In, Out>[out.w() - ox](in_row + ox * px_step, in.row_stride(), px_step, c.kc,
+                                          c.k, w, b, out_row + ox * c.out, c.out, accumulate, relu);
       }
     }
   }
@@ -386,12 +396,14 @@ constexpr int kFcImages = 3;
 
 struct PackedLinear {
   int out = 0, in = 0;
-  Buffer w, b;  // w: [in][out] (one row of output vectors per input), b: [out]
+  Buffer w, b;         // w: [in][out] (one row of output vectors per input), b: [out]
+  BufferOf<Bf16> w16;  // bf16 w: [in / 2][out][2], the weights of inputs (2i, 2i + 1) side by side
 };
 
 // `to_torch_index` maps our input order to torch's (fc1: HWC here, CHW in torch's flatten).
+// bf16 = true packs for bf16 inputs (an even number of them).
 template <typename Map>
-PackedLinear pack(const FoldedLinear& l, Map to_torch_index) {
+PackedLinear pack(const FoldedLinear& l, Map to_torch_index, bool bf16 = false) {
   PackedLinear p;
   p.out = l.out_features;
   p.in = l.in_features;
@@ -399,13 +411,26 @@ PackedLinear pack(const FoldedLinear& l, Map to_torch_index) {
     throw std::invalid_argument("avx512 encoder: linear layer with " + std::to_string(p.out) +
                                 " outputs, need a multiple of 16");
   }
-  p.w = make_buffer(static_cast<std::size_t>(p.in) * p.out);
+  if (bf16 && p.in % 2 != 0) {
+    throw std::invalid_argument("avx512 encoder: a bf16 linear layer needs an even number of " +
+                                std::string("inputs, got ") + std::to_string(p.in));
+  }
+  const std::size_t count = static_cast<std::size_t>(p.in) * p.out;
+  if (bf16) {
+    p.w16 = make_buffer<Bf16>(count);
+  } else {
+    p.w = make_buffer(count);
+  }
   p.b = make_buffer(p.out);
   for (int o = 0; o < p.out; ++o) {
     p.b[o] = l.bias[o];
     for (int i = 0; i < p.in; ++i) {
-      p.w[static_cast<std::size_t>(i) * p.out + o] =
-          l.weight[static_cast<std::size_t>(o) * p.in + to_torch_index(i)];
+      const float v = l.weight[static_cast<std::size_t>(o) * p.in + to_torch_index(i)];
+      if (bf16) {
+        p.w16[(static_cast<std::size_t>(i / 2) * p.out + o) * 2 + i % 2] = to_bf16(v);
+      } else {
+        p.w[static_cast<std::size_t>(i) * p.out + o] = v;
+      }
     }
   }
   return p;
@@ -442,9 +467,44 @@ NAVRL_AVX512 void linear_tile(const PackedLinear& l, const float* const* x, floa
   }
 }
 
-template <int NV>
-void linear_nv(const PackedLinear& l, int images, const float* const* x, float* const* y,
-               bool relu) {
+// The same on bf16 inputs with bf16 weights: one vdpbf16ps per input pair and 16 outputs.
+template <int NI, int NV>
+NAVRL_AVX512_BF16 void linear_tile(const PackedLinear& l, const Bf16* const* x, float* const* y,
+                                   bool relu) {
+  __m512 acc[NI][NV];
+#pragma GCC unroll 16
+  for (int j = 0; j < NV; ++j) {
+#pragma GCC unroll 16
+    for (int n = 0; n < NI; ++n) acc[n][j] = _mm512_load_ps(l.b.get() + j * kLanes);
+  }
+  const Bf16* w = l.w16.get();
+  for (int i = 0; i < l.in; i += 2, w += NV * kLanes * 2) {
+    __m512bh xv[NI];
+#pragma GCC unroll 16
+    for (int n = 0; n < NI; ++n) {
+      std::int32_t pair = 0;
+      std::memcpy(&pair, x[n] + i, sizeof pair);
+      xv[n] = reinterpret_cast<__m512bh>(_mm512_set1_epi32(pair));
+    }
+#pragma GCC unroll 16
+    for (int j = 0; j < NV; ++j) {
+      const __m512bh wv = reinterpret_cast<const __m512bh*>(w + j * kLanes * 2)[0];
+#pragma GCC unroll 16
+      for (int n = 0; n < NI; ++n) acc[n][j] = _mm512_dpbf16_ps(acc[n][j], xv[n], wv);
+    }
+  }
+#pragma GCC unroll 16
+  for (int n = 0; n < NI; ++n) {
+#pragma GCC unroll 16
+    for (int j = 0; j < NV; ++j) {
+      _mm512_storeu_ps(y[n] + j * kLanes, relu ? relu16(acc[n][j]) : acc[n][j]);
+    }
+  }
+}
+
+// In: float, or Bf16 for a layer packed for bf16.
+template <int NV, typename In>
+void linear_nv(const PackedLinear& l, int images, const In* const* x, float* const* y, bool relu) {
   switch (images) {
     case 1:
       return linear_tile<1, NV>(l, x, y, relu);
@@ -455,7 +515,11 @@ void linear_nv(const PackedLinear& l, int images, const float* const* x, float* 
   }
 }
 
-void linear(const PackedLinear& l, int images, const float* const* x, float* const* y, bool relu) {
+template <typename In>
+void linear(const PackedLinear& l, int images, const In* const* x, float* const* y, bool relu) {
+  if ((std::is_same_v<In, Bf16> ? l.w16.get() == nullptr : l.w.get() == nullptr)) {
+    throw std::logic_error("avx512 encoder: linear layer packed for another input type");
+  }
   switch (l.out / kLanes) {
     case 8:
       return linear_nv<8>(l, images, x, y, relu);
@@ -486,10 +550,12 @@ class Avx512Encoder final : public EncoderInference {
   static constexpr bool kBf16 = std::is_same_v<Act, Bf16>;
 
   explicit Avx512Encoder(const FoldedEncoder& f) : height_(f.height), width_(f.width) {
-    conv1_ = pack(f.conv1);
+    conv1_ = pack(f.conv1, kBf16);
     conv2_ = pack(f.conv2, kBf16);
-    // Each plane's border is the padding of the convolution that reads it.
-    image_ = Plane(height_, width_, 1, conv1_.pad);
+    // Each plane's border is the padding of the convolution that reads it, one pixel wider on
+    // the image when a bf16 conv1 reads one value past its kernel rows (conv_tile_bf16).
+    image_ =
+        PlaneOf<Act>(height_, width_, 1, conv1_.pad + (conv1_.kc > conv1_.k * conv1_.in ? 1 : 0));
     int h = out_size(height_, conv1_), w = out_size(width_, conv1_);
     c1_ = PlaneOf<Act>(h, w, conv1_.out, conv2_.pad);
     h = out_size(h, conv2_);
@@ -514,12 +580,13 @@ class Avx512Encoder final : public EncoderInference {
     }
     // Our flatten order is (y, x, c); torch's is (c, y, x).
     const int c = f.final_channels, hw = h * w;
-    fc1_ = pack(f.fc1, [c, hw](int i) { return (i % c) * hw + i / c; });
+    fc1_ = pack(
+        f.fc1, [c, hw](int i) { return (i % c) * hw + i / c; }, kBf16);
     fc2_ = pack(f.fc2_mu, [](int i) { return i; });
     if (fc2_.out != kLatentDim || fc2_.in != fc1_.out) {
       throw std::invalid_argument("avx512 encoder: fc2 is not fc1.out -> 64");
     }
-    features_ = make_buffer(static_cast<std::size_t>(kFcImages) * fc1_.in);
+    features_ = make_buffer<Act>(static_cast<std::size_t>(kFcImages) * fc1_.in);
     hidden_ = make_buffer(static_cast<std::size_t>(kFcImages) * fc1_.out);
     for (int n = 0; n < kFcImages; ++n) {
       features_ptr_[n] = features_.get() + static_cast<std::size_t>(n) * fc1_.in;
@@ -549,10 +616,14 @@ class Avx512Encoder final : public EncoderInference {
   static int out_size(int in, const PackedConv& c) { return (in + 2 * c.pad - c.k) / c.stride + 1; }
 
   // One image through conv1 ... relu(block3) into `features` (HWC flattened).
-  void convolutions(const float* depth, float* features) {
+  void convolutions(const float* depth, Act* features) {
     for (int y = 0; y < height_; ++y) {
-      std::memcpy(image_.at(y, 0), depth + static_cast<std::size_t>(y) * width_,
-                  width_ * sizeof(float));
+      const float* row = depth + static_cast<std::size_t>(y) * width_;
+      if constexpr (kBf16) {
+        to_bf16_row(row, width_, image_.at(y, 0));
+      } else {
+        std::memcpy(image_.at(y, 0), row, width_ * sizeof(float));
+      }
     }
     conv(conv1_, image_, c1_, false, /*relu=*/true);
     conv(conv2_, c1_, c2_, false, false);
@@ -566,18 +637,23 @@ class Avx512Encoder final : public EncoderInference {
       conv(b.conv2, b.hidden, b.out, /*accumulate=*/true, /*relu=*/last);
       x = &b.out;
     }
-    std::memcpy(features, x->at(0, 0), static_cast<std::size_t>(fc1_.in) * sizeof(float));
+    if constexpr (kBf16) {
+      to_bf16_row(x->at(0, 0), fc1_.in, features);
+    } else {
+      std::memcpy(features, x->at(0, 0), static_cast<std::size_t>(fc1_.in) * sizeof(float));
+    }
   }
 
   int height_, width_;
   PackedConv conv1_, conv2_;
   std::array<Block<Act>, 3> blocks_;
   PackedLinear fc1_, fc2_;
-  Plane image_;
+  PlaneOf<Act> image_;
   PlaneOf<Act> c1_;
   Plane c2_;
-  Buffer features_, hidden_;  // [kFcImages][fc1 in], [kFcImages][fc1 out]
-  float* features_ptr_[kFcImages] = {};
+  BufferOf<Act> features_;  // [kFcImages][fc1 in]
+  Buffer hidden_;           // [kFcImages][fc1 out]
+  Act* features_ptr_[kFcImages] = {};
   float* hidden_ptr_[kFcImages] = {};
 };
 

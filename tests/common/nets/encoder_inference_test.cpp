@@ -213,11 +213,11 @@ TEST(EncoderInference, FastEncoderIsTheFastestPathThisCpuRuns) {
                cpu_has_avx512() ? "avx512_direct" : "opencv_dnn");
 }
 
-// bf16 rounds each convolution input and weight to an 8-bit mantissa (relative error
-// <= 2^-9) and sums in fp32. Through seven convolutions the error in mu stays a small fraction
-// of mu's own scale; a packing or pairing error (a pair's two weights swapped, a channel
-// shifted) moves mu by its own scale (a pair's weights swapped: 105-128 %). Measured on
-// Zen 5 with these random encoders: 0.6-0.9 % of max |mu|.
+// bf16 rounds the image, each convolution's input and weights and fc1's to an 8-bit mantissa
+// (relative error <= 2^-9) and sums in fp32. Through eight convolutions and fc1 the error in mu
+// stays a small fraction of mu's own scale; a packing or pairing error (a pair's two weights
+// swapped, a channel shifted) moves mu by its own scale (a pair's weights swapped:
+// 105-128 %). Measured on Zen 5 with these random encoders: 0.6-0.9 % of max |mu|.
 constexpr float kBf16RelativeTolerance = 0.02f;
 
 void expect_bf16_close_to_fp32(int height, int width, const Images& images,
@@ -246,6 +246,13 @@ TEST(EncoderInference, Bf16IsCloseToFp32AtThesisPreset) {
   const Images structured = structured_images(5, kThesisH, kThesisW, 8);
   images.insert(images.end(), structured.begin(), structured.end());
   expect_bf16_close_to_fp32(kThesisH, kThesisW, images, 19);
+}
+
+// conv1's rows of 5 taps are paired into 3 (one zero weight), so its last pair reads one pixel
+// past the kernel: at an odd size the tiles end at every remainder, and the read at the image's
+// right edge must stay inside its border.
+TEST(EncoderInference, Bf16IsCloseToFp32AtAnOddImageSize) {
+  expect_bf16_close_to_fp32(37, 67, structured_images(20, 37, 67, 9), 20);
 }
 
 TEST(EncoderPrecision, ParsesTheConfigValueForThisCpu) {
