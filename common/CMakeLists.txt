@@ -58,6 +58,7 @@ add_library(navrl_common STATIC
     nets/encoder_inference.cpp
     nets/opencv_encoder.cpp
     nets/avx512_encoder.cpp
+    nets/roofline.cpp
     nets/onnx_graph.cpp
     nets/onnx_export.cpp
     plot/plot.cpp

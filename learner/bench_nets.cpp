@@ -1,12 +1,15 @@
 // `navrl bench nets` (DESIGN.md §3): images/s per core of the VAE encoder (libtorch's module
-// forward vs the fast path) at both presets and batch 1/8/32, VAE training images/s (one core
-// in fp32 and bf16, then all cores), and actor-critic forward/backward, pinned to one core.
+// forward vs the fast path) at both presets and batch 1/8/32 with the fast path's share of the
+// core's measured multiply-add peak, VAE training images/s (one core in fp32 and bf16, then all
+// cores), and actor-critic forward/backward, pinned to one core.
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <iomanip>
 #include <iostream>
 #include <random>
+#include <sstream>
 
 #include "cli/app.h"
 #include "learner/bench_nets.h"
@@ -14,6 +17,7 @@
 #include "nets/actor_critic.h"
 #include "nets/encoder_inference.h"
 #include "nets/net_blob.h"
+#include "nets/roofline.h"
 #include "nets/vae.h"
 #include "sim/observation_layout.h"
 #include "util/cpu_affinity.h"
@@ -54,6 +58,8 @@ int run_bench_nets(double seconds, const std::string& json) {
   const bool bf16 = nets::encoder_precision("auto") == nets::EncoderPrecision::kBf16;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<float> u(0.f, 1.f);
+  const nets::CorePeak peak = nets::measure_core_peak(seconds);
+  std::ostringstream roofline;  // printed after the encoder rows
   for (auto [preset, h, w] : {std::tuple{"thesis", 270, 480}, std::tuple{"fast", 72, 128}}) {
     torch::manual_seed(1);
     nets::VaeEncoder enc(h, w);
@@ -62,6 +68,7 @@ int run_bench_nets(double seconds, const std::string& json) {
     auto fast = nets::make_fast_encoder(blob, h, w);
     auto fast_bf16 =
         bf16 ? nets::make_fast_encoder(blob, h, w, nets::EncoderPrecision::kBf16) : nullptr;
+    double best_fast = 0, best_bf16 = 0;  // over the batch sizes
     for (int batch : {1, 8, 32}) {
       std::vector<float> depth(static_cast<std::size_t>(batch) * h * w);
       for (float& v : depth) v = u(rng);
@@ -86,7 +93,34 @@ int run_bench_nets(double seconds, const std::string& json) {
       js.add("encoder_torch_img_per_s" + sfx, t);
       js.add("encoder_fast_img_per_s" + sfx, f);
       if (bf16) js.add("encoder_bf16_img_per_s" + sfx, fb);
+      best_fast = std::max(best_fast, f);
+      best_bf16 = std::max(best_bf16, fb);
     }
+    const double gflop = 2 * nets::encoder_multiply_adds(nets::fold_encoder(blob, h, w)) / 1e9;
+    js.add(std::string("encoder_gflop_per_img_") + preset, gflop);
+    roofline << std::left << std::setw(16) << "encoder mu" << std::setw(10)
+             << (std::to_string(w) + "x" + std::to_string(h)) << std::right << std::fixed
+             << std::setprecision(3) << gflop << " GFLOP per image; at the best batch";
+    // Shares only against a peak this CPU has (0 where its instructions are missing).
+    const auto share = [&](const char* what, double img_per_s, double peak_gflops,
+                           const std::string& key) {
+      if (peak_gflops <= 0) return;
+      const double s = img_per_s * gflop / peak_gflops;
+      roofline << ", " << what << " " << std::setprecision(0) << img_per_s * gflop
+               << " GFLOP/s = " << std::setprecision(0) << 100 * s << " %";
+      js.add(key + preset, s);
+    };
+    share("fast", best_fast, peak.fp32_gflops, "encoder_fast_share_of_fp32_peak_");
+    if (bf16) share("bf16", best_bf16, peak.bf16_gflops, "encoder_bf16_share_of_bf16_peak_");
+    roofline << "\n";
+  }
+  if (peak.fp32_gflops > 0) {
+    std::cout << "one core's measured multiply-add peak: fp32 FMA " << std::setprecision(0)
+              << peak.fp32_gflops << " GFLOP/s";
+    if (peak.bf16_gflops > 0) std::cout << ", bf16 dot " << peak.bf16_gflops << " GFLOP/s";
+    std::cout << "\n" << roofline.str() << std::flush;
+    js.add("core_peak_fp32_gflops", peak.fp32_gflops);
+    if (peak.bf16_gflops > 0) js.add("core_peak_bf16_gflops", peak.bf16_gflops);
   }
   // VAE training with the default loss (BCE, depth-weighted, edge, KL; IP-Basic targets made
   // in the step): fast preset batch 32, thesis preset batch 8, fp32 and (where the CPU has it)

@@ -11,6 +11,7 @@
 
 #include "nets/folded_encoder.h"
 #include "nets/net_blob.h"
+#include "nets/roofline.h"
 #include "nets/vae.h"
 
 namespace navrl::nets {
@@ -253,6 +254,29 @@ TEST(EncoderInference, Bf16IsCloseToFp32AtThesisPreset) {
 // right edge must stay inside its border.
 TEST(EncoderInference, Bf16IsCloseToFp32AtAnOddImageSize) {
   expect_bf16_close_to_fp32(37, 67, structured_images(20, 37, 67, 9), 20);
+}
+
+// Counted by hand at 270x480 (output size x out x in x k x k per convolution):
+//   conv1 135x240 x 32x1x25, conv2 68x120 x 32x32x25;
+//   block1 34x60: shortcut 32x32, conv1 32x32x9, conv2 32x32x9;
+//   block2 17x30: shortcut 64x32, conv1 64x32x9, conv2 64x64x9;
+//   block3 9x15: shortcut 128x64, conv1 128x64x9, conv2 128x128x9; fc1 17280x128, fc2 128x64.
+TEST(Roofline, CountsTheEncodersMultiplyAdds) {
+  const FoldedEncoder e =
+      fold_encoder(random_encoder_blob(kThesisH, kThesisW, 3), kThesisH, kThesisW);
+  const double by_hand =
+      135.0 * 240 * 32 * 25 + 68.0 * 120 * 32 * 32 * 25 + 34.0 * 60 * (32 * 32 + 2 * 32 * 32 * 9) +
+      17.0 * 30 * (64 * 32 + 64 * 32 * 9 + 64 * 64 * 9) +
+      9.0 * 15 * (128 * 64 + 128 * 64 * 9 + 128 * 128 * 9) + 17280.0 * 128 + 128 * 64;
+  EXPECT_EQ(encoder_multiply_adds(e), by_hand);
+  EXPECT_EQ(by_hand, 336937472.0);
+}
+
+TEST(Roofline, MeasuresAPeakForEachInstructionThisCpuHas) {
+  const CorePeak p = measure_core_peak(0.05);
+  // 16 lanes x 2 FLOP at >= 1 instruction per 4 cycles of a >= 1 GHz core; 0 without it.
+  EXPECT_EQ(p.fp32_gflops > 8, cpu_has_avx512()) << p.fp32_gflops;
+  EXPECT_EQ(p.bf16_gflops > 16, cpu_has_avx512_bf16()) << p.bf16_gflops;
 }
 
 TEST(EncoderPrecision, ParsesTheConfigValueForThisCpu) {
