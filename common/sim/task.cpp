@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <vector>
+
+#include <immintrin.h>
 
 namespace navrl::sim {
 namespace {
@@ -82,15 +85,105 @@ Eigen::Vector3d CameraModel::ray_C(int row, int col) const {
   return Eigen::Vector3d(focal_px(), 0.5 * width - u, 0.5 * height - v).normalized();
 }
 
-double min_obstacle_distance(const float* depth, const CameraModel& cam) {
+namespace {
+
+// The two per-pixel passes below run over every pixel of every env step (129,600 at 480x270),
+// so each has an AVX-512 row loop beside the portable one, taken where the CPU has AVX-512F
+// (the project builds for plain x86-64; the functions are compiled for AVX-512 by attribute).
+// Both give bit-identical results: the same double operations per pixel, and minima do not
+// depend on order. The vector code only uses multiplies, adds, compares and minima on separate
+// values, so no multiply-add can be contracted into an FMA with a different rounding.
+#define NAVRL_AVX512 __attribute__((target("avx512f")))
+
+bool use_avx512(PixelLoop loop) {
+  static const bool has = __builtin_cpu_supports("avx512f");
+  return loop == PixelLoop::kFastest && has;
+}
+
+// min over one row's pixels with a return (0 < d < 1) of d^2 (f2_dy2 + dx2[col]); *below is
+// set when a pixel reads <= 0 (nearer than min range). NaN and d >= 1 carry no return.
+double row_min_sq(const float* line, int width, const double* dx2, double f2_dy2, bool* below) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int col = 0; col < width; ++col) {
+    const float d = line[col];
+    if (!(d < 1.0f)) continue;  // no return (1.0; noise may push it above); NaN: no data
+    if (d <= 0.0f) {            // nearer than the sensor's min range (or noise below it)
+      *below = true;
+      continue;
+    }
+    const double dd = static_cast<double>(d);
+    best = std::min(best, dd * dd * (f2_dy2 + dx2[col]));
+  }
+  return best;
+}
+
+// The same, 16 pixels per step (two halves of 8 doubles), the row's tail under a mask.
+NAVRL_AVX512 double row_min_sq_avx512(const float* line, int width, const double* dx2,
+                                      double f2_dy2, bool* below) {
+  const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
+  const __m512d base = _mm512_set1_pd(f2_dy2);
+  __m512d best = _mm512_set1_pd(std::numeric_limits<double>::infinity());
+  __mmask16 any_below = 0;
+  for (int col = 0; col < width; col += 16) {
+    const __mmask16 in_row =
+        width - col >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << (width - col)) - 1);
+    const __m512 d = _mm512_maskz_loadu_ps(in_row, line + col);
+    // Ordered compares are false for NaN, as the portable loop's tests are.
+    const __mmask16 lt1 = _mm512_mask_cmp_ps_mask(in_row, d, one, _CMP_LT_OQ);
+    any_below |= _mm512_mask_cmp_ps_mask(lt1, d, zero, _CMP_LE_OQ);
+    const __mmask16 valid = _mm512_mask_cmp_ps_mask(lt1, d, zero, _CMP_GT_OQ);
+    // The zero-masked forms because GCC 12 warns -Wmaybe-uninitialized inside the plain ones
+    // (GCC bug 105593); same instructions.
+    const __m256 halves[2] = {
+        _mm256_castpd_ps(_mm512_maskz_extractf64x4_pd(0xFF, _mm512_castps_pd(d), 0)),
+        _mm256_castpd_ps(_mm512_maskz_extractf64x4_pd(0xFF, _mm512_castps_pd(d), 1))};
+    for (int half = 0; half < 2; ++half) {
+      const __mmask8 m = static_cast<__mmask8>(valid >> (8 * half));
+      if (m == 0) continue;
+      const __m512d dd = _mm512_maskz_cvtps_pd(0xFF, halves[half]);
+      const __m512d w = _mm512_add_pd(base, _mm512_maskz_loadu_pd(m, dx2 + col + 8 * half));
+      best = _mm512_mask_min_pd(best, m, best, _mm512_mul_pd(_mm512_mul_pd(dd, dd), w));
+    }
+  }
+  if (any_below) *below = true;
+  alignas(64) double lanes[8];
+  _mm512_store_pd(lanes, best);
+  return *std::min_element(lanes, lanes + 8);
+}
+
+// dx^2 per column, dx = cx - (col + 0.5): one table per thread, reused across calls.
+const double* column_dx2(const CameraModel& cam) {
+  thread_local std::vector<double> dx2;
+  dx2.resize(static_cast<std::size_t>(cam.width));
+  const double cx = 0.5 * cam.width;
+  for (int col = 0; col < cam.width; ++col) {
+    const double dx = cx - (col + 0.5);
+    dx2[col] = dx * dx;
+  }
+  return dx2.data();
+}
+
+// Indices of the pixels of [col, col + 16) of a row that read below `limit` (ordered: NaN
+// never), as a bit mask; pixels past `width` never.
+NAVRL_AVX512 unsigned below_mask_avx512(const float* line, int col, int width, float limit) {
+  const __mmask16 in_row =
+      width - col >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << (width - col)) - 1);
+  const __m512 d = _mm512_maskz_loadu_ps(in_row, line + col);
+  return _mm512_mask_cmp_ps_mask(in_row, d, _mm512_set1_ps(limit), _CMP_LT_OQ);
+}
+
+}  // namespace
+
+double min_obstacle_distance(const float* depth, const CameraModel& cam, PixelLoop loop) {
   // A pixel of normalised value d back-projects to the point (z/f) (f, dx, dy) with
   // z = d max_range, whose norm is z sqrt(f^2 + dx^2 + dy^2) / f (thesis §5.1.1: the minimum
   // norm over the point cloud). Minimising d^2 (f^2 + dx^2 + dy^2) instead and scaling once
   // at the end saves a square root per pixel.
   const double f = cam.focal_px();
   const double f2 = f * f;
-  const double cx = 0.5 * cam.width;
   const double cy = 0.5 * cam.height;
+  const double* dx2 = column_dx2(cam);
+  const bool avx512 = use_avx512(loop);
   constexpr double kNoReturn = std::numeric_limits<double>::infinity();
   double best_sq = kNoReturn;  // min of d^2 (f^2 + dx^2 + dy^2) over pixels with a return
   bool below_min_range = false;
@@ -98,17 +191,9 @@ double min_obstacle_distance(const float* depth, const CameraModel& cam) {
     const double dy = cy - (row + 0.5);
     const double f2_dy2 = f2 + dy * dy;
     const float* line = depth + static_cast<std::ptrdiff_t>(row) * cam.width;
-    for (int col = 0; col < cam.width; ++col) {
-      const float d = line[col];
-      if (!(d < 1.0f)) continue;  // no return (1.0; noise may push it above); NaN: no data
-      if (d <= 0.0f) {            // nearer than the sensor's min range (or noise below it)
-        below_min_range = true;
-        continue;
-      }
-      const double dx = cx - (col + 0.5);
-      const double dd = static_cast<double>(d);
-      best_sq = std::min(best_sq, dd * dd * (f2_dy2 + dx * dx));
-    }
+    best_sq =
+        std::min(best_sq, avx512 ? row_min_sq_avx512(line, cam.width, dx2, f2_dy2, &below_min_range)
+                                 : row_min_sq(line, cam.width, dx2, f2_dy2, &below_min_range));
   }
   double best_m = cam.max_range_m;  // nothing seen
   if (best_sq < kNoReturn) best_m = cam.max_range_m * std::sqrt(best_sq) / f;
@@ -117,37 +202,53 @@ double min_obstacle_distance(const float* depth, const CameraModel& cam) {
 }
 
 double min_body_clearance(const float* depth, const CameraModel& cam, const Eigen::Vector3d& p_BC,
-                          const Eigen::Matrix3d& R_BC, const CollisionBody& body) {
+                          const Eigen::Matrix3d& R_BC, const CollisionBody& body, PixelLoop loop) {
   // A pixel of normalised value d back-projects to p_C = z (1, dx/f, dy/f) with z = d max_range
   // (z-depth along x_C), i.e. p_B = p_BC + R_BC p_C. Its distance to the box is at least its
   // range from the camera minus the camera's farthest distance to the box, `reach` (triangle
   // inequality), and the range is at least z: pixels with z >= best + reach cannot improve the
   // minimum. That test runs on the raw float (d >= d_skip), so the far pixels, almost all of
-  // them, cost one comparison.
+  // them, cost one comparison (with AVX-512, one per 16 pixels).
   const Eigen::Vector3d h = body.half_extents_m();
   const double reach_m = (p_BC.cwiseAbs() + h).norm();  // camera to the farthest box corner
   const double f = cam.focal_px();
   const double cx = 0.5 * cam.width;
   const double cy = 0.5 * cam.height;
+  const bool avx512 = use_avx512(loop);
   double best_m = cam.max_range_m;  // nothing seen
   // Rounded up a little so that float rounding never skips a pixel that could win.
   auto skip_above = [&](double best) {
     return static_cast<float>((best + reach_m) / cam.max_range_m * (1.0 + 1e-6));
   };
   float d_skip = std::min(1.0f, skip_above(best_m));
+  // One pixel (with AVX-512, one that passed an older, larger d_skip); false for a pixel
+  // nearer than the sensor's min range, which is treated as touching: clearance 0.
+  auto visit = [&](const float* line, double dy_f, int col) {
+    const float d = line[col];
+    if (!(d < d_skip)) return true;  // too far to matter, no return (1.0), or NaN (no data)
+    if (d <= 0.0f) return false;
+    const double z = static_cast<double>(d) * cam.max_range_m;
+    const Eigen::Vector3d p_C(z, z * (cx - (col + 0.5)) / f, z * dy_f);
+    const double c = body.distance_m(p_BC + R_BC * p_C);
+    if (c < best_m) {
+      best_m = c;
+      d_skip = std::min(d_skip, skip_above(best_m));
+    }
+    return true;
+  };
   for (int row = 0; row < cam.height; ++row) {
     const double dy_f = (cy - (row + 0.5)) / f;
     const float* line = depth + static_cast<std::ptrdiff_t>(row) * cam.width;
-    for (int col = 0; col < cam.width; ++col) {
-      const float d = line[col];
-      if (!(d < d_skip)) continue;  // too far to matter, no return (1.0), or NaN (no data)
-      if (d <= 0.0f) return 0.0;    // nearer than the sensor's min range: treated as touching
-      const double z = static_cast<double>(d) * cam.max_range_m;
-      const Eigen::Vector3d p_C(z, z * (cx - (col + 0.5)) / f, z * dy_f);
-      const double c = body.distance_m(p_BC + R_BC * p_C);
-      if (c < best_m) {
-        best_m = c;
-        d_skip = std::min(d_skip, skip_above(best_m));
+    if (avx512) {
+      for (int col = 0; col < cam.width; col += 16) {
+        // The candidates, lowest column first, as the portable loop visits them.
+        for (unsigned m = below_mask_avx512(line, col, cam.width, d_skip); m != 0; m &= m - 1) {
+          if (!visit(line, dy_f, col + __builtin_ctz(m))) return 0.0;
+        }
+      }
+    } else {
+      for (int col = 0; col < cam.width; ++col) {
+        if (!visit(line, dy_f, col)) return 0.0;
       }
     }
   }

@@ -91,19 +91,25 @@ struct CameraModel {
   Eigen::Vector3d ray_C(int row, int col) const;
 };
 
+// How the per-pixel passes below loop: kFastest takes AVX-512 (16 pixels per step) where the CPU
+// has it; kPortable always runs the plain loops. Both give bit-identical results (tested).
+enum class PixelLoop { kFastest, kPortable };
+
 // Nearest obstacle distance from a normalised depth image (row-major, height x width,
 // value = z-depth along x_C / max_range, 1 = no return, 0 = nearer than min range): the
 // minimum Euclidean norm of the back-projected point cloud (thesis §5.1.1). Pixels that
 // read 1.0 are ignored; returns max_range_m if every pixel is empty. A 0 pixel counts as
 // min_range_m.
-double min_obstacle_distance(const float* depth, const CameraModel& cam);
+double min_obstacle_distance(const float* depth, const CameraModel& cam,
+                             PixelLoop loop = PixelLoop::kFastest);
 
 // Nearest distance from the collision body's surface to the same point cloud [m]: every
 // pixel back-projected into B through the camera pose (p_BC, R_BC) and measured to the body
 // box (0 inside it). A 0 pixel (something nearer than the sensor's min range) counts as
 // touching, 0; returns max_range_m if every pixel is empty.
 double min_body_clearance(const float* depth, const CameraModel& cam, const Eigen::Vector3d& p_BC,
-                          const Eigen::Matrix3d& R_BC, const CollisionBody& body);
+                          const Eigen::Matrix3d& R_BC, const CollisionBody& body,
+                          PixelLoop loop = PixelLoop::kFastest);
 
 struct Bounds {
   double x_half_m = 8.0;  // |x| <= X/2

@@ -478,6 +478,54 @@ TEST(MinBodyClearance, MatchesBruteForceForAPitchedMountAndAnOddBody) {
   EXPECT_NEAR(min_body_clearance(img.data(), cam, p_BC, R_BC, body), reference, 1e-9);
 }
 
+// The AVX-512 row loops (task.cpp) against the portable ones, bit for bit: sizes whose rows end
+// on a 16-pixel step and sizes that leave every kind of tail, images mixing near and far
+// returns with the values the loops must classify (exactly 0 and 1, below 0 and above 1 from
+// noise, NaN), the minimum landing anywhere.
+TEST(PixelLoops, Avx512GivesThePortableLoopsBits) {
+  if (!__builtin_cpu_supports("avx512f")) GTEST_SKIP() << "this CPU has no AVX-512F";
+  const std::vector<float> specials = {0.0f, 1.0f, -0.02f, 1.03f,
+                                       std::numeric_limits<float>::quiet_NaN()};
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<float> value(0.001f, 1.0f);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  int cases = 0, with_zero = 0;
+  for (auto [h, w] : {std::pair{72, 128}, std::pair{270, 480}, std::pair{9, 37}, std::pair{4, 1},
+                      std::pair{3, 17}, std::pair{5, 15}}) {
+    const CameraModel cam{w, h, 1.5, 0.2, 10.0};
+    for (int trial = 0; trial < 12; ++trial) {
+      // Trials 0-3 have no special values, so a 0 pixel does not decide every result.
+      const double p_special = trial < 4 ? 0.0 : 0.02 * (trial - 3);
+      std::bernoulli_distribution special(p_special), far(0.6);
+      std::vector<float> img = empty_image(cam);
+      for (float& v : img) {
+        if (special(rng)) {
+          v = specials[rng() % specials.size()];
+        } else {
+          v = far(rng) ? 0.5f + 0.5f * value(rng) : 0.05f * value(rng);
+        }
+      }
+      const Eigen::Matrix3d R_BC =
+          Eigen::AngleAxisd(0.4 * unit(rng), Eigen::Vector3d::UnitY()).toRotationMatrix();
+      const Eigen::Vector3d p_BC(0.1 + 0.1 * unit(rng), 0.05 * unit(rng), 0.03 * unit(rng));
+      const CollisionBody body{0.5, 0.5, 0.15};
+      const double d_fast = min_obstacle_distance(img.data(), cam, PixelLoop::kFastest);
+      const double d_portable = min_obstacle_distance(img.data(), cam, PixelLoop::kPortable);
+      EXPECT_EQ(d_fast, d_portable) << w << "x" << h << " trial " << trial;
+      const double c_fast =
+          min_body_clearance(img.data(), cam, p_BC, R_BC, body, PixelLoop::kFastest);
+      const double c_portable =
+          min_body_clearance(img.data(), cam, p_BC, R_BC, body, PixelLoop::kPortable);
+      EXPECT_EQ(c_fast, c_portable) << w << "x" << h << " trial " << trial;
+      ++cases;
+      with_zero += c_portable == 0.0;
+    }
+  }
+  // Both kinds of result were compared: clearances from points and the touching 0.
+  EXPECT_GT(with_zero, 0);
+  EXPECT_LT(with_zero, cases);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bounds and episode end
 
