@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -172,6 +173,58 @@ NAVRL_AVX512 unsigned below_mask_avx512(const float* line, int col, int width, f
   return _mm512_mask_cmp_ps_mask(in_row, d, _mm512_set1_ps(limit), _CMP_LT_OQ);
 }
 
+// The pixel (index into n) with the smallest return 0 < d < 1, the lowest index among equal
+// ones; -1 when no pixel has a return. *touching is set when a pixel reads <= 0.
+int nearest_return(const float* depth, int n, bool* touching) {
+  int best_i = -1;
+  float best = 1.0f;
+  for (int i = 0; i < n; ++i) {
+    const float d = depth[i];
+    if (!(d < 1.0f)) continue;
+    if (d <= 0.0f) {
+      *touching = true;
+    } else if (d < best) {
+      best = d;
+      best_i = i;
+    }
+  }
+  return best_i;
+}
+
+// The same, 16 pixels per step: each lane keeps its smallest value and where it was.
+NAVRL_AVX512 int nearest_return_avx512(const float* depth, int n, bool* touching) {
+  const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
+  __m512 best = one;
+  __m512i best_i = _mm512_set1_epi32(-1);
+  __m512i idx = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  __mmask16 any_touching = 0;
+  for (int i = 0; i < n; i += 16) {
+    const __mmask16 in = n - i >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << (n - i)) - 1);
+    const __m512 d = _mm512_maskz_loadu_ps(in, depth + i);
+    const __mmask16 lt1 = _mm512_mask_cmp_ps_mask(in, d, one, _CMP_LT_OQ);
+    any_touching |= _mm512_mask_cmp_ps_mask(lt1, d, zero, _CMP_LE_OQ);
+    const __mmask16 valid = _mm512_mask_cmp_ps_mask(lt1, d, zero, _CMP_GT_OQ);
+    // Strictly smaller only, so each lane keeps its first index among equal values.
+    const __mmask16 better = _mm512_mask_cmp_ps_mask(valid, d, best, _CMP_LT_OQ);
+    best = _mm512_mask_mov_ps(best, better, d);
+    best_i = _mm512_mask_mov_epi32(best_i, better, idx);
+    idx = _mm512_add_epi32(idx, _mm512_set1_epi32(16));
+  }
+  if (any_touching) *touching = true;
+  alignas(64) float v[16];
+  alignas(64) std::int32_t at[16];
+  _mm512_store_ps(v, best);
+  _mm512_store_si512(at, best_i);
+  int best_lane = -1;
+  for (int l = 0; l < 16; ++l) {
+    if (at[l] < 0) continue;
+    if (best_lane < 0 || v[l] < v[best_lane] || (v[l] == v[best_lane] && at[l] < at[best_lane])) {
+      best_lane = l;
+    }
+  }
+  return best_lane < 0 ? -1 : at[best_lane];
+}
+
 }  // namespace
 
 double min_obstacle_distance(const float* depth, const CameraModel& cam, PixelLoop loop) {
@@ -208,7 +261,10 @@ double min_body_clearance(const float* depth, const CameraModel& cam, const Eige
   // range from the camera minus the camera's farthest distance to the box, `reach` (triangle
   // inequality), and the range is at least z: pixels with z >= best + reach cannot improve the
   // minimum. That test runs on the raw float (d >= d_skip), so the far pixels, almost all of
-  // them, cost one comparison (with AVX-512, one per 16 pixels).
+  // them, cost one comparison (with AVX-512, one per 16 pixels). The bound starts from the
+  // pixel of the smallest z, measured first: starting from max range instead made every pixel
+  // nearer than max range + reach a candidate until a near one came up (the floor, in the
+  // lower rows), 14 % of a 480x270 actor's time.
   const Eigen::Vector3d h = body.half_extents_m();
   const double reach_m = (p_BC.cwiseAbs() + h).norm();  // camera to the farthest box corner
   const double f = cam.focal_px();
@@ -236,8 +292,18 @@ double min_body_clearance(const float* depth, const CameraModel& cam, const Eige
     }
     return true;
   };
+  auto dy_f_of = [&](int row) { return (cy - (row + 0.5)) / f; };
+  bool touching = false;
+  const int n = cam.width * cam.height;
+  const int nearest =
+      avx512 ? nearest_return_avx512(depth, n, &touching) : nearest_return(depth, n, &touching);
+  if (touching) return 0.0;
+  if (nearest < 0) return best_m;  // no returns
+  const int nearest_row = nearest / cam.width;
+  visit(depth + static_cast<std::ptrdiff_t>(nearest_row) * cam.width, dy_f_of(nearest_row),
+        nearest % cam.width);
   for (int row = 0; row < cam.height; ++row) {
-    const double dy_f = (cy - (row + 0.5)) / f;
+    const double dy_f = dy_f_of(row);
     const float* line = depth + static_cast<std::ptrdiff_t>(row) * cam.width;
     if (avx512) {
       for (int col = 0; col < cam.width; col += 16) {
