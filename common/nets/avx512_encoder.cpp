@@ -436,16 +436,35 @@ PackedLinear pack(const FoldedLinear& l, Map to_torch_index, bool bf16 = false) 
   return p;
 }
 
-// y[n] = relu?(W x[n] + b) for NI images; NV = out / 16 (fc1: 8, fc2: 4).
+// A linear tile's accumulators start at the bias and end in y, ReLU'd if asked. Shared by the
+// fp32 and bf16 tiles.
 template <int NI, int NV>
-NAVRL_AVX512 void linear_tile(const PackedLinear& l, const float* const* x, float* const* y,
-                              bool relu) {
-  __m512 acc[NI][NV];
+NAVRL_AVX512 __attribute__((always_inline)) inline void start_linear(__m512 (&acc)[NI][NV],
+                                                                     const PackedLinear& l) {
 #pragma GCC unroll 16
   for (int j = 0; j < NV; ++j) {
 #pragma GCC unroll 16
     for (int n = 0; n < NI; ++n) acc[n][j] = _mm512_load_ps(l.b.get() + j * kLanes);
   }
+}
+template <int NI, int NV>
+NAVRL_AVX512 __attribute__((always_inline)) inline void store_linear(const __m512 (&acc)[NI][NV],
+                                                                     float* const* y, bool relu) {
+#pragma GCC unroll 16
+  for (int n = 0; n < NI; ++n) {
+#pragma GCC unroll 16
+    for (int j = 0; j < NV; ++j) {
+      _mm512_storeu_ps(y[n] + j * kLanes, relu ? relu16(acc[n][j]) : acc[n][j]);
+    }
+  }
+}
+
+// y[n] = relu?(W x[n] + b) for NI images; NV = out / 16 (fc1: 8, fc2: 4).
+template <int NI, int NV>
+NAVRL_AVX512 void linear_tile(const PackedLinear& l, const float* const* x, float* const* y,
+                              bool relu) {
+  __m512 acc[NI][NV];
+  start_linear<NI, NV>(acc, l);
   const float* w = l.w.get();
   for (int i = 0; i < l.in; ++i, w += NV * kLanes) {
     __m512 xv[NI];
@@ -458,13 +477,7 @@ NAVRL_AVX512 void linear_tile(const PackedLinear& l, const float* const* x, floa
       for (int n = 0; n < NI; ++n) acc[n][j] = _mm512_fmadd_ps(xv[n], wv, acc[n][j]);
     }
   }
-#pragma GCC unroll 16
-  for (int n = 0; n < NI; ++n) {
-#pragma GCC unroll 16
-    for (int j = 0; j < NV; ++j) {
-      _mm512_storeu_ps(y[n] + j * kLanes, relu ? relu16(acc[n][j]) : acc[n][j]);
-    }
-  }
+  store_linear<NI, NV>(acc, y, relu);
 }
 
 // The same on bf16 inputs with bf16 weights: one vdpbf16ps per input pair and 16 outputs.
@@ -472,11 +485,7 @@ template <int NI, int NV>
 NAVRL_AVX512_BF16 void linear_tile(const PackedLinear& l, const Bf16* const* x, float* const* y,
                                    bool relu) {
   __m512 acc[NI][NV];
-#pragma GCC unroll 16
-  for (int j = 0; j < NV; ++j) {
-#pragma GCC unroll 16
-    for (int n = 0; n < NI; ++n) acc[n][j] = _mm512_load_ps(l.b.get() + j * kLanes);
-  }
+  start_linear<NI, NV>(acc, l);
   const Bf16* w = l.w16.get();
   for (int i = 0; i < l.in; i += 2, w += NV * kLanes * 2) {
     __m512bh xv[NI];
@@ -493,13 +502,7 @@ NAVRL_AVX512_BF16 void linear_tile(const PackedLinear& l, const Bf16* const* x, 
       for (int n = 0; n < NI; ++n) acc[n][j] = _mm512_dpbf16_ps(acc[n][j], xv[n], wv);
     }
   }
-#pragma GCC unroll 16
-  for (int n = 0; n < NI; ++n) {
-#pragma GCC unroll 16
-    for (int j = 0; j < NV; ++j) {
-      _mm512_storeu_ps(y[n] + j * kLanes, relu ? relu16(acc[n][j]) : acc[n][j]);
-    }
-  }
+  store_linear<NI, NV>(acc, y, relu);
 }
 
 // In: float, or Bf16 for a layer packed for bf16.
