@@ -23,7 +23,9 @@
 // way (half of its 8.8 MB of weights to stream). Sums, biases, the residual stream (conv2 and
 // block outputs), BatchNorm, the shortcuts and fc2 stay fp32. Rounding to bf16
 // (8-bit mantissa, relative error <= 2^-9 per value) is the only difference from the fp32
-// kernels.
+// kernels, for finite images: conv1's zero-weight tap multiplies a real pixel, so a NaN or
+// infinite pixel spoils one more conv1 output than in fp32 (0 x NaN is NaN). Either way it
+// makes mu non-finite, since fc1 mixes every position.
 #include <immintrin.h>
 
 #include <algorithm>
@@ -139,6 +141,7 @@ class PlaneOf {
   int h() const { return h_; }
   int w() const { return w_; }
   int c() const { return c_; }
+  int pad() const { return pad_; }
 
  private:
   int h_ = 0, w_ = 0, c_ = 0, pad_ = 0;
@@ -355,13 +358,22 @@ void conv_rows(const PackedConv& c, const PlaneOf<In>& in, const PlaneOf<Out>& o
   }
 }
 
-// out (= or +=) conv(in), optionally ReLU'd. in's border must be at least c.pad wide; a bf16
-// input needs c packed for bf16.
+// out (= or +=) conv(in), optionally ReLU'd. in's border must be at least c.pad wide (one
+// pixel more where a bf16 kernel row is padded to even, checked); a bf16 input needs c packed
+// for bf16.
 template <typename In, typename Out>
 void conv(const PackedConv& c, const PlaneOf<In>& in, const PlaneOf<Out>& out, bool accumulate,
           bool relu) {
   if (c.weights(In{}) == nullptr) {
     throw std::logic_error("avx512 encoder: convolution packed for another input type");
+  }
+  // The last output pixel's reads, in elements from its row's x = 0 and in rows, must stay
+  // inside the plane's border (the rounding slack of the allocation would hide a miss).
+  const int last_read = ((out.w() - 1) * c.stride - c.pad) * in.c() + c.kc - 1;
+  const int last_row = (out.h() - 1) * c.stride - c.pad + c.k - 1;
+  if (c.pad > in.pad() || last_read >= (in.w() + in.pad()) * in.c() ||
+      last_row >= in.h() + in.pad()) {
+    throw std::logic_error("avx512 encoder: a convolution reads past its input plane's border");
   }
   if (c.nb == 4) {
     conv_rows<4>(c, in, out, accumulate, relu);

@@ -218,7 +218,7 @@ TEST(EncoderInference, FastEncoderIsTheFastestPathThisCpuRuns) {
 // (relative error <= 2^-9) and sums in fp32. Through eight convolutions and fc1 the error in mu
 // stays a small fraction of mu's own scale; a packing or pairing error (a pair's two weights
 // swapped, a channel shifted) moves mu by its own scale (a pair's weights swapped:
-// 105-128 %). Measured on Zen 5 with these random encoders: 0.6-0.9 % of max |mu|.
+// 105-128 %). Measured on Zen 5 with these random encoders: 0.65-0.95 % of max |mu|.
 constexpr float kBf16RelativeTolerance = 0.02f;
 
 void expect_bf16_close_to_fp32(int height, int width, const Images& images,
@@ -250,8 +250,9 @@ TEST(EncoderInference, Bf16IsCloseToFp32AtThesisPreset) {
 }
 
 // conv1's rows of 5 taps are paired into 3 (one zero weight), so its last pair reads one pixel
-// past the kernel: at an odd size the tiles end at every remainder, and the read at the image's
-// right edge must stay inside its border.
+// past the kernel, into the image's widened border (conv() checks the reads against the border;
+// accuracy could not show a miss, the extra weight being 0). At an odd size the row tiles end
+// at other remainders than at the presets.
 TEST(EncoderInference, Bf16IsCloseToFp32AtAnOddImageSize) {
   expect_bf16_close_to_fp32(37, 67, structured_images(20, 37, 67, 9), 20);
 }

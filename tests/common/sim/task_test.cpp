@@ -478,31 +478,33 @@ TEST(MinBodyClearance, MatchesBruteForceForAPitchedMountAndAnOddBody) {
   EXPECT_NEAR(min_body_clearance(img.data(), cam, p_BC, R_BC, body), reference, 1e-9);
 }
 
-// The AVX-512 row loops (task.cpp) against the portable ones, bit for bit: sizes whose rows end
-// on a 16-pixel step and sizes that leave every kind of tail, images mixing near and far
-// returns with the values the loops must classify (exactly 0 and 1, below 0 and above 1 from
-// noise, NaN), the minimum landing anywhere.
+// The AVX-512 row loops (task.cpp) against the portable ones, bit for bit: widths that leave
+// row tails of 0 to 15 pixels, images mixing near and far returns, and in half of the trials
+// the values the loops must classify (exactly 0 and 1, below 0 and above 1 from noise, NaN).
+// Near returns lie 0.5-1.5 m ahead, outside the body (the camera's reach to its far corner is
+// ~0.4 m), so that clearances come from measured points; a 0 pixel gives the touching 0.
 TEST(PixelLoops, Avx512GivesThePortableLoopsBits) {
   if (!__builtin_cpu_supports("avx512f")) GTEST_SKIP() << "this CPU has no AVX-512F";
   const std::vector<float> specials = {0.0f, 1.0f, -0.02f, 1.03f,
                                        std::numeric_limits<float>::quiet_NaN()};
   std::mt19937_64 rng(41);
-  std::uniform_real_distribution<float> value(0.001f, 1.0f);
+  std::uniform_real_distribution<float> value(0.0f, 1.0f);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  int cases = 0, with_zero = 0;
+  int cases = 0, touching = 0, measured = 0;
   for (auto [h, w] : {std::pair{72, 128}, std::pair{270, 480}, std::pair{9, 37}, std::pair{4, 1},
-                      std::pair{3, 17}, std::pair{5, 15}}) {
+                      std::pair{3, 17}, std::pair{5, 15}, std::pair{6, 2}, std::pair{4, 7},
+                      std::pair{3, 14}, std::pair{2, 29}, std::pair{3, 43}, std::pair{2, 60}}) {
     const CameraModel cam{w, h, 1.5, 0.2, 10.0};
-    for (int trial = 0; trial < 12; ++trial) {
-      // Trials 0-3 have no special values, so a 0 pixel does not decide every result.
-      const double p_special = trial < 4 ? 0.0 : 0.02 * (trial - 3);
+    for (int trial = 0; trial < 8; ++trial) {
+      // Trials 0-3 have no special values; 4-7 have 1-4 % of them.
+      const double p_special = trial < 4 ? 0.0 : 0.01 * (trial - 3);
       std::bernoulli_distribution special(p_special), far(0.6);
       std::vector<float> img = empty_image(cam);
       for (float& v : img) {
         if (special(rng)) {
           v = specials[rng() % specials.size()];
         } else {
-          v = far(rng) ? 0.5f + 0.5f * value(rng) : 0.05f * value(rng);
+          v = far(rng) ? 0.5f + 0.5f * value(rng) : 0.05f + 0.1f * value(rng);
         }
       }
       const Eigen::Matrix3d R_BC =
@@ -518,12 +520,14 @@ TEST(PixelLoops, Avx512GivesThePortableLoopsBits) {
           min_body_clearance(img.data(), cam, p_BC, R_BC, body, PixelLoop::kPortable);
       EXPECT_EQ(c_fast, c_portable) << w << "x" << h << " trial " << trial;
       ++cases;
-      with_zero += c_portable == 0.0;
+      touching += c_portable == 0.0;
+      measured += c_portable > 0.0 && c_portable < cam.max_range_m;
     }
   }
-  // Both kinds of result were compared: clearances from points and the touching 0.
-  EXPECT_GT(with_zero, 0);
-  EXPECT_LT(with_zero, cases);
+  // Both kinds of result were compared, measured clearances in most cases (every trial
+  // without special values gives one).
+  EXPECT_GT(touching, 0);
+  EXPECT_GE(measured, cases / 2);
 }
 
 // ---------------------------------------------------------------------------------------------
