@@ -55,7 +55,7 @@ std::string write_config(const std::string& dir, const std::string& run_id, cons
 constexpr int kLearnSteps = 512;
 constexpr int kLearnIterations = 80;
 constexpr std::size_t kLearnEarlyRow = 5;
-constexpr double kLearnGoalGain = 0.3;
+constexpr double kLearnGoalGain = 0.15;
 constexpr double kLearnReturnGain = 50.0;
 
 std::unique_ptr<ChildProcess> start(const std::vector<std::string>& args, const std::string& log) {
@@ -283,7 +283,11 @@ TEST(Training, ActorWithChunksLongerThanTheTimeoutIsNotCountedGone) {
 // by margins that a policy left at its initialisation, or one pushed the wrong way by a
 // broken gradient sign, does not reach. Measured with this config (seed 5, 80 iterations of
 // 512 steps, ~90 s on the 2-core Xeon): goal reached 0 -> 0.41, return 89 -> 270; with
-// ppo.lr 1e-8: 0 -> 0.01, 104 -> 101; with the loss negated: 0 -> 0, 47 -> 20.
+// ppo.lr 1e-8: 0 -> 0.01, 104 -> 101; with the loss negated: 0 -> 0, 47 -> 20. The late goal
+// rate varies a lot with the seed and the encoder's rounding: on the Zen 5 (bf16 encoder,
+// commit bb18915) seeds 5-8 gave 0.29, 0.51, 0.76, 0.25, and with the fp32 encoder seeds 5-7
+// 0.60, 0.67, 0.56 (returns +110 to +220 in all). So the goal margin is 0.15, half the
+// smallest gain seen and far above the broken runs' 0.01.
 TEST(Training, ShortSyncRunLearnsToReachTheGoal) {
   const std::string dir = tmp_dir("learns");
   const std::string path = dir + "/learn_config.yaml";
