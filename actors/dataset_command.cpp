@@ -13,6 +13,7 @@
 #include <iostream>
 #include <random>
 #include <sstream>
+#include <system_error>
 #include <thread>
 
 #include "actors/dataset_command.h"
@@ -37,6 +38,16 @@ struct DatasetOptions {
   int worker_index = 0;       // dataset-worker only
   std::string progress_file;  // dataset-worker only
 };
+
+// The worker's frame count for the parent's progress line. Written beside and renamed over
+// the file, so the parent never reads a truncated one (which counted 0 and made the line's
+// total jump back).
+void write_progress(const std::string& path, std::uint64_t frames) {
+  const std::string tmp = path + ".tmp";
+  std::ofstream(tmp) << frames << "\n";
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+}
 
 // One worker: random commands, held for 1-5 steps, biased forward so drones meet obstacles.
 int run_worker(const Config& cfg, const DatasetOptions& o) {
@@ -86,14 +97,14 @@ int run_worker(const Config& cfg, const DatasetOptions& o) {
       keep(env.clean_depth(), level);
       if (!o.progress_file.empty() &&
           std::chrono::steady_clock::now() - last_report > std::chrono::milliseconds(500)) {
-        std::ofstream(o.progress_file) << writer.frames() << "\n";
+        write_progress(o.progress_file, writer.frames());
         last_report = std::chrono::steady_clock::now();
       }
       if (info.end.outcome != sim::Outcome::kNone) break;  // collided, left or timed out
     }
   }
   writer.close();
-  if (!o.progress_file.empty()) std::ofstream(o.progress_file) << writer.frames() << "\n";
+  if (!o.progress_file.empty()) write_progress(o.progress_file, writer.frames());
   return stop_requested() ? 130 : 0;
 }
 

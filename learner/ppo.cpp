@@ -427,8 +427,12 @@ void PpoTrainer::restore_from_mlp(const std::vector<std::uint8_t>& bytes) {
   to.value_head->weight.copy_(from.value_head->weight);
   to.value_head->bias.copy_(from.value_head->bias);
   to.log_std.copy_(from.log_std);
-  // Adam's moments come along for every parameter the MLP had (the first layer's with zeros
-  // in the state columns): a fresh Adam's first steps are full-lr steps on a tuned trunk.
+  // Adam's moments come along for every parameter the MLP had: a fresh Adam's first steps
+  // are full-lr steps on a tuned trunk. The first layer's new GRU-state columns get a zero
+  // first moment and, as second moment, their row's mean over the observation columns. A
+  // zero second moment under the MLP's step count would not be bias-corrected away (Adam
+  // divides by 1 - beta2^step, about 1 late in a run), so their first steps would be
+  // ~(1 - beta1) / sqrt(1 - beta2) = 3.2 lr where every other weight moves by at most ~lr.
   torch::optim::Adam mlp_adam(mlp->parameters(), torch::optim::AdamOptions(m.lr));
   nets::load_optimizer(mlp_adam, section(s, "adam", what));
   const auto key = [](const torch::Tensor& p) {
@@ -440,16 +444,18 @@ void PpoTrainer::restore_from_mlp(const std::vector<std::uint8_t>& bytes) {
     const torch::Tensor* dst = into.find(item.key());
     if (found == mlp_adam.state().end() || dst == nullptr) continue;
     const auto& a = static_cast<const torch::optim::AdamParamState&>(*found->second);
-    const auto widen = [&](const torch::Tensor& t) {
+    const auto widen = [&](const torch::Tensor& t, bool row_mean) {
       if (t.sizes() == dst->sizes()) return t.clone();
       torch::Tensor w = torch::zeros_like(*dst);
-      w.narrow(1, 0, t.size(1)).copy_(t);
+      const std::int64_t old_cols = t.size(1), new_cols = dst->size(1) - old_cols;
+      w.narrow(1, 0, old_cols).copy_(t);
+      if (row_mean) w.narrow(1, old_cols, new_cols).copy_(t.mean(1, true).expand({-1, new_cols}));
       return w;
     };
     auto state = std::make_unique<torch::optim::AdamParamState>();
     state->step(a.step());
-    state->exp_avg(widen(a.exp_avg()));
-    state->exp_avg_sq(widen(a.exp_avg_sq()));
+    state->exp_avg(widen(a.exp_avg(), false));
+    state->exp_avg_sq(widen(a.exp_avg_sq(), true));
     m.adam.state()[key(*dst)] = std::move(state);
   }
   m.obs_stats = nets::RunningStats::deserialize(to_text(section(s, "obs_stats", what)));

@@ -207,6 +207,10 @@ H5::DataSet create_extendable(const H5::H5File& f, const char* name, const H5::P
   // as long runs in smooth depth images.
   props.setShuffle();
   props.setDeflate(kDeflateLevel);
+  // No creation/modification times in the object headers (HDF5 records them by default),
+  // so the same frames give the same bytes and a dataset's sha256 identifies its content
+  // (deploy/models/README.md quotes them).
+  H5Pset_obj_track_times(props.getId(), false);
   return f.createDataSet(name, type, H5::DataSpace(rank, dims, max_dims), props);
 }
 

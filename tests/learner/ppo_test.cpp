@@ -564,6 +564,43 @@ TEST(PpoTrainer, GruWarmStartedFromAnMlpActsAsTheMlp) {
   EXPECT_LT(drift(g1), 0.5 * drift(f1)) << "with moments " << drift(g1) << ", fresh " << drift(f1);
 }
 
+// The first layer's weights of a trainer's policy (the GRU state's columns after kObsDim).
+torch::Tensor first_layer_weight(const PpoTrainer& t, int units) {
+  const std::vector<std::uint8_t> blob = t.policy_blob();
+  nets::PolicyNet net(0.0, units);
+  nets::load_module(*net, nets::blob_architecture(blob), blob);
+  return std::dynamic_pointer_cast<torch::nn::LinearImpl>(net->net->trunk->ptr(0))
+      ->weight.detach()
+      .clone();
+}
+
+TEST(PpoTrainer, GruWarmStartMovesTheNewStateColumnsNoFasterThanTheirRow) {
+  // Late in a run (here Adam step 1600, 1 - beta2^step = 0.8) a zero second moment in the
+  // new h-columns made their first step (1 - beta1) sqrt(1 - beta2^step) / sqrt(1 - beta2)
+  // = 2.8 lr, whatever the gradient. With their row's mean second moment they take the step
+  // an old weight with that second moment would: here well under lr.
+  PpoConfig cfg;
+  cfg.minibatch = 64;
+  cfg.lr_schedule = "fixed";
+  PpoTrainer mlp(cfg, 4);
+  for (int k = 0; k < 50; ++k) mlp.update(synthetic_batch(256, 300 + k));  // 50 x 4 x 8 steps
+  PpoConfig one = cfg;
+  one.minibatch = 256;  // the whole batch: one Adam step
+  one.mini_epochs = 1;
+  PpoTrainer gru(one, 4, kUnits);
+  gru.restore_from_mlp(mlp.checkpoint());
+  const double lr = gru.lr();
+  const torch::Tensor before = first_layer_weight(gru, kUnits);
+  gru.update(recurrent_batch(32, 8, 17));
+  const torch::Tensor step = (first_layer_weight(gru, kUnits) - before).abs();
+  const double new_cols = step.narrow(1, kObsDim, kUnits).max().item<double>();
+  const double old_cols = step.narrow(1, 0, kObsDim).max().item<double>();
+  std::cerr << "warm start, first step / lr: h-columns " << new_cols / lr
+            << ", observation columns " << old_cols / lr << "\n";
+  EXPECT_GT(new_cols, 0.0);
+  EXPECT_LT(new_cols, 1.0 * lr);
+}
+
 // A memory task through the learner's own path (chunks, append_chunk, update): a cue
 // c = +-1 is shown in one latent input at step 0 only, and every step of the 8-step episode
 // pays -(a0 - c)^2. Without memory the best from step 1 on is a0 = 0 (error 1); a GRU can
@@ -629,6 +666,64 @@ double memory_task_error(int units, int iterations) {
     trainer.update(batch);
   }
   return rollout(false, c, cue);
+}
+
+TEST(PpoTrainer, RecurrentFirstPassGivesBackTheRolloutsPolicyAcrossResets) {
+  // The learner's sequence forward (the chunk's start state, a reset before the step after
+  // a done) must reproduce the means the actor acted with: with lr 0 the first pass's KL
+  // against the chunk's behaviour policy is float rounding. The rollout here follows the
+  // actor (actors/actor.cpp): the state is zeroed right after a step that ends an episode.
+  // Measured: a reset one step late gives 3.3e-5 above the guard, zero start states 2.3e-5
+  // (the tolerance is 1e-7).
+  // The state inputs are 0, so the normaliser's first-pass update does not enter.
+  constexpr int T = 8, S = 32;
+  PpoConfig cfg = frozen();
+  cfg.horizon = T;
+  PpoTrainer trainer(cfg, 3, kUnits);
+  nets::PolicyInference p(trainer.policy_blob());
+  msg::ExperienceChunkV2 c;
+  messages::resize_chunk(
+      c, messages::ChunkShape{T, S, kObsDim, kActionDim, static_cast<std::uint32_t>(kUnits)});
+  std::mt19937_64 rng(9);
+  std::normal_distribution<float> normal(0.f, 1.f);
+  std::vector<float> hidden(S * kUnits);
+  for (float& h : hidden) h = 0.5f * normal(rng);  // the chunk starts inside episodes
+  std::copy(hidden.begin(), hidden.end(), c.rnn_state().begin());
+  const auto& ls = p.log_std();
+  std::vector<float> obs(S * kObsDim, 0.f), mean(S * kActionDim), value(S);
+  int dones = 0;
+  for (int t = 0; t < T; ++t) {
+    for (int b = 0; b < S; ++b) {
+      for (int k = kStateDim; k < kObsDim; ++k) obs[b * kObsDim + k] = normal(rng);
+    }
+    p.act(obs.data(), S, mean.data(), value.data(), hidden.data());
+    for (int b = 0; b < S; ++b) {
+      const std::size_t row = static_cast<std::size_t>(t * S + b);
+      for (int k = 0; k < kActionDim; ++k) {
+        const std::size_t i = static_cast<std::size_t>(b * kActionDim + k);
+        c.action()[row * kActionDim + k] = mean[i] + std::exp(ls[k]) * normal(rng);
+        c.action_mean()[row * kActionDim + k] = mean[i];
+      }
+      c.value()[row] = value[b];
+      c.reward()[row] = normal(rng);
+      c.log_prob()[row] = -2.f;
+      const bool done = t < T - 1 && (b + 3 * t) % 7 == 0;
+      (b % 2 ? c.terminated() : c.truncated())[row] = done;
+      if (done) {
+        ++dones;
+        std::fill_n(hidden.begin() + b * kUnits, kUnits, 0.f);  // as the actor does
+      }
+    }
+    std::copy(obs.begin(), obs.end(), c.obs().begin() + static_cast<long>(t * S * kObsDim));
+  }
+  c.action_log_std({ls[0], ls[1], ls[2]});
+  ASSERT_GT(dones, 20);
+  PpoBatch batch;
+  append_chunk(c, cfg, batch);
+  const PpoStats stats = trainer.update(batch);
+  // rl_games' KL keeps sigma + 1e-5 guards: two equal policies give 1.5e-5 over 3 actions.
+  const double guard = 3 * (std::log(1 + 1e-5) + 0.5 / (1 + 1e-5) - 0.5);
+  EXPECT_NEAR(stats.kl_first_epoch, guard, 1e-7);
 }
 
 TEST(PpoTrainer, RecurrentPpoLearnsAMemoryTaskThatTheMlpCannot) {

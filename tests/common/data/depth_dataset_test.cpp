@@ -5,11 +5,15 @@
 
 #include <unistd.h>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
+#include <thread>
+#include <vector>
 
 namespace navrl::data {
 namespace {
@@ -476,6 +480,26 @@ TEST(DepthDataset, MergeConcatenatesFramesLevelsAndMetadata) {
     ASSERT_EQ(img, known_frame(from_a ? f : 1000 + f - kFrames)) << "frame " << f;
     ASSERT_EQ(r.level(f), from_a ? known_level(f) : 9) << "frame " << f;
   }
+}
+
+// Provenance quotes a dataset's sha256, so writing the same frames again must give the same
+// bytes: no creation times (HDF5 stores them by default, at one-second resolution).
+TEST(DepthDataset, SameFramesGiveTheSameBytes) {
+  TempFile a("a"), b("b"), c("c"), merged_ab("mab"), merged_cb("mcb");
+  write_known(a.path(), kFrames);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  write_known(b.path(), kFrames);
+  write_known(c.path(), kFrames);
+  const auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::vector<char>(std::istreambuf_iterator<char>(in), {});
+  };
+  ASSERT_FALSE(bytes(a.path()).empty());
+  EXPECT_EQ(bytes(a.path()), bytes(b.path()));
+  merge_datasets({a.path(), b.path()}, merged_ab.path());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  merge_datasets({c.path(), b.path()}, merged_cb.path());
+  EXPECT_EQ(bytes(merged_ab.path()), bytes(merged_cb.path()));
 }
 
 TEST(DepthDataset, MergeRejectsMismatchedSizes) {
