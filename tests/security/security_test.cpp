@@ -8,8 +8,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cstddef>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <optional>
 #include <thread>
 
@@ -150,13 +152,15 @@ TEST(SecuredRun, TrainsWhileAStrangerReadsNothingAndCannotStopIt) {
   const std::string dir = tmp_dir("secrun");
   const std::string sec = init_dir("secrun_certs");
   const std::string run_id = "secrun-" + std::to_string(getpid());
-  const std::string cfg = write_config(dir, run_id, 8);
+  // Long enough for the monitor's authentication handshakes: at 8 iterations (~3 s of
+  // training) the monitor saw no episode end in 1 of 6 runs on the Zen 5 (and once in CI).
+  constexpr int kIterations = 40;
+  const std::string cfg = write_config(dir, run_id, kIterations);
   const LogsOnFailure logs{
       {dir + "/train.log", dir + "/run/logs/learner.log", dir + "/run/logs/actor_0.log"}};
-  auto train = start_logged({NAVRL_BINARY, "train", "--config", cfg, "--run-dir", dir + "/run",
-                             "--actors", "1", "--security", sec},
-                            dir + "/train.log");
 
+  // Both participants exist before the run starts, so discovery and the handshakes begin
+  // with the run's first participant.
   RunConfig run;
   run.run_id = run_id;
   DdsConfig plain;  // no certificates
@@ -167,6 +171,9 @@ TEST(SecuredRun, TrainsWhileAStrangerReadsNothingAndCannotStopIt) {
   secured.security = sec;
   dds::Participant monitor(run, secured, "monitor");
   dds::Reader<msg::EpisodeEndPubSubType> monitor_ends(monitor, dds::TopicKind::kEpisodeEnd);
+  auto train = start_logged({NAVRL_BINARY, "train", "--config", cfg, "--run-dir", dir + "/run",
+                             "--actors", "1", "--security", sec},
+                            dir + "/train.log");
 
   int seen_by_monitor = 0, seen_by_stranger = 0;
   msg::EpisodeEnd e;
@@ -183,8 +190,10 @@ TEST(SecuredRun, TrainsWhileAStrangerReadsNothingAndCannotStopIt) {
   }
   ASSERT_TRUE(code.has_value()) << "the secured run did not finish";
   EXPECT_EQ(*code, 0);
-  EXPECT_EQ(read_csv(dir + "/run/metrics.csv").rows.size(), 8u);  // not stopped by the stranger
+  // Not stopped by the stranger:
+  EXPECT_EQ(read_csv(dir + "/run/metrics.csv").rows.size(), std::size_t{kIterations});
   EXPECT_GT(seen_by_monitor, 0);  // an authenticated reader sees the run
+  std::cerr << "episode ends seen by the secured monitor: " << seen_by_monitor << "\n";
   EXPECT_EQ(seen_by_stranger, 0);
   EXPECT_EQ(stranger_control.matched_readers(), 0);  // nobody secured ever matched it
   EXPECT_NE(slurp(dir + "/run/logs/learner.log").find("DDS Security as 'learner'"),
