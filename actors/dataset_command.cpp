@@ -13,7 +13,6 @@
 #include <iostream>
 #include <random>
 #include <sstream>
-#include <system_error>
 #include <thread>
 
 #include "actors/dataset_command.h"
@@ -22,6 +21,7 @@
 #include "cli/app.h"
 #include "data/depth_dataset.h"
 #include "util/duration.h"
+#include "util/sections.h"
 #include "util/stop.h"
 #include "util/subprocess.h"
 
@@ -39,14 +39,11 @@ struct DatasetOptions {
   std::string progress_file;  // dataset-worker only
 };
 
-// The worker's frame count for the parent's progress line. Written beside and renamed over
-// the file, so the parent never reads a truncated one (which counted 0 and made the line's
-// total jump back).
+// The worker's frame count for the parent's progress line, renamed into place so the parent
+// never reads a truncated file (which counted 0 and made the line's total jump back).
 void write_progress(const std::string& path, std::uint64_t frames) {
-  const std::string tmp = path + ".tmp";
-  std::ofstream(tmp) << frames << "\n";
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
+  const std::string text = std::to_string(frames) + "\n";
+  write_file_atomic(path, std::vector<std::uint8_t>(text.begin(), text.end()));
 }
 
 // One worker: random commands, held for 1-5 steps, biased forward so drones meet obstacles.
