@@ -275,6 +275,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   };
   m.net->train();
   double kl_sum = 0, a_sum = 0, c_sum = 0, b_sum = 0, e_sum = 0, clip_sum = 0;
+  torch::Tensor abs_mu_sum = torch::zeros({kActionDim}, f32);
   for (int epoch = 0; epoch < m.cfg.mini_epochs; ++epoch) {
     if (shuffled) {
       std::iota(order.begin(), order.end(), 0);
@@ -282,6 +283,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
     }
     const torch::Tensor perm = torch::from_blob(order.data(), {items}, torch::kInt64);
     kl_sum = a_sum = c_sum = b_sum = e_sum = clip_sum = 0;
+    abs_mu_sum.zero_();
     for (std::int64_t k = 0; k < num_mb; ++k) {
       // Near-equal minibatches covering every sample once per epoch (rl_games requires the
       // batch to be a multiple of the minibatch and leaves any rest out).
@@ -312,6 +314,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
         // against the stored one, KL(new || old).
         const torch::Tensor mu = out.mean.detach();
         const torch::Tensor sigma = torch::exp(out.log_std.detach()).expand_as(mu);
+        abs_mu_sum += mu.abs().mean(0);
         kl = nets::gaussian_kl(mu, sigma, ref_mu.index_select(0, idx),
                                ref_sigma.index_select(0, idx))
                  .item<double>();
@@ -339,6 +342,14 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   stats.bounds_loss = b_sum / k;
   stats.entropy = e_sum / k;
   stats.clip_fraction = clip_sum / k;
+  {
+    torch::NoGradGuard no_grad;
+    const torch::Tensor sigma = torch::exp(m.net->net->log_std.detach());
+    for (int d = 0; d < kActionDim; ++d) {
+      stats.sigma[d] = sigma[d].item<double>();
+      stats.mean_abs_mu[d] = abs_mu_sum[d].item<double>() / k;
+    }
+  }
   stats.lr = m.lr;
   m.update_average();
   stats.update_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

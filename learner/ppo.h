@@ -4,6 +4,7 @@
 // normalisation of states and values whose statistics travel with the policy weights.
 // Torch-free header (pimpl); the loss terms on tensors are in learner/ppo_loss.h.
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -61,6 +62,12 @@ struct PpoStats {
   double kl = 0;              // mean KL(new || reference) over the last mini-epoch
   double kl_first_epoch = 0;  // the same over the first (always against the behaviour policy)
   double clip_fraction = 0;
+  // Per action (forward, vertical, yaw rate): sigma after the update, and the mean |mu| of the
+  // last mini-epoch. The env clips actions to [-1, 1], so a |mu| well above 1 is an action the
+  // policy saturates, whose sigma no longer changes the flight (and the entropy bonus can grow
+  // it unopposed).
+  std::array<double, 3> sigma{};
+  std::array<double, 3> mean_abs_mu{};
   double lr = 0;  // after the update
   double update_s = 0;
   int minibatches = 0;

@@ -204,6 +204,26 @@ TEST(PpoTrainer, KlAfterTheFirstPassIsAgainstThePreviousPass) {
   EXPECT_GT(b.kl, 100 * a.kl);
 }
 
+TEST(PpoTrainer, ReportsEachActionsSigmaAndMeanAbsoluteMean) {
+  // lr 0: the policy after the update is the one every pass evaluated, so the reported sigma
+  // is exp(initial_log_std) and the mean |mu| is that of the policy's own means on the batch
+  // (the normaliser stops moving after the first mini-epoch; the report is of the last).
+  PpoConfig cfg = frozen();
+  cfg.initial_log_std = -0.7;
+  const PpoBatch batch = synthetic_batch(256, 5);
+  PpoTrainer trainer(cfg, 7);
+  const PpoStats s = trainer.update(batch);
+  const std::vector<float> out = act(trainer.policy_blob(), batch.obs);
+  const std::size_t n = batch.size();
+  for (int d = 0; d < 3; ++d) {
+    EXPECT_NEAR(s.sigma[d], std::exp(-0.7), 1e-6) << d;
+    double sum = 0;
+    for (std::size_t i = 0; i < n; ++i) sum += std::abs(out[i * 3 + d]);
+    EXPECT_GT(s.mean_abs_mu[d], 0.0) << d;
+    EXPECT_NEAR(s.mean_abs_mu[d], sum / static_cast<double>(n), 1e-5) << d;
+  }
+}
+
 TEST(PpoTrainer, StateStatisticsGrowMinibatchByMinibatchInTheFirstMiniEpochOnly) {
   // rl_games runs its input normaliser in train mode during the first mini-epoch: four
   // contiguous minibatches of 64 update it four times; the later mini-epochs do not, so
