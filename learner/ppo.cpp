@@ -164,6 +164,29 @@ struct PpoTrainer::Impl {
     return blob;
   }
 
+  // ppo.rnn_lr_scale's weights: the GRU cell's and the first layer's h-columns, the latter
+  // a view into the weight they share with the observation columns. Empty for an MLP.
+  std::vector<torch::Tensor> recurrent_weights() {
+    const int units = net->rnn_units();
+    if (units == 0) return {};
+    std::vector<torch::Tensor> w = net->net->gru->parameters();
+    const auto first = std::dynamic_pointer_cast<torch::nn::LinearImpl>(net->net->trunk->ptr(0));
+    w.push_back(first->weight.narrow(1, kObsDim, units));
+    return w;
+  }
+
+  // Keeps rnn_lr_scale of the step Adam just took on the recurrent weights, from `before`.
+  // Adam's moments do not depend on the lr, so this is exactly a smaller lr for them alone,
+  // columns of a shared tensor included (an optimizer param group could not split those).
+  void scale_recurrent_step(const std::vector<torch::Tensor>& before) {
+    torch::NoGradGuard no_grad;
+    const std::vector<torch::Tensor> now = recurrent_weights();
+    for (std::size_t i = 0; i < now.size(); ++i) {
+      torch::Tensor p = now[i];
+      p.sub_(before[i]).mul_(cfg.rnn_lr_scale).add_(before[i]);
+    }
+  }
+
   void set_lr(double v) {
     lr = v;
     for (auto& group : adam.param_groups()) {
@@ -306,7 +329,14 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
       loss.total.backward();
       if (m.cfg.grad_norm > 0)
         torch::nn::utils::clip_grad_norm_(m.net->parameters(), m.cfg.grad_norm);
+      std::vector<torch::Tensor> recurrent_before;
+      if (m.cfg.rnn_lr_scale != 1.0) {
+        for (const torch::Tensor& w : m.recurrent_weights()) {
+          recurrent_before.push_back(w.detach().clone());
+        }
+      }
       m.adam.step();
+      if (!recurrent_before.empty()) m.scale_recurrent_step(recurrent_before);
       double kl;
       {
         torch::NoGradGuard no_grad;

@@ -208,6 +208,9 @@ void PpoConfig::describe(config::Fields& f) {
   f.add("ema_decay", ema_decay, range(0, 0.99999),
         "validation and best.ckpt fly a moving average of the weights, w_avg <- d w_avg + "
         "(1 - d) w per update (0: off, the trained weights)");
+  f.add("rnn_lr_scale", rnn_lr_scale, range(0, 1),
+        "GRU policies: the GRU cell and the first layer's state columns learn at this times "
+        "lr (0: frozen)");
 }
 
 void PolicyConfig::describe(config::Fields& f) {

@@ -172,6 +172,11 @@ struct PpoConfig {
   // trained weights (Polyak averaging: w_avg <- d w_avg + (1 - d) w after each update;
   // 0.99 averages over ~100 updates), the actors the trained weights themselves. 0: off.
   double ema_decay = 0.0;
+  // A GRU policy's recurrent weights (the GRU cell and the first layer's columns that read
+  // its state) step by this fraction of Adam's step, i.e. learn at rnn_lr_scale * lr; the
+  // rest at lr. 0 freezes them. Issue #18: Adam moves every weight by ~lr whatever its
+  // gradient, and a warm-started GRU's ~43k new weights then outpace the tuned trunk.
+  double rnn_lr_scale = 1.0;
 
   void describe(config::Fields& f);
 };

@@ -621,6 +621,57 @@ TEST(PpoTrainer, GruWarmStartMovesTheNewStateColumnsNoFasterThanTheirRow) {
   EXPECT_LT(new_cols, 1.0 * lr);
 }
 
+// The policy's GRU-cell weights, flattened and concatenated, and its first layer's weight.
+struct PolicyWeights {
+  torch::Tensor gru, first_layer;
+};
+PolicyWeights policy_weights(const PpoTrainer& t, int units) {
+  const std::vector<std::uint8_t> blob = t.policy_blob();
+  nets::PolicyNet net(0.0, units);
+  nets::load_module(*net, nets::blob_architecture(blob), blob);
+  std::vector<torch::Tensor> flat;
+  for (const torch::Tensor& p : net->net->gru->parameters()) flat.push_back(p.detach().flatten());
+  return {torch::cat(flat),
+          std::dynamic_pointer_cast<torch::nn::LinearImpl>(net->net->trunk->ptr(0))
+              ->weight.detach()
+              .clone()};
+}
+
+TEST(PpoTrainer, RnnLrScaleShrinksOnlyTheRecurrentWeightsStep) {
+  // One Adam step (the whole batch, one mini-epoch, fixed lr) from the same seed: with
+  // rnn_lr_scale 0.25 the GRU cell and the first layer's h-columns move by exactly a
+  // quarter of what they move with 1, every other weight by the same amount; with 0 they
+  // stay where they were.
+  PpoConfig cfg;
+  cfg.minibatch = 256;
+  cfg.mini_epochs = 1;
+  cfg.lr_schedule = "fixed";
+  const PpoBatch batch = recurrent_batch(32, 8, 23);
+  const auto step = [&](double scale) {
+    PpoConfig c = cfg;
+    c.rnn_lr_scale = scale;
+    PpoTrainer t(c, 9, kUnits);
+    const PolicyWeights before = policy_weights(t, kUnits);
+    t.update(batch);
+    const PolicyWeights after = policy_weights(t, kUnits);
+    return PolicyWeights{after.gru - before.gru, after.first_layer - before.first_layer};
+  };
+  const PolicyWeights full = step(1.0), quarter = step(0.25), frozen = step(0.0);
+  const double moved = full.gru.abs().max().item<double>();
+  ASSERT_GT(moved, 0.5 * cfg.lr) << "the GRU must move for the ratio to mean anything";
+  const auto h_cols = [](const torch::Tensor& w) { return w.narrow(1, kObsDim, kUnits); };
+  const auto obs_cols = [](const torch::Tensor& w) { return w.narrow(1, 0, kObsDim); };
+  EXPECT_LT((quarter.gru - 0.25 * full.gru).abs().max().item<double>(), 1e-3 * moved);
+  EXPECT_LT(
+      (h_cols(quarter.first_layer) - 0.25 * h_cols(full.first_layer)).abs().max().item<double>(),
+      1e-3 * moved);
+  EXPECT_GT(h_cols(full.first_layer).abs().max().item<double>(), 0.5 * cfg.lr);
+  EXPECT_TRUE(torch::equal(obs_cols(quarter.first_layer), obs_cols(full.first_layer)));
+  EXPECT_EQ(frozen.gru.abs().max().item<double>(), 0.0);
+  EXPECT_EQ(h_cols(frozen.first_layer).abs().max().item<double>(), 0.0);
+  EXPECT_TRUE(torch::equal(obs_cols(frozen.first_layer), obs_cols(full.first_layer)));
+}
+
 // A memory task through the learner's own path (chunks, append_chunk, update): a cue
 // c = +-1 is shown in one latent input at step 0 only, and every step of the 8-step episode
 // pays -(a0 - c)^2. Without memory the best from step 1 on is a0 = 0 (error 1); a GRU can
