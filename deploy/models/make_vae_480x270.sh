@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Makes the thesis preset's reference VAE (deploy/models/vae_480x270.blob, issue #19), or
-# goes on with it: 10 epochs over 53,200 frames take ~5 h on 2 cores, longer than one
-# sitting, so each sitting resumes from the last epoch's checkpoint.
+# Makes the thesis preset's reference VAE (deploy/models/vae_480x270.blob, issue #19) again,
+# or goes on with it: 10 epochs over 53,200 frames take ~4.7 h on 2 cores, longer than one
+# sitting, so each sitting resumes from the last epoch's checkpoint. The committed blob was
+# made this way in three sittings (deploy/models/README.md).
 #
 #   bash deploy/models/make_vae_480x270.sh [WORK_DIR]        (default runs/vae480)
 #
@@ -11,8 +12,9 @@
 #    be the run deploy/models/README.md describes.
 # 2. `navrl vae-train`, resumed (--resume) from WORK_DIR/vae, or, on a fresh machine, from the
 #    committed checkpoint of the last finished epoch (vae_480x270.partial/, split in pieces
-#    under 50 MB). Ctrl-C stops it cleanly; the interrupted epoch is repeated on resume.
-# 3. After the last epoch: WORK_DIR/vae/vae_model.blob is the blob to commit.
+#    under 50 MB) while the reference is being made, else from epoch 1. Ctrl-C stops it
+#    cleanly; the interrupted epoch is repeated on resume.
+# 3. After the last epoch: WORK_DIR/vae/vae_model.blob is the blob (vae_480x270.blob).
 #
 # Env: NAVRL (default build/bin/navrl). Needs ~16 GB of memory (vae.max_memory_mb=14000).
 set -euo pipefail
