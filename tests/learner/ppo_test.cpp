@@ -672,6 +672,44 @@ TEST(PpoTrainer, RnnLrScaleShrinksOnlyTheRecurrentWeightsStep) {
   EXPECT_TRUE(torch::equal(obs_cols(frozen.first_layer), obs_cols(full.first_layer)));
 }
 
+TEST(PpoTrainer, FrozenGruWarmStartTrainsAsTheMlp) {
+  // With rnn_lr_scale 0 a GRU warm-started from an MLP keeps its h-columns at zero, so it is
+  // the MLP as a function, and PPO on the same rows (as sequences) must move it as it moves
+  // the MLP: several updates, 4 minibatches of 8 sequences each, KL-adaptive lr.
+  PpoConfig cfg;
+  cfg.minibatch = 64;
+  PpoTrainer mlp(cfg, 4);
+  for (int k = 0; k < 5; ++k) mlp.update(synthetic_batch(256, 40 + k));
+  const PpoBatch probe = synthetic_batch(16, 99);
+  for (const double clip : {0.0, 1.0}) {
+    PpoConfig c = cfg;
+    c.rnn_lr_scale = 0.0;
+    c.grad_norm = clip;
+    PpoTrainer m(c, 4), g(c, 4, kUnits);
+    m.restore(mlp.checkpoint());
+    g.restore_from_mlp(mlp.checkpoint());
+    for (int k = 0; k < 6; ++k) {
+      const PpoBatch rows = synthetic_batch(256, 60 + k);
+      PpoBatch seq = rows;
+      seq.rnn_units = kUnits;
+      seq.seq_len = 8;
+      seq.rnn_h0.assign(32 * kUnits, 0.f);
+      seq.reset.assign(256, 0);
+      m.update(rows);
+      g.update(seq);
+    }
+    nets::PolicyInference pm(m.policy_blob()), pg(g.policy_blob());
+    std::vector<float> am(48), vm(16), ag(48), vg(16), h(16 * kUnits, 0.f);
+    pm.act(probe.obs.data(), 16, am.data(), vm.data());
+    pg.act(probe.obs.data(), 16, ag.data(), vg.data(), h.data());
+    double d = 0;
+    for (int i = 0; i < 48; ++i) d = std::max(d, double(std::abs(am[i] - ag[i])));
+    std::cerr << "grad_norm " << clip << ": max |mean GRU - mean MLP| after 6 updates " << d
+              << "\n";
+    EXPECT_LT(d, 1e-4) << "grad_norm " << clip;
+  }
+}
+
 // A memory task through the learner's own path (chunks, append_chunk, update): a cue
 // c = +-1 is shown in one latent input at step 0 only, and every step of the 8-step episode
 // pays -(a0 - c)^2. Without memory the best from step 1 on is a0 = 0 (error 1); a GRU can
