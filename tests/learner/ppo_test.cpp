@@ -359,6 +359,17 @@ PpoBatch recurrent_batch(std::size_t S, int T, std::uint64_t seed) {
   return b;
 }
 
+// The same rows as sequences of 8 with zero start states and no resets, for a GRU of kUnits
+// whose state columns are zero: it sees exactly what an MLP sees in `rows`.
+PpoBatch as_sequences(const PpoBatch& rows) {
+  PpoBatch seq = rows;
+  seq.rnn_units = kUnits;
+  seq.seq_len = 8;
+  seq.rnn_h0.assign(rows.size() / 8 * kUnits, 0.f);
+  seq.reset.assign(rows.size(), 0);
+  return seq;
+}
+
 TEST(RecurrentPolicy, ArchitectureNamesItsGruSize) {
   EXPECT_EQ(nets::policy_rnn_units(nets::kPolicyArchitecture), 0);
   EXPECT_EQ(nets::policy_rnn_units(nets::policy_architecture(64)), 64);
@@ -562,11 +573,7 @@ TEST(PpoTrainer, GruWarmStartedFromAnMlpActsAsTheMlp) {
     f1.restore_from_mlp(pack_sections(mixed));
   }
   const PpoBatch next = synthetic_batch(256, 8);
-  PpoBatch seq = next;  // the same rows as 32 sequences of 8 with zero start states
-  seq.rnn_units = kUnits;
-  seq.seq_len = 8;
-  seq.rnn_h0.assign(32 * kUnits, 0.f);
-  seq.reset.assign(256, 0);
+  const PpoBatch seq = as_sequences(next);
   m1.update(next);
   g1.update(seq);
   f1.update(seq);
@@ -690,13 +697,8 @@ TEST(PpoTrainer, FrozenGruWarmStartTrainsAsTheMlp) {
     g.restore_from_mlp(mlp.checkpoint());
     for (int k = 0; k < 6; ++k) {
       const PpoBatch rows = synthetic_batch(256, 60 + k);
-      PpoBatch seq = rows;
-      seq.rnn_units = kUnits;
-      seq.seq_len = 8;
-      seq.rnn_h0.assign(32 * kUnits, 0.f);
-      seq.reset.assign(256, 0);
       m.update(rows);
-      g.update(seq);
+      g.update(as_sequences(rows));
     }
     nets::PolicyInference pm(m.policy_blob()), pg(g.policy_blob());
     std::vector<float> am(48), vm(16), ag(48), vg(16), h(16 * kUnits, 0.f);
