@@ -174,8 +174,8 @@ struct PpoConfig {
   double ema_decay = 0.0;
   // A GRU policy's recurrent weights (the GRU cell and the first layer's columns that read
   // its state) step by this fraction of Adam's step, i.e. learn at rnn_lr_scale * lr; the
-  // rest at lr. 0 freezes them. Issue #18: Adam moves every weight by ~lr whatever its
-  // gradient, and a warm-started GRU's ~43k new weights then outpace the tuned trunk.
+  // rest at lr. 0 freezes them (a GRU warm-started from an MLP then stays that MLP as a
+  // function). Issue #18's probe of the GRU collapse; freezing did not stop it.
   double rnn_lr_scale = 1.0;
 
   void describe(config::Fields& f);
