@@ -296,6 +296,21 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
     if (H == 0) return item_ids;
     return (item_ids.unsqueeze(0) * T + torch::arange(T, torch::kInt64).unsqueeze(1)).reshape(-1);
   };
+  {
+    // How far the learner's policy already is from the one that acted, before it learns from
+    // the batch (and before the first pass updates the state normaliser): the policy lag's
+    // share of kl_first_epoch plus any actor/learner mismatch; float rounding in sync mode.
+    torch::NoGradGuard no_grad;
+    const torch::Tensor idx = rows_of(torch::arange(items, torch::kInt64));
+    const torch::Tensor obs_all = obs.index_select(0, idx);
+    const nets::PolicyOutput out =
+        H == 0 ? m.net->forward(obs_all)
+               : m.net->sequence(obs_all, h0_all, reset_all.index_select(0, idx));
+    const torch::Tensor sigma = torch::exp(out.log_std).expand_as(out.mean);
+    stats.kl_behaviour = nets::gaussian_kl(out.mean, sigma, ref_mu.index_select(0, idx),
+                                           ref_sigma.index_select(0, idx))
+                             .item<double>();
+  }
   m.net->train();
   double kl_sum = 0, a_sum = 0, c_sum = 0, b_sum = 0, e_sum = 0, clip_sum = 0;
   torch::Tensor abs_mu_sum = torch::zeros({kActionDim}, f32);

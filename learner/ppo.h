@@ -61,6 +61,9 @@ struct PpoStats {
   double actor_loss = 0, critic_loss = 0, bounds_loss = 0, entropy = 0;
   double kl = 0;              // mean KL(new || reference) over the last mini-epoch
   double kl_first_epoch = 0;  // the same over the first (always against the behaviour policy)
+  // KL(learner's policy before the update || behaviour policy) over the whole batch: what the
+  // policy lag (and any actor/learner mismatch) contributes to kl_first_epoch.
+  double kl_behaviour = 0;
   double clip_fraction = 0;
   // Per action (forward, vertical, yaw rate): sigma after the update, and the mean |mu| of the
   // last mini-epoch. The env clips actions to [-1, 1], so a |mu| well above 1 is an action the

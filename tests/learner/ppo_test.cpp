@@ -204,6 +204,27 @@ TEST(PpoTrainer, KlAfterTheFirstPassIsAgainstThePreviousPass) {
   EXPECT_GT(b.kl, 100 * a.kl);
 }
 
+TEST(PpoTrainer, BehaviourKlIsThePolicysDistanceBeforeTheUpdateSeesTheBatch) {
+  // A batch acted by the trainer's own policy: kl_behaviour is float rounding (the guard
+  // terms), though the first pass' KL is not, since the state normaliser moves with this
+  // batch's states (mean 1, sd 3) during that pass. After an update that moved the policy,
+  // the same batch measures the move.
+  PpoConfig cfg;
+  cfg.minibatch = 64;
+  cfg.mini_epochs = 2;
+  PpoTrainer trainer(cfg, 5);
+  PpoBatch batch = synthetic_batch(256, 6);
+  const std::vector<float> out = act(trainer.policy_blob(), batch.obs);
+  const std::size_t n = batch.size();
+  std::copy(out.begin(), out.begin() + static_cast<long>(3 * n), batch.old_mu.begin());
+  const double guard = 3 * (std::log(1 + 1e-5) + 0.5 / (1 + 1e-5) - 0.5);
+  const PpoStats first = trainer.update(batch);
+  EXPECT_NEAR(first.kl_behaviour, guard, 1e-7);
+  EXPECT_GT(first.kl_first_epoch, guard + 1e-4);
+  const PpoStats second = trainer.update(batch);
+  EXPECT_GT(second.kl_behaviour, guard + 1e-4);
+}
+
 TEST(PpoTrainer, ReportsEachActionsSigmaAndMeanAbsoluteMean) {
   // lr 0: the policy after the update is the one every pass evaluated, so the reported sigma
   // is exp(initial_log_std) and the mean |mu| is that of the policy's own means on the batch
@@ -835,6 +856,7 @@ TEST(PpoTrainer, RecurrentFirstPassGivesBackTheRolloutsPolicyAcrossResets) {
   // rl_games' KL keeps sigma + 1e-5 guards: two equal policies give 1.5e-5 over 3 actions.
   const double guard = 3 * (std::log(1 + 1e-5) + 0.5 / (1 + 1e-5) - 0.5);
   EXPECT_NEAR(stats.kl_first_epoch, guard, 1e-7);
+  EXPECT_NEAR(stats.kl_behaviour, guard, 1e-7);
 }
 
 TEST(PpoTrainer, RecurrentPpoLearnsAMemoryTaskThatTheMlpCannot) {
