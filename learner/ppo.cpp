@@ -300,6 +300,8 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
     // How far the learner's policy already is from the one that acted, before it learns from
     // the batch (and before the first pass updates the state normaliser): the policy lag's
     // share of kl_first_epoch plus any actor/learner mismatch; float rounding in sync mode.
+    // The exact KL, without rl_games' guards (which offset equal policies by -1e-4 or so at
+    // sigma 0.2), so that 0 means the same policy.
     torch::NoGradGuard no_grad;
     const torch::Tensor idx = rows_of(torch::arange(items, torch::kInt64));
     const torch::Tensor obs_all = obs.index_select(0, idx);
@@ -308,7 +310,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
                : m.net->sequence(obs_all, h0_all, reset_all.index_select(0, idx));
     const torch::Tensor sigma = torch::exp(out.log_std).expand_as(out.mean);
     stats.kl_behaviour = nets::gaussian_kl(out.mean, sigma, ref_mu.index_select(0, idx),
-                                           ref_sigma.index_select(0, idx))
+                                           ref_sigma.index_select(0, idx), 0.0)
                              .item<double>();
   }
   m.net->train();

@@ -62,7 +62,8 @@ struct PpoStats {
   double kl = 0;              // mean KL(new || reference) over the last mini-epoch
   double kl_first_epoch = 0;  // the same over the first (always against the behaviour policy)
   // KL(learner's policy before the update || behaviour policy) over the whole batch: what the
-  // policy lag (and any actor/learner mismatch) contributes to kl_first_epoch.
+  // policy lag (and any actor/learner mismatch) contributes to kl_first_epoch. The exact KL
+  // (no rl_games guards): 0 up to float rounding in sync mode.
   double kl_behaviour = 0;
   double clip_fraction = 0;
   // Per action (forward, vertical, yaw rate): sigma after the update, and the mean |mu| of the

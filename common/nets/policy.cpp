@@ -44,10 +44,10 @@ torch::Tensor PolicyNetImpl::normalize_value(const torch::Tensor& v) const {
 }
 
 torch::Tensor gaussian_kl(const torch::Tensor& p_mu, const torch::Tensor& p_sigma,
-                          const torch::Tensor& q_mu, const torch::Tensor& q_sigma) {
-  const torch::Tensor c1 = torch::log(q_sigma / p_sigma + 1e-5);
+                          const torch::Tensor& q_mu, const torch::Tensor& q_sigma, double guard) {
+  const torch::Tensor c1 = torch::log(q_sigma / p_sigma + guard);
   const torch::Tensor c2 =
-      (p_sigma.pow(2) + (q_mu - p_mu).pow(2)) / (2.0 * (q_sigma.pow(2) + 1e-5));
+      (p_sigma.pow(2) + (q_mu - p_mu).pow(2)) / (2.0 * (q_sigma.pow(2) + guard));
   return (c1 + c2 - 0.5).sum(-1).mean();
 }
 

@@ -47,9 +47,11 @@ TORCH_MODULE(PolicyNet);
 // Diagonal-Gaussian KL(p || q) as rl_games' policy_kl(p_mu, p_sigma, q_mu, q_sigma) computes
 // it (its 1e-5 guards included): per dim log(sq/sp + 1e-5) + (sp^2 + (mq - mp)^2) /
 // (2 (sq^2 + 1e-5)) - 1/2, summed over action dims, mean over the batch. PPO calls it with
-// p = the policy now, q = the stored (previous) one: KL(new || old).
+// p = the policy now, q = the stored (previous) one: KL(new || old). guard 0: the exact KL
+// (0 for equal policies, where the guards give a small sigma-dependent offset).
 torch::Tensor gaussian_kl(const torch::Tensor& p_mu, const torch::Tensor& p_sigma,
-                          const torch::Tensor& q_mu, const torch::Tensor& q_sigma);
+                          const torch::Tensor& q_mu, const torch::Tensor& q_sigma,
+                          double guard = 1e-5);
 // Entropy of N(mu, exp(log_std)^2), summed over the action dims.
 torch::Tensor gaussian_entropy(const torch::Tensor& log_std);
 

@@ -205,8 +205,8 @@ TEST(PpoTrainer, KlAfterTheFirstPassIsAgainstThePreviousPass) {
 }
 
 TEST(PpoTrainer, BehaviourKlIsThePolicysDistanceBeforeTheUpdateSeesTheBatch) {
-  // A batch acted by the trainer's own policy: kl_behaviour is float rounding (the guard
-  // terms), though the first pass' KL is not, since the state normaliser moves with this
+  // A batch acted by the trainer's own policy: kl_behaviour (the exact KL) is float
+  // rounding, though the first pass' KL is not, since the state normaliser moves with this
   // batch's states (mean 1, sd 3) during that pass. After an update that moved the policy,
   // the same batch measures the move.
   PpoConfig cfg;
@@ -219,10 +219,10 @@ TEST(PpoTrainer, BehaviourKlIsThePolicysDistanceBeforeTheUpdateSeesTheBatch) {
   std::copy(out.begin(), out.begin() + static_cast<long>(3 * n), batch.old_mu.begin());
   const double guard = 3 * (std::log(1 + 1e-5) + 0.5 / (1 + 1e-5) - 0.5);
   const PpoStats first = trainer.update(batch);
-  EXPECT_NEAR(first.kl_behaviour, guard, 1e-7);
+  EXPECT_NEAR(first.kl_behaviour, 0, 1e-7);
   EXPECT_GT(first.kl_first_epoch, guard + 1e-4);
   const PpoStats second = trainer.update(batch);
-  EXPECT_GT(second.kl_behaviour, guard + 1e-4);
+  EXPECT_GT(second.kl_behaviour, 1e-4);
 }
 
 TEST(PpoTrainer, ReportsEachActionsSigmaAndMeanAbsoluteMean) {
@@ -856,7 +856,7 @@ TEST(PpoTrainer, RecurrentFirstPassGivesBackTheRolloutsPolicyAcrossResets) {
   // rl_games' KL keeps sigma + 1e-5 guards: two equal policies give 1.5e-5 over 3 actions.
   const double guard = 3 * (std::log(1 + 1e-5) + 0.5 / (1 + 1e-5) - 0.5);
   EXPECT_NEAR(stats.kl_first_epoch, guard, 1e-7);
-  EXPECT_NEAR(stats.kl_behaviour, guard, 1e-7);
+  EXPECT_NEAR(stats.kl_behaviour, 0, 1e-7);
 }
 
 TEST(PpoTrainer, RecurrentPpoLearnsAMemoryTaskThatTheMlpCannot) {
