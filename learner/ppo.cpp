@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <sstream>
@@ -166,6 +167,21 @@ struct PpoTrainer::Impl {
 
   // ppo.rnn_lr_scale's weights: the GRU cell's and the first layer's h-columns, the latter
   // a view into the weight they share with the observation columns. Empty for an MLP.
+  // The gradient's norm over the recurrent weights (0 for the MLP).
+  double recurrent_grad_norm() {
+    const int units = net->rnn_units();
+    if (units == 0) return 0;
+    double sq = 0;
+    for (const torch::Tensor& p : net->net->gru->parameters()) {
+      if (p.grad().defined()) sq += p.grad().pow(2).sum().item<double>();
+    }
+    const auto first = std::dynamic_pointer_cast<torch::nn::LinearImpl>(net->net->trunk->ptr(0));
+    if (first->weight.grad().defined()) {
+      sq += first->weight.grad().narrow(1, kObsDim, units).pow(2).sum().item<double>();
+    }
+    return std::sqrt(sq);
+  }
+
   std::vector<torch::Tensor> recurrent_weights() {
     const int units = net->rnn_units();
     if (units == 0) return {};
@@ -315,6 +331,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   }
   m.net->train();
   double kl_sum = 0, a_sum = 0, c_sum = 0, b_sum = 0, e_sum = 0, clip_sum = 0;
+  double grad_sum = 0, grad_rnn_sum = 0;  // over every minibatch of the update
   torch::Tensor abs_mu_sum = torch::zeros({kActionDim}, f32);
   for (int epoch = 0; epoch < m.cfg.mini_epochs; ++epoch) {
     if (shuffled) {
@@ -344,8 +361,11 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
                    returns.index_select(0, idx), out.mean, out.log_std, m.cfg);
       m.adam.zero_grad();
       loss.total.backward();
-      if (m.cfg.grad_norm > 0)
-        torch::nn::utils::clip_grad_norm_(m.net->parameters(), m.cfg.grad_norm);
+      if (H > 0) grad_rnn_sum += m.recurrent_grad_norm();
+      // Returns the norm before clipping; ppo.grad_norm 0 only measures it.
+      grad_sum += torch::nn::utils::clip_grad_norm_(
+          m.net->parameters(),
+          m.cfg.grad_norm > 0 ? m.cfg.grad_norm : std::numeric_limits<double>::infinity());
       std::vector<torch::Tensor> recurrent_before;
       if (m.cfg.rnn_lr_scale != 1.0) {
         for (const torch::Tensor& w : m.recurrent_weights()) {
@@ -389,6 +409,8 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   stats.bounds_loss = b_sum / k;
   stats.entropy = e_sum / k;
   stats.clip_fraction = clip_sum / k;
+  stats.grad_norm = grad_sum / stats.minibatches;
+  stats.grad_norm_recurrent = grad_rnn_sum / stats.minibatches;
   {
     torch::NoGradGuard no_grad;
     const torch::Tensor sigma = torch::exp(m.net->net->log_std.detach());

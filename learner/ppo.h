@@ -66,6 +66,10 @@ struct PpoStats {
   // (no rl_games guards): 0 up to float rounding in sync mode.
   double kl_behaviour = 0;
   double clip_fraction = 0;
+  // The gradient's norm before ppo.grad_norm clips it, mean over the update's minibatches;
+  // and the share of it on the recurrent weights (GRU cell and the first layer's state
+  // columns: frozen ones too, whose gradient still counts in the clipped norm; 0: MLP).
+  double grad_norm = 0, grad_norm_recurrent = 0;
   // Per action (forward, vertical, yaw rate): sigma after the update, and the mean |mu| of the
   // last mini-epoch. The env clips actions to [-1, 1], so a |mu| well above 1 is an action the
   // policy saturates, whose sigma no longer changes the flight (and the entropy bonus can grow

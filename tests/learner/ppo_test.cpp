@@ -737,6 +737,31 @@ TEST(PpoTrainer, FrozenGruWarmStartTrainsAsTheMlp) {
 // c = +-1 is shown in one latent input at step 0 only, and every step of the 8-step episode
 // pays -(a0 - c)^2. Without memory the best from step 1 on is a0 = 0 (error 1); a GRU can
 // carry c. Returns the mean |mu0 - c| over steps 1..7 of the deterministic policy.
+TEST(PpoTrainer, ReportsTheGradientNormAndTheRecurrentWeightsShareOfIt) {
+  // One minibatch, one pass. The MLP has no recurrent share. A frozen GRU warm-started from
+  // it gets the MLP's gradient on every other weight (its h-columns are zero, so the GRU cell
+  // gets none), so its norm is the MLP's with the h-columns' added in quadrature: the part
+  // of the clipped norm that a frozen GRU spends on weights that do not train.
+  PpoConfig cfg;
+  cfg.minibatch = 256;
+  cfg.mini_epochs = 1;
+  cfg.rnn_lr_scale = 0.0;
+  PpoTrainer mlp(cfg, 4);
+  mlp.update(synthetic_batch(256, 40));
+  PpoTrainer m(cfg, 4), g(cfg, 4, kUnits);
+  m.restore(mlp.checkpoint());
+  g.restore_from_mlp(mlp.checkpoint());
+  const PpoBatch rows = synthetic_batch(256, 60);
+  const PpoStats a = m.update(rows), b = g.update(as_sequences(rows));
+  EXPECT_EQ(a.grad_norm_recurrent, 0.0);
+  EXPECT_GT(a.grad_norm, 0.0);
+  EXPECT_GT(b.grad_norm_recurrent, 0.0);
+  const double sq = a.grad_norm * a.grad_norm + b.grad_norm_recurrent * b.grad_norm_recurrent;
+  EXPECT_NEAR(b.grad_norm * b.grad_norm, sq, 1e-4 * sq);
+  std::cerr << "gradient norm: MLP " << a.grad_norm << ", frozen GRU " << b.grad_norm
+            << " (recurrent weights " << b.grad_norm_recurrent << ")\n";
+}
+
 double memory_task_error(int units, int iterations) {
   constexpr int T = 8, S = 64;
   PpoConfig cfg;
