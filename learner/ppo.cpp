@@ -165,8 +165,6 @@ struct PpoTrainer::Impl {
     return blob;
   }
 
-  // ppo.rnn_lr_scale's weights: the GRU cell's and the first layer's h-columns, the latter
-  // a view into the weight they share with the observation columns. Empty for an MLP.
   // The gradient's norm over the recurrent weights (0 for the MLP).
   double recurrent_grad_norm() {
     const int units = net->rnn_units();
@@ -182,6 +180,8 @@ struct PpoTrainer::Impl {
     return std::sqrt(sq);
   }
 
+  // ppo.rnn_lr_scale's weights: the GRU cell's and the first layer's h-columns, the latter
+  // a view into the weight they share with the observation columns. Empty for an MLP.
   std::vector<torch::Tensor> recurrent_weights() {
     const int units = net->rnn_units();
     if (units == 0) return {};
@@ -316,8 +316,8 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
     // How far the learner's policy already is from the one that acted, before it learns from
     // the batch (and before the first pass updates the state normaliser): the policy lag's
     // share of kl_first_epoch plus any actor/learner mismatch; float rounding in sync mode.
-    // The exact KL, without rl_games' guards (which offset equal policies by -1e-4 or so at
-    // sigma 0.2), so that 0 means the same policy.
+    // The exact KL, without rl_games' guards (which put equal policies at about -3e-4 with
+    // sigmas near 0.2), so that 0 means the same policy.
     torch::NoGradGuard no_grad;
     const torch::Tensor idx = rows_of(torch::arange(items, torch::kInt64));
     const torch::Tensor obs_all = obs.index_select(0, idx);
