@@ -165,6 +165,11 @@ struct PpoTrainer::Impl {
     return blob;
   }
 
+  // The trunk's first layer: [observation columns | GRU-state columns] for a GRU policy.
+  torch::Tensor& first_layer_weight() {
+    return std::dynamic_pointer_cast<torch::nn::LinearImpl>(net->net->trunk->ptr(0))->weight;
+  }
+
   // The gradient's norm over the recurrent weights (0 for the MLP).
   double recurrent_grad_norm() {
     const int units = net->rnn_units();
@@ -173,10 +178,8 @@ struct PpoTrainer::Impl {
     for (const torch::Tensor& p : net->net->gru->parameters()) {
       if (p.grad().defined()) sq += p.grad().pow(2).sum().item<double>();
     }
-    const auto first = std::dynamic_pointer_cast<torch::nn::LinearImpl>(net->net->trunk->ptr(0));
-    if (first->weight.grad().defined()) {
-      sq += first->weight.grad().narrow(1, kObsDim, units).pow(2).sum().item<double>();
-    }
+    const torch::Tensor g = first_layer_weight().grad();
+    if (g.defined()) sq += g.narrow(1, kObsDim, units).pow(2).sum().item<double>();
     return std::sqrt(sq);
   }
 
@@ -186,8 +189,7 @@ struct PpoTrainer::Impl {
     const int units = net->rnn_units();
     if (units == 0) return {};
     std::vector<torch::Tensor> w = net->net->gru->parameters();
-    const auto first = std::dynamic_pointer_cast<torch::nn::LinearImpl>(net->net->trunk->ptr(0));
-    w.push_back(first->weight.narrow(1, kObsDim, units));
+    w.push_back(first_layer_weight().narrow(1, kObsDim, units));
     return w;
   }
 
