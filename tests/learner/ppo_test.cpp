@@ -733,10 +733,6 @@ TEST(PpoTrainer, FrozenGruWarmStartTrainsAsTheMlp) {
   }
 }
 
-// A memory task through the learner's own path (chunks, append_chunk, update): a cue
-// c = +-1 is shown in one latent input at step 0 only, and every step of the 8-step episode
-// pays -(a0 - c)^2. Without memory the best from step 1 on is a0 = 0 (error 1); a GRU can
-// carry c. Returns the mean |mu0 - c| over steps 1..7 of the deterministic policy.
 TEST(PpoTrainer, ReportsTheGradientNormAndTheRecurrentWeightsShareOfIt) {
   // One minibatch, one pass. The MLP has no recurrent share. A frozen GRU warm-started from
   // it gets the MLP's gradient on every other weight (its h-columns are zero, so the GRU cell
@@ -762,6 +758,10 @@ TEST(PpoTrainer, ReportsTheGradientNormAndTheRecurrentWeightsShareOfIt) {
             << " (recurrent weights " << b.grad_norm_recurrent << ")\n";
 }
 
+// A memory task through the learner's own path (chunks, append_chunk, update): a cue
+// c = +-1 is shown in one latent input at step 0 only, and every step of the 8-step episode
+// pays -(a0 - c)^2. Without memory the best from step 1 on is a0 = 0 (error 1); a GRU can
+// carry c. Returns the mean |mu0 - c| over steps 1..7 of the deterministic policy.
 double memory_task_error(int units, int iterations) {
   constexpr int T = 8, S = 64;
   PpoConfig cfg;
