@@ -175,7 +175,8 @@ struct PpoConfig {
   // A GRU policy's recurrent weights (the GRU cell and the first layer's columns that read
   // its state) step by this fraction of Adam's step, i.e. learn at rnn_lr_scale * lr; the
   // rest at lr. 0 freezes them (a GRU warm-started from an MLP then stays that MLP as a
-  // function). Issue #18's probe of the GRU collapse; freezing did not stop it.
+  // function). Issue #18: in sync mode 0.1 and 0.3 held the curriculum where 1 collapsed
+  // (deploy/models/README.md, GRU section).
   double rnn_lr_scale = 1.0;
 
   void describe(config::Fields& f);
