@@ -197,6 +197,42 @@ int run_bench_nets(double seconds, const std::string& json) {
     js.add("actor_critic_forward_obs_per_s", fwd);
     js.add("actor_critic_train_samples_per_s", bwd);
   }
+  // Recurrent PPO's minibatch (ppo.horizon 8 x 64 sequences = ppo.minibatch 512 rows, a
+  // 64-unit GRU): BPTT forward + backward by ActorCritic::sequence, against the MLP on the
+  // same rows. The multiply-adds per row of one training pass (forward, weight gradients and
+  // input gradients, none for the observation) are the GRU's 1.83x the MLP's: its state
+  // widens the first layer to 77 + 64 inputs and needs input gradients there, and the cell
+  // adds 3 x 64 x (77 + 64) (mac_ratio below). What the measured ratio has beyond that is the
+  // recurrence's small per-step products. (A hand-written scan, one autograd node with its
+  // own backward, measured 0.95-1.14x this sequence(): dispatch is not where the time goes.)
+  {
+    constexpr int kT = 8, kS = 64, kH = 64;
+    constexpr double kMlpMacs = kObsDim * 256 + 256 * 128 + 128 * 64 + 64 * (kActionDim + 1);
+    constexpr double kGruMacs = kMlpMacs + kH * 256 + 3 * kH * (kObsDim + kH);
+    const double mac_ratio = (3 * kGruMacs - 3 * kH * kObsDim) / (3 * kMlpMacs - kObsDim * 256);
+    torch::manual_seed(1);
+    nets::ActorCritic gru_ac(0.0, kH), mlp_ac;
+    const torch::Tensor obs = torch::randn({kT * kS, kObsDim});
+    const torch::Tensor h0 = torch::randn({kS, kH});
+    torch::Tensor reset = torch::zeros({kT * kS}, torch::kUInt8);
+    reset.slice(0, 3 * kS, 3 * kS + kS / 8).fill_(1);  // some episodes end inside the window
+    const auto train = [&](nets::ActorCritic& ac, const nets::PolicyOutput& out) {
+      ac->zero_grad();
+      (out.mean.pow(2).sum() + out.value.pow(2).sum()).backward();
+    };
+    const double seq =
+        rate([&] { train(gru_ac, gru_ac->sequence(obs, h0, reset)); }, kT * kS, seconds);
+    const double mlp = rate([&] { train(mlp_ac, mlp_ac->forward(obs)); }, kT * kS, seconds);
+    std::cout << std::left << std::setw(16) << "GRU BPTT" << std::setw(10) << "8x64" << std::right
+              << std::setw(7) << kT * kS << std::setprecision(0) << std::setw(12) << seq
+              << "   (samples/s, forward + backward, sequence())\n"
+              << std::left << std::setw(16) << "MLP same rows" << std::setw(10) << "77"
+              << std::right << std::setw(7) << kT * kS << std::setw(12) << mlp
+              << "   (samples/s, forward + backward; the GRU takes " << std::setprecision(2)
+              << mlp / seq << "x as long, its multiply-adds are " << mac_ratio << "x)\n";
+    js.add("gru_bptt_samples_per_s", seq);
+    js.add("mlp_same_rows_samples_per_s", mlp);
+  }
   if (!json.empty()) {
     js.write(json);
     std::cerr << "bench nets: wrote " << json << "\n";

@@ -447,11 +447,9 @@ TEST(RecurrentPolicy, BpttGradientsMatchFiniteDifferences) {
   nets::ActorCriticImpl& ac = *net->net;
   const auto trunk0 = std::dynamic_pointer_cast<torch::nn::LinearImpl>(ac.trunk->ptr(0));
   const std::vector<std::pair<std::string, torch::Tensor>> checked = {
-      {"gru.weight_hh", ac.gru->weight_hh},
-      {"gru.weight_ih", ac.gru->weight_ih},
-      {"gru.bias_hh", ac.gru->bias_hh},
-      {"trunk0.weight", trunk0->weight},
-      {"h0", h0}};
+      {"gru.weight_hh", ac.gru->weight_hh}, {"gru.weight_ih", ac.gru->weight_ih},
+      {"gru.bias_hh", ac.gru->bias_hh},     {"gru.bias_ih", ac.gru->bias_ih},
+      {"trunk0.weight", trunk0->weight},    {"h0", h0}};
   std::mt19937_64 rng(11);
   const double eps = 1e-6;
   int compared = 0;
@@ -475,7 +473,7 @@ TEST(RecurrentPolicy, BpttGradientsMatchFiniteDifferences) {
       ++compared;
     }
   }
-  EXPECT_EQ(compared, 30);
+  EXPECT_EQ(compared, 36);
   // A reset cuts BPTT: the loss of sequence 1 from t = 3 on has no gradient to its start
   // state or to its earlier observations.
   torch::Tensor obs_g = obs.clone().requires_grad_(true);
