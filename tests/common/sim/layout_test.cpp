@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -398,14 +399,25 @@ struct EvalEnv {
   double size_x_m, size_y_m;
   int max_steps;
   bool axis_ends = true;  // spawn and goal on the x axis at 1.5 m, 3 m from the end walls
+  std::array<double, 3> p_WB_spawn{}, p_WG{};  // else these [m]
 };
-const EvalEnv kEvalEnvs[] = {{"easy", 7, 20, 10, 160},      {"medium", 9, 20, 10, 160},
-                             {"hard", 12, 20, 10, 160},     {"hard-swapped", 12, 20, 10, 160},
-                             {"large", 25, 30, 15, 250},    {"wall-door", 5, 20, 10, 160},
-                             {"slalom", 6, 20, 10, 160},    {"forest", 14, 20, 10, 160},
-                             {"pillars", 9, 20, 10, 160},   {"diagonal", 5, 20, 10, 160, false},
-                             {"arch-gate", 6, 20, 10, 160}, {"clusters", 7, 20, 10, 160},
-                             {"funnel", 7, 20, 10, 160},    {"staggered", 10, 20, 10, 160}};
+const EvalEnv kEvalEnvs[] = {
+    {"easy", 7, 20, 10, 160},
+    {"medium", 9, 20, 10, 160},
+    {"hard", 12, 20, 10, 160},
+    {"hard-swapped", 12, 20, 10, 160},
+    {"large", 25, 30, 15, 250},
+    {"wall-door", 5, 20, 10, 160},
+    {"slalom", 6, 20, 10, 160},
+    {"forest", 14, 20, 10, 160},
+    {"pillars", 9, 20, 10, 160},
+    {"diagonal", 5, 20, 10, 160, false, {-7, -3.5, 1.0}, {7, 3.5, 2.2}},
+    {"arch-gate", 6, 20, 10, 160},
+    {"clusters", 7, 20, 10, 160},
+    {"funnel", 7, 20, 10, 160},
+    {"staggered", 10, 20, 10, 160},
+    {"wall-gap", 5, 20, 10, 160, false, {-7, 0.5, 1.3}, {7, -0.5, 1.7}},
+    {"wall-door-wide", 8, 24, 12, 200, false, {-9, 0.5, 1.2}, {9, -0.5, 1.8}}};
 
 TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
   for (const EvalEnv& env : kEvalEnvs) {
@@ -421,14 +433,16 @@ TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
     // The policy must go around (DESIGN.md §4): every shipped layout says so.
     EXPECT_EQ(l.obstacle_height, ObstacleHeight::kCeiling);
     // Spawn 3 m from the -x wall facing +x, goal 3 m from the +x wall, both at 1.5 m; the
-    // diagonal layout's ends are in opposite corners, low and high.
+    // diagonal layout's ends are in opposite corners, low and high, and the two later wall
+    // layouts' are off the axis and at other heights.
     EXPECT_EQ(l.spawn_yaw_rad, 0.0);
     if (env.axis_ends) {
       EXPECT_EQ(l.p_WB_spawn, Eigen::Vector3d(-0.5 * env.size_x_m + 3, 0, 1.5));
       EXPECT_EQ(l.p_WG, Eigen::Vector3d(0.5 * env.size_x_m - 3, 0, 1.5));
     } else {
-      EXPECT_EQ(l.p_WB_spawn, Eigen::Vector3d(-7, -3.5, 1.0));
-      EXPECT_EQ(l.p_WG, Eigen::Vector3d(7, 3.5, 2.2));
+      EXPECT_EQ(l.p_WB_spawn,
+                Eigen::Vector3d(env.p_WB_spawn[0], env.p_WB_spawn[1], env.p_WB_spawn[2]));
+      EXPECT_EQ(l.p_WG, Eigen::Vector3d(env.p_WG[0], env.p_WG[1], env.p_WG[2]));
     }
   }
 }

@@ -296,8 +296,8 @@ TEST(ShippedLayouts, TheStraightLineIsBlockedIn3DInEvery20x10Layout) {
     ++checked;
   }
   // easy, medium, hard, hard-swapped, wall-door, slalom, forest, pillars, diagonal,
-  // arch-gate, clusters, funnel, staggered
-  EXPECT_EQ(checked, 13);
+  // arch-gate, clusters, funnel, staggered, wall-gap
+  EXPECT_EQ(checked, 14);
 }
 
 // Hands out `seeds` worlds of each level from `first_level` at both obstacle heights, with
