@@ -134,6 +134,9 @@ void SimConfig::describe(config::Fields& f) {
         "the share of curriculum worlds of levels 3-7 with a wall of fences across the "
         "enclosure and one opening (a 1.4-2.6 m gap or a U-arch door), drawn per world; "
         "navrl eval flies the command line's, whatever the policy trained with");
+  f.add("wall_opening_to_side_m", wall_opening_to_side_m, range(0, 2),
+        "the least distance from a wall's opening to the side walls (0: a door or gap may "
+        "lie against one); navrl eval flies the command line's [m]");
   f.add("level_obstacle_height", level_obstacle_height, config::any(),
         "obstacle height of curriculum levels 0-7 under auto: asset or ceiling, one value "
         "for all or 8 comma-separated");

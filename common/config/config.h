@@ -106,6 +106,8 @@ struct SimConfig {
   // The share of curriculum worlds (levels 3-7) with a wall of fences across the enclosure
   // and one opening, a gap or a U-arch door (sim/layout.h); 0: none.
   double wall_fraction = 0.0;
+  // The least distance from a wall's opening to the side walls; 0: openings may touch them.
+  double wall_opening_to_side_m = 1.0;
   // Curriculum worlds are regenerated until a conservative 3-D search at this grid size
   // proves them solvable (sim/solvability.h); 0 turns the check off.
   double world_check_resolution_m = 0.2;

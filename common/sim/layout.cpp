@@ -50,8 +50,7 @@ constexpr int kWallObstacles = 4;          // random obstacles a wall stands in 
 constexpr double kWallPieceWidth_m = 2.0;  // a fence's and a U-arch's width at scale 1
 constexpr double kWallGapMin_m = 1.4;      // 0.5 m body, 0.2 m margin each side, room
 constexpr double kWallGapMax_m = 2.6;
-constexpr double kWallOpeningToSide_m = 1.0;  // the opening's edges from the side walls
-constexpr double kWallClear_m = 1.0;          // other obstacles' centres from the wall's line
+constexpr double kWallClear_m = 1.0;  // other obstacles' centres from the wall's line
 
 constexpr std::array<AssetType, 6> kProceduralAssets = {AssetType::kFence, AssetType::kPineTree,
                                                         AssetType::kUArch, AssetType::kChair,
@@ -76,6 +75,10 @@ void check_params(const CurriculumParams& p, const LevelSpec& spec) {
           "wall_margin_m must be in [0, Y/2)");
   require(p.scale_min > 0 && p.scale_min <= p.scale_max, "need 0 < scale_min <= scale_max");
   require(p.wall_fraction >= 0 && p.wall_fraction <= 1, "wall_fraction must be in [0, 1]");
+  // The widest opening must still fit between the two distances.
+  require(p.wall_opening_to_side_m >= 0 &&
+              2 * p.wall_opening_to_side_m + kWallGapMax_m <= spec.size_y_m,
+          "wall_opening_to_side_m must be in [0, (Y - 2.6 m widest gap) / 2]");
 }
 
 ObstacleSpec random_obstacle(std::mt19937_64& rng, const CurriculumParams& p) {
@@ -292,12 +295,12 @@ void add_fence_run(std::vector<ObstacleSpec>& out, double x, double a, double b,
 }
 
 // A wall across the enclosure at a random x in [-band, band], with one opening; returns its x.
-double add_wall(WorldLayout& l, std::mt19937_64& rng, double band) {
+double add_wall(WorldLayout& l, std::mt19937_64& rng, double band, double to_side_m) {
   const double hy = 0.5 * l.size_y_m;
   const double x = uniform(rng, -band + kWallClear_m, band - kWallClear_m);
   const bool door = uniform(rng, 0, 1) < 0.5;
   const double width = door ? kWallPieceWidth_m : uniform(rng, kWallGapMin_m, kWallGapMax_m);
-  const double reach = hy - 0.5 * width - kWallOpeningToSide_m;
+  const double reach = hy - 0.5 * width - to_side_m;
   const double y = uniform(rng, -reach, reach);
   add_fence_run(l.obstacles, x, -hy, y - 0.5 * width, true);
   add_fence_run(l.obstacles, x, y + 0.5 * width, hy, false);
@@ -368,7 +371,7 @@ WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumPara
   // Drawn only when walls are on, so runs without them keep their random streams.
   if (level >= kWallMinLevel && params.wall_fraction > 0 &&
       uniform(rng, 0, 1) < params.wall_fraction) {
-    wall_x = add_wall(l, rng, band);
+    wall_x = add_wall(l, rng, band, params.wall_opening_to_side_m);
     obstacles = std::max(0, obstacles - kWallObstacles);
   }
   for (int k = 0; k < obstacles; ++k) {

@@ -64,6 +64,9 @@ struct CurriculumParams {
   // The share of the worlds of levels 3-7 with a wall across the enclosure (sim.wall_fraction;
   // see generate_level). 0: none, and no draw, so other runs keep their random streams.
   double wall_fraction = 0;
+  // The least distance from a wall's opening to the side walls (sim.wall_opening_to_side_m):
+  // 0 lets a door or gap lie against a side wall.
+  double wall_opening_to_side_m = 1.0;
   // Per level 0-7 (sim.level_obstacle_height): ceiling everywhere by default, so a policy
   // must learn to go around.
   std::array<ObstacleHeight, kNumLevels> obstacle_height = {
@@ -86,9 +89,9 @@ struct CurriculumParams {
 // the level's obstacle_height. The drone spawns at x = -X/2 + spawn_inset facing +x, the goal
 // at x = +X/2 - spawn_inset. With probability wall_fraction a world of level 3-7 also gets a
 // wall: fences (yaw 0, scale 1) across the whole width at a random x in the band, with one
-// opening, a gap 1.4-2.6 m wide or a U-arch door (even odds), at a random y at least 1 m
-// from the side walls; it stands in for 4 of the level's obstacles, and the others keep 1 m
-// off its line. Nothing here checks that the world can be solved:
+// opening, a gap 1.4-2.6 m wide or a U-arch door (even odds), at a random y at least
+// wall_opening_to_side_m from the side walls; it stands in for 4 of the level's obstacles, and the
+// others keep 1 m off its line. Nothing here checks that the world can be solved:
 // generate_solvable_level (sim/solvability.h) does, and regenerates. Throws
 // std::invalid_argument for a level outside 0-7.
 WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumParams& params = {});

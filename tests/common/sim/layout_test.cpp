@@ -258,9 +258,11 @@ std::optional<Wall> wall_of(const WorldLayout& l) {
   return std::nullopt;
 }
 
-TEST(GenerateLevel, WallsCrossTheWholeWidthWithOneOpeningAndStandInForFourObstacles) {
-  CurriculumParams p;
-  p.wall_fraction = 1;
+// Every wall of 250 worlds (levels 3-7, 50 seeds each) drawn with `p`: one opening, `to_side`
+// from the side walls or more; returns the least distance seen from an opening to a side wall.
+double check_walls(const CurriculumParams& p) {
+  const double to_side = p.wall_opening_to_side_m;
+  double nearest_side = 1e9;
   int doors = 0, gaps = 0;
   for (int level = 3; level < kNumLevels; ++level) {
     for (std::uint64_t seed = 0; seed < 50; ++seed) {
@@ -268,7 +270,10 @@ TEST(GenerateLevel, WallsCrossTheWholeWidthWithOneOpeningAndStandInForFourObstac
       std::mt19937_64 rng(seed);
       const WorldLayout l = generate_level(level, rng, p);
       const std::optional<Wall> w = wall_of(l);
-      ASSERT_TRUE(w);
+      if (!w) {
+        ADD_FAILURE() << "no wall";
+        continue;
+      }
       const double hy = 0.5 * l.size_y_m, band = 0.5 * l.size_x_m - p.end_zone_m;
       EXPECT_LE(std::abs(w->x), band - 1.0);
       // What the pieces leave open along y in [-hy, hy] (a piece spans y +-1 m).
@@ -282,23 +287,30 @@ TEST(GenerateLevel, WallsCrossTheWholeWidthWithOneOpeningAndStandInForFourObstac
         }
         if (o->p_WO.y() - 1.0 > covered_to + 1e-9) open.push_back({covered_to, o->p_WO.y() - 1});
         covered_to = std::max(covered_to, o->p_WO.y() + 1.0);
-        EXPECT_GE(o->p_WO.y(), -hy - 1e-9);
-        EXPECT_LE(o->p_WO.y(), hy + 1e-9);
+        // Inside, or (a run shorter than one fence, next to an opening near the side wall)
+        // sticking out through the side wall, never into the opening.
+        EXPECT_LT(std::abs(o->p_WO.y()), hy + 1.0 - 1e-9);
+        if (to_side >= 1.0) EXPECT_LE(std::abs(o->p_WO.y()), hy + 1e-9);
       }
       if (covered_to < hy - 1e-9) open.push_back({covered_to, hy});
       if (arch) {
         ++doors;
         EXPECT_TRUE(open.empty()) << "the door is the only way through";
-        EXPECT_GE(arch->p_WO.y() - 1.0, -hy + 1.0 - 1e-9);
-        EXPECT_LE(arch->p_WO.y() + 1.0, hy - 1.0 + 1e-9);
+        EXPECT_GE(arch->p_WO.y() - 1.0, -hy + to_side - 1e-9);
+        EXPECT_LE(arch->p_WO.y() + 1.0, hy - to_side + 1e-9);
+        nearest_side = std::min(nearest_side, hy - std::abs(arch->p_WO.y()) - 1.0);
       } else {
         ++gaps;
-        ASSERT_EQ(open.size(), 1u);
+        if (open.size() != 1u) {
+          ADD_FAILURE() << open.size() << " openings";
+          continue;
+        }
         const double width = open[0].second - open[0].first;
         EXPECT_GE(width, 1.4 - 1e-9);
         EXPECT_LE(width, 2.6 + 1e-9);
-        EXPECT_GE(open[0].first, -hy + 1.0 - 1e-9);
-        EXPECT_LE(open[0].second, hy - 1.0 + 1e-9);
+        EXPECT_GE(open[0].first, -hy + to_side - 1e-9);
+        EXPECT_LE(open[0].second, hy - to_side + 1e-9);
+        nearest_side = std::min({nearest_side, open[0].first + hy, hy - open[0].second});
       }
       // The level's obstacles less four, 1 m off the wall's line.
       const int others = static_cast<int>(l.obstacles.size() - w->pieces.size());
@@ -314,6 +326,27 @@ TEST(GenerateLevel, WallsCrossTheWholeWidthWithOneOpeningAndStandInForFourObstac
   }
   EXPECT_GT(doors, 50);  // even odds over 250 worlds
   EXPECT_GT(gaps, 50);
+  return nearest_side;
+}
+
+TEST(GenerateLevel, WallsCrossTheWholeWidthWithOneOpeningAndStandInForFourObstacles) {
+  CurriculumParams p;
+  p.wall_fraction = 1;
+  EXPECT_GE(check_walls(p), 1.0 - 1e-9);  // the default keeps openings 1 m from the sides
+}
+
+// sim.wall_opening_to_side_m = 0: a door or gap may lie against a side wall (wall-door's and
+// wall-gap's do), and the worlds are still one-opening walls.
+TEST(GenerateLevel, WallOpeningsMayTouchTheSideWallsWhenAllowed) {
+  CurriculumParams p;
+  p.wall_fraction = 1;
+  p.wall_opening_to_side_m = 0;
+  EXPECT_LT(check_walls(p), 0.75);  // 50 draws (the levels share the seeds): 0.54 m
+  p.wall_opening_to_side_m = 3.8;   // 2 x 3.8 + 2.6 > 10: no room for the widest gap
+  std::mt19937_64 rng(1);
+  EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
+  p.wall_opening_to_side_m = -0.1;
+  EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
 }
 
 TEST(GenerateLevel, WallsComeInTheirShareOfWorldsAndNeverBelowLevelThree) {
