@@ -487,7 +487,10 @@ bool refused_by_every_actor(RunPeer& peer, Write write, Field field, std::uint64
 }
 
 TEST(Training, ControlAndWeightsOfAnotherLearnerOrFarAheadAreRefused) {
-  constexpr int kIterations = 30;
+  // Long enough (~15 s on 2 Zen 5 cores) that the run outlives the samples injected below:
+  // at 30 iterations it ended in 3 s, and its STOP reached the actors before the last
+  // injected sample did (CI, 2026-12-23).
+  constexpr int kIterations = 150;  // below learner.validate_every (200): no validation row
   const std::string dir = tmp_dir("foreign");
   const std::string run_id = "foreign-" + std::to_string(getpid());
   const std::string cfg = write_config(dir, run_id, "async", kIterations);
