@@ -80,10 +80,12 @@ class Actor {
     actions_.resize(static_cast<std::size_t>(B_) * kActionDim);
     H_ = cfg.policy.hidden_units();
     hidden_.assign(static_cast<std::size_t>(B_) * static_cast<std::size_t>(H_), 0.f);
-    messages::resize_chunk(chunk_,
-                           messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
-                                                static_cast<std::uint32_t>(B_), kObsDim, kActionDim,
-                                                static_cast<std::uint32_t>(H_)});
+    mirror_ = cfg.ppo.mirror_coef > 0;
+    messages::resize_chunk(
+        chunk_, messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
+                                     static_cast<std::uint32_t>(B_),
+                                     static_cast<std::uint32_t>(chunk_obs_dim()), kActionDim,
+                                     static_cast<std::uint32_t>(H_)});
     chunk_.run_id(cfg.run.run_id);
     chunk_.actor_id(o.id);
     char host[256] = {};
@@ -342,13 +344,33 @@ class Actor {
     follower_.accepted(stream, from, now);
   }
 
-  // obs_ = [state | mu(depth)] for the pool's current observation.
+  // obs_ = [state | mu(depth)] for the pool's current observation; with the mirror loss
+  // (ppo.mirror_coef) also mirror_latent_ = mu(depth flipped left-right).
   void observe() {
     ScopedNs t(stage_ns_.encoder);
     latent_.resize(static_cast<std::size_t>(B_) * kLatentDim);
     encoder_->mu(pool_.depth(), B_, latent_.data());
     assemble_observations(pool_.state_obs(), latent_.data(), B_, obs_.data());
+    if (mirror_) {
+      flipped_.resize(static_cast<std::size_t>(B_) * pool_.image_height() * pool_.image_width());
+      flip_columns(pool_.depth(), B_, pool_.image_height(), pool_.image_width(), flipped_.data());
+      mirror_latent_.resize(latent_.size());
+      encoder_->mu(flipped_.data(), B_, mirror_latent_.data());
+    }
     obs_encoder_version_ = encoder_version_;
+  }
+
+  // The chunk's observation row of each env: o = [s | z], or [s | z | z_m] with the mirror loss.
+  int chunk_obs_dim() const { return mirror_ ? kMirrorChunkObsDim : kObsDim; }
+  void write_chunk_obs(float* out) const {
+    const std::size_t d = static_cast<std::size_t>(chunk_obs_dim());
+    for (std::size_t b = 0; b < static_cast<std::size_t>(B_); ++b) {
+      std::copy_n(obs_.begin() + static_cast<long>(b * kObsDim), kObsDim, out + b * d);
+      if (mirror_) {
+        std::copy_n(mirror_latent_.begin() + static_cast<long>(b * kLatentDim), kLatentDim,
+                    out + b * d + kObsDim);
+      }
+    }
   }
 
   void collect_chunk() {
@@ -369,7 +391,7 @@ class Actor {
     float* hidden = H_ > 0 ? hidden_.data() : nullptr;
     for (int t = 0; t < T; ++t) {
       const std::size_t row = static_cast<std::size_t>(t) * B;
-      std::copy(obs_.begin(), obs_.end(), chunk_.obs().begin() + static_cast<long>(row * kObsDim));
+      write_chunk_obs(chunk_.obs().data() + row * static_cast<std::size_t>(chunk_obs_dim()));
       {
         ScopedNs p(stage_ns_.policy);
         policy_->act(obs_.data(), B_, mean_.data(), value_.data(), hidden);
@@ -408,7 +430,7 @@ class Actor {
       }
       observe();
     }
-    std::copy(obs_.begin(), obs_.end(), chunk_.last_obs().begin());
+    write_chunk_obs(chunk_.last_obs().data());
     {
       // V(o_T) for GAE; the state stays at h_{T-1}: step 0 of the next chunk acts on o_T.
       ScopedNs p(stage_ns_.policy);
@@ -648,6 +670,8 @@ class Actor {
   std::uint64_t controls_rejected_ = 0;  // malformed control samples ignored
   std::string hostname_;
   std::vector<float> obs_, latent_, mean_, value_, actions_;
+  bool mirror_ = false;                         // ppo.mirror_coef > 0
+  std::vector<float> flipped_, mirror_latent_;  // the flipped images, their mu
   int H_ = 0;                                   // policy.recurrent's state size (0: MLP)
   std::vector<float> hidden_, scratch_hidden_;  // [B][H] the policy's state per env
   msg::ExperienceChunkV2 chunk_;

@@ -57,6 +57,7 @@ EnvParams make_env_params(const SimConfig& s) {
   p.sensor = depth_sensor_params(s);
   p.level = s.level;
   p.layout_jitter_m = s.layout_jitter_m;
+  p.mirror_world = s.mirror_world;
   p.obstacle_cap_m = s.obstacle_cap_m;
   p.obstacle_cap_fraction = s.obstacle_cap_fraction;
   if (!s.layout.empty()) {
@@ -126,6 +127,8 @@ void Env::reset(std::uint64_t seed) {
                           params_.curriculum.spawn_z_max_m);
     }
   }
+  // After the draws, so that a mirrored episode is the reflection of the unmirrored one.
+  if (params_.mirror_world) layout_ = sim::mirror_layout(layout_);
   cap_m_ = params_.obstacle_cap_m;
   if (cap_m_ > 0 && params_.obstacle_cap_fraction < 1) {
     // Drawn only when some episodes go without, so other runs keep their random streams.

@@ -47,6 +47,7 @@ struct EnvParams {
   double obstacle_cap_m = 0;  // sim.obstacle_cap_m (sim/scene.h)
   double obstacle_cap_fraction = 1;  // of the episodes, drawn at reset
   double layout_jitter_m = 0;        // fixed layouts: spawn/goal y, z moved per episode (seeded)
+  bool mirror_world = false;         // every episode's world reflected, y -> -y (sim.mirror_world)
   sim::WorldLayout layout;
   // Curriculum worlds must pass this check or are regenerated (resolution 0: no check).
   sim::SolvabilityParams world_check;

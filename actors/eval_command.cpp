@@ -84,8 +84,9 @@ SimConfig study_sim(SimConfig sim, const std::string& study, const std::string& 
                     double jitter) {
   sim.depth_noise = "none";
   sim.depth_noise_std = 0;
-  if (study == "nominal") {
+  if (study == "nominal" || study == "mirrored") {
     sim.state_action_noise_std = 0;
+    sim.mirror_world = study == "mirrored";
   } else if (study == "state_noise") {
     sim.state_action_noise_std = 0.2;
   } else if (study == "depth_noise") {
@@ -96,8 +97,9 @@ SimConfig study_sim(SimConfig sim, const std::string& study, const std::string& 
     sim.state_action_noise_std = 0.2;
     sim.depth_noise = "stereo";
   } else {
-    throw std::runtime_error("eval: unknown study '" + study +
-                             "'; expected nominal, state_noise, depth_noise or sensor_noise");
+    throw std::runtime_error(
+        "eval: unknown study '" + study +
+        "'; expected nominal, mirrored, state_noise, depth_noise or sensor_noise");
   }
   if (layout.rfind("level", 0) == 0 && layout.size() == 6 && std::isdigit(layout[5])) {
     sim.layout.clear();
@@ -697,7 +699,9 @@ int run_eval(const Config& cfg, EvalOptions o) {
   }
   report << "\n- " << o.episodes << " episodes per layout, deterministic policy (mean action, "
          << "mu latent), seed " << o.seed << ", spawn/goal jitter ±" << o.jitter << " m\n"
-         << "- studies: nominal; state_noise = multiplicative N(1, 0.2) on states and actions "
+         << "- studies: nominal; mirrored = the nominal episodes reflected y -> -y "
+            "(sim.mirror_world: the same task, so a gap to nominal is a side bias); state_noise = "
+            "multiplicative N(1, 0.2) on states and actions "
             "(thesis §7.2.2); depth_noise = additive N(0, 0.05) on depth plus the state noise "
             "(§7.2.3); sensor_noise = the stereo camera model of sim/depth_sensor.h (sim.stereo_*: "
             "range error, quantisation, occlusion shadows, dropout, holes, speckle) plus the "
@@ -830,7 +834,8 @@ void register_eval_command(cli::CommandRegistry& registry) {
   cmd.add_option("--layouts", o->layouts,
                  "layouts: easy, medium, hard, hard-swapped, large, levelN or a YAML file")
       ->delimiter(',');
-  cmd.add_option("--studies", o->studies, "nominal, state_noise, depth_noise, sensor_noise")
+  cmd.add_option("--studies", o->studies,
+                 "nominal, mirrored, state_noise, depth_noise, sensor_noise")
       ->delimiter(',');
   cmd.add_option("--episodes", o->episodes, "episodes per layout")->check(CLI::Range(1, 10000000));
   cmd.add_option("--workers", o->workers, "worker processes (0: one per core)")

@@ -30,15 +30,18 @@ std::string ChunkGate::admit(const msg::ExperienceChunkV2& c, std::uint64_t poli
   if (const std::string why = messages::check_chunk(c); !why.empty()) {
     return drop("malformed", from + ": " + why);
   }
+  // With the mirror loss each step also carries the flipped image's latent.
+  const int obs_dim = ppo_.mirror_coef > 0 ? kMirrorChunkObsDim : kObsDim;
   if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) ||
-      c.obs_dim() != static_cast<std::uint32_t>(kObsDim) ||
+      c.obs_dim() != static_cast<std::uint32_t>(obs_dim) ||
       c.act_dim() != static_cast<std::uint32_t>(kActionDim) ||
       c.rnn_units() != static_cast<std::uint32_t>(rnn_units_)) {
     return drop("shape", from + " has T=" + std::to_string(c.num_steps()) +
                              " obs_dim=" + std::to_string(c.obs_dim()) +
                              " act_dim=" + std::to_string(c.act_dim()) +
                              " rnn_units=" + std::to_string(c.rnn_units()) + ", expected T=" +
-                             std::to_string(ppo_.horizon) + " obs_dim=" + std::to_string(kObsDim) +
+                             std::to_string(ppo_.horizon) + " obs_dim=" + std::to_string(obs_dim) +
+                             (ppo_.mirror_coef > 0 ? " (ppo.mirror_coef > 0)" : "") +
                              " act_dim=" + std::to_string(kActionDim) +
                              " rnn_units=" + std::to_string(rnn_units_) + " (policy.recurrent)");
   }
@@ -99,6 +102,25 @@ bool RecordGate::admit(const msg::DepthFrame& f) {
 
 namespace {
 
+// A chunk's observations [n][obs_dim] onto the batch: o = [s | z] into obs, and for a chunk
+// of a run with the mirror loss ([s | z | z_m]) the mirror image [M s | z_m] into obs_mirror.
+// `order` lists the chunk rows in batch order.
+void append_observations(const std::vector<float>& in, std::size_t obs_dim,
+                         const std::vector<std::size_t>& order, PpoBatch& batch) {
+  const bool mirror = obs_dim == static_cast<std::size_t>(kMirrorChunkObsDim);
+  batch.obs.reserve(batch.obs.size() + order.size() * kObsDim);
+  if (mirror) batch.obs_mirror.reserve(batch.obs_mirror.size() + order.size() * kObsDim);
+  for (const std::size_t row : order) {
+    const float* o = in.data() + row * obs_dim;
+    batch.obs.insert(batch.obs.end(), o, o + kObsDim);
+    if (!mirror) continue;
+    const std::size_t at = batch.obs_mirror.size();
+    batch.obs_mirror.resize(at + kObsDim);
+    mirror_states(o, 1, batch.obs_mirror.data() + at);
+    std::copy_n(o + kObsDim, kLatentDim, batch.obs_mirror.data() + at + kStateDim);
+  }
+}
+
 // The recurrent layout: env b's T steps become rows [b*T, (b+1)*T) after `at`.
 void append_sequences(const msg::ExperienceChunkV2& c, const PpoConfig& ppo, PpoBatch& batch) {
   const std::size_t T = c.num_steps(), B = c.num_envs(), H = c.rnn_units();
@@ -120,7 +142,12 @@ void append_sequences(const msg::ExperienceChunkV2& c, const PpoConfig& ppo, Ppo
       }
     }
   };
-  rows(batch.obs, c.obs(), kObsDim);
+  std::vector<std::size_t> order;  // env-major
+  order.reserve(n);
+  for (std::size_t b = 0; b < B; ++b) {
+    for (std::size_t t = 0; t < T; ++t) order.push_back(t * B + b);
+  }
+  append_observations(c.obs(), c.obs_dim(), order, batch);
   rows(batch.action, c.action(), kActionDim);
   rows(batch.old_mu, c.action_mean(), kActionDim);
   rows(batch.old_log_prob, c.log_prob(), 1);
@@ -150,7 +177,9 @@ void append_chunk(const msg::ExperienceChunkV2& c, const PpoConfig& ppo, PpoBatc
   const int T = static_cast<int>(c.num_steps()), B = static_cast<int>(c.num_envs());
   const std::size_t n = static_cast<std::size_t>(T) * B;
   const std::size_t at = batch.size();
-  batch.obs.insert(batch.obs.end(), c.obs().begin(), c.obs().end());
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  append_observations(c.obs(), c.obs_dim(), order, batch);
   batch.action.insert(batch.action.end(), c.action().begin(), c.action().end());
   batch.old_mu.insert(batch.old_mu.end(), c.action_mean().begin(), c.action_mean().end());
   for (std::size_t i = 0; i < n; ++i) {

@@ -56,6 +56,7 @@ const std::vector<std::string>& metrics_columns() {
                                                    "clip_fraction",
                                                    "grad_norm",
                                                    "grad_norm_recurrent",
+                                                   "mirror_loss",
                                                    "lr",
                                                    "batch_steps",
                                                    "chunks",
@@ -113,6 +114,7 @@ std::map<std::string, double> metrics_row(const IterationReport& r) {
                                        {"clip_fraction", r.ppo.clip_fraction},
                                        {"grad_norm", r.ppo.grad_norm},
                                        {"grad_norm_recurrent", r.ppo.grad_norm_recurrent},
+                                       {"mirror_loss", r.ppo.mirror_loss},
                                        {"lr", r.ppo.lr},
                                        {"batch_steps", d(r.batch_steps)},
                                        {"chunks", d(r.chunks)},
@@ -163,8 +165,10 @@ std::string status_line(const IterationReport& r) {
        << 100 * o.goal_reached << "% timeout " << 100 * o.timeout << "% coll " << 100 * o.collision
        << "% oob " << 100 * o.out_of_bounds << "% | return " << o.mean_return << " | kl "
        << std::setprecision(4) << r.ppo.kl << " lr " << std::scientific << std::setprecision(1)
-       << r.ppo.lr << std::fixed << " | update " << std::setprecision(0) << 1000 * r.ppo.update_s
-       << " ms | actors " << r.actors_alive << " | dropped " << dropped_total(r);
+       << r.ppo.lr << std::fixed;
+  if (r.ppo.mirror_loss > 0) line << " mirror " << std::setprecision(4) << r.ppo.mirror_loss;
+  line << " | update " << std::setprecision(0) << 1000 * r.ppo.update_s << " ms | actors "
+       << r.actors_alive << " | dropped " << dropped_total(r);
   if (r.time_left_s >= 0) line << " | left " << format_duration(r.time_left_s);
   if (r.other_learners > 0) line << " | other learners on this run " << r.other_learners;
   if (r.vae) {

@@ -48,8 +48,8 @@ double adaptive_lr(double lr, double kl, const PpoConfig& cfg) {
 }
 
 void PpoBatch::clear() {
-  for (auto* v : {&obs, &action, &old_mu, &old_log_std, &old_log_prob, &old_value, &advantage,
-                  &returns, &rnn_h0}) {
+  for (auto* v : {&obs, &obs_mirror, &action, &old_mu, &old_log_std, &old_log_prob, &old_value,
+                  &advantage, &returns, &rnn_h0}) {
     v->clear();
   }
   reset.clear();
@@ -233,9 +233,15 @@ std::string PpoTrainer::architecture() const { return impl_->net->architecture()
 int PpoTrainer::rnn_units() const { return impl_->net->rnn_units(); }
 
 namespace {
-// A batch the trainer can take: recurrent or not as the policy is, whole sequences.
-void check_batch(const PpoBatch& b, int rnn_units) {
+// A batch the trainer can take: recurrent or not as the policy is, whole sequences, and
+// with the mirror loss on the rows' mirror images.
+void check_batch(const PpoBatch& b, int rnn_units, bool mirror) {
   const std::string what = "PPO batch of " + std::to_string(b.size()) + " rows";
+  if (mirror && b.obs_mirror.size() != b.obs.size()) {
+    throw std::invalid_argument(what + " has " + std::to_string(b.obs_mirror.size()) +
+                                " mirrored observation values, expected " +
+                                std::to_string(b.obs.size()) + " (ppo.mirror_coef > 0)");
+  }
   if (b.rnn_units != rnn_units) {
     throw std::invalid_argument(what + " has rnn_units " + std::to_string(b.rnn_units) +
                                 ", the policy " + std::to_string(rnn_units));
@@ -259,13 +265,17 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   const auto n = static_cast<std::int64_t>(batch.size());
   PpoStats stats;
   if (n == 0) return stats;
-  check_batch(batch, m.net->rnn_units());
+  const bool mirror = m.cfg.mirror_coef > 0;
+  check_batch(batch, m.net->rnn_units(), mirror);
 
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   auto view = [&](const std::vector<float>& v, std::int64_t cols) {
     return torch::from_blob(const_cast<float*>(v.data()), {n, cols}, f32);
   };
   const torch::Tensor obs = view(batch.obs, kObsDim);
+  const torch::Tensor obs_mirror = mirror ? view(batch.obs_mirror, kObsDim) : torch::Tensor();
+  const torch::Tensor action_mirror_sign =
+      torch::tensor(std::vector<float>(kActionMirrorSign.begin(), kActionMirrorSign.end()));
   const torch::Tensor action = view(batch.action, kActionDim);
   const torch::Tensor old_log_prob = view(batch.old_log_prob, 1).squeeze(1);
   // rl_games' prepare_dataset: the old values, then the returns, each through the value
@@ -332,7 +342,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
                              .item<double>();
   }
   m.net->train();
-  double kl_sum = 0, a_sum = 0, c_sum = 0, b_sum = 0, e_sum = 0, clip_sum = 0;
+  double kl_sum = 0, a_sum = 0, c_sum = 0, b_sum = 0, e_sum = 0, clip_sum = 0, mirror_sum = 0;
   double grad_sum = 0, grad_rnn_sum = 0;  // over every minibatch of the update
   torch::Tensor abs_mu_sum = torch::zeros({kActionDim}, f32);
   for (int epoch = 0; epoch < m.cfg.mini_epochs; ++epoch) {
@@ -341,7 +351,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
       std::shuffle(order.begin(), order.end(), m.rng);
     }
     const torch::Tensor perm = torch::from_blob(order.data(), {items}, torch::kInt64);
-    kl_sum = a_sum = c_sum = b_sum = e_sum = clip_sum = 0;
+    kl_sum = a_sum = c_sum = b_sum = e_sum = clip_sum = mirror_sum = 0;
     abs_mu_sum.zero_();
     for (std::int64_t k = 0; k < num_mb; ++k) {
       // Near-equal minibatches covering every sample once per epoch (rl_games requires the
@@ -361,8 +371,40 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
           ppo_loss(log_prob, old_log_prob.index_select(0, idx), advantage.index_select(0, idx),
                    out.value.squeeze(1), old_value.index_select(0, idx),
                    returns.index_select(0, idx), out.mean, out.log_std, m.cfg);
+      torch::Tensor total = loss.total;
+      if (mirror) {
+        // The policy's mean on the mirror images is pulled towards the mirror image of what it
+        // does on the batch, as the env flies it (clipped to [-1, 1]; beyond a bound nothing
+        // is pulled back). The target is held fixed, as in Mittal et al.'s rsl_rl, so the
+        // loss teaches the mirror images what the policy does rather than pulling both
+        // towards each other. A GRU runs both sequences from a zero state (every episode's
+        // start), as the mirror image of a stored start state is not known; so the loss
+        // constrains ppo.horizon steps from a fresh state, longer memories only through the
+        // weights. The weight must stay small beside PPO's (README, Training).
+        const torch::Tensor obs_m = obs_mirror.index_select(0, idx);
+        torch::Tensor target, mu_m;
+        if (H == 0) {
+          target = out.mean.detach();
+          mu_m = m.net->forward(obs_m).mean;
+        } else {
+          const torch::Tensor zero = torch::zeros({item_ids.size(0), H}, f32);
+          const torch::Tensor reset_mb = reset_all.index_select(0, idx);
+          {
+            torch::NoGradGuard no_grad;
+            target = m.net->sequence(obs_mb, zero, reset_mb).mean;
+          }
+          mu_m = m.net->sequence(obs_m, zero, reset_mb).mean;
+        }
+        target = (target * action_mirror_sign).clamp(-1.0, 1.0);
+        torch::Tensor d = mu_m - target;
+        d = torch::where(target >= 1.0, d.clamp_max(0.0),
+                         torch::where(target <= -1.0, d.clamp_min(0.0), d));
+        const torch::Tensor mirror_loss = d.pow(2).sum(-1).mean();
+        total = total + m.cfg.mirror_coef * mirror_loss;
+        mirror_sum += mirror_loss.item<double>();
+      }
       m.adam.zero_grad();
-      loss.total.backward();
+      total.backward();
       if (H > 0) grad_rnn_sum += m.recurrent_grad_norm();
       // Returns the norm before clipping; ppo.grad_norm 0 only measures it.
       grad_sum += torch::nn::utils::clip_grad_norm_(
@@ -411,6 +453,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   stats.bounds_loss = b_sum / k;
   stats.entropy = e_sum / k;
   stats.clip_fraction = clip_sum / k;
+  stats.mirror_loss = mirror_sum / k;
   stats.grad_norm = grad_sum / stats.minibatches;
   stats.grad_norm_recurrent = grad_rnn_sum / stats.minibatches;
   {

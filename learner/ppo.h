@@ -43,9 +43,12 @@ std::vector<float> update_and_normalize(nets::RunningStats& stats, const std::ve
 struct PpoBatch {
   std::size_t size() const { return old_log_prob.size(); }
   void clear();
-  int rnn_units = 0;                // H (0: MLP rows in chunk order)
-  int seq_len = 0;                  // T of each sequence (recurrent)
-  std::vector<float> obs;           // [N][77] raw
+  int rnn_units = 0;       // H (0: MLP rows in chunk order)
+  int seq_len = 0;         // T of each sequence (recurrent)
+  std::vector<float> obs;  // [N][77] raw
+  // ppo.mirror_coef > 0: the mirror image of each row's observation, [M s | z_m] (z_m the
+  // latent of the image flipped left-right; sim/observation_layout.h); else empty.
+  std::vector<float> obs_mirror;    // [N][77] raw
   std::vector<float> action;        // [N][3]
   std::vector<float> old_mu;        // [N][3]
   std::vector<float> old_log_std;   // [N][3]
@@ -70,6 +73,10 @@ struct PpoStats {
   // and the share of it on the recurrent weights (GRU cell and the first layer's state
   // columns: frozen ones too, whose gradient still counts in the clipped norm; 0: MLP).
   double grad_norm = 0, grad_norm_recurrent = 0;
+  // ppo.mirror_coef: mean over the last mini-epoch of sum_dims (mu(M o) - M_a mu(o))^2, the
+  // policy's asymmetry as the env flies it (means clipped to [-1, 1]; recurrent: both
+  // sequences from a zero start state); 0 when off.
+  double mirror_loss = 0;
   // Per action (forward, vertical, yaw rate): sigma after the update, and the mean |mu| of the
   // last mini-epoch. The env clips actions to [-1, 1], so a |mu| well above 1 is an action the
   // policy saturates, whose sigma no longer changes the flight (and the entropy bonus can grow

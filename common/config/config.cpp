@@ -118,6 +118,9 @@ void SimConfig::describe(config::Fields& f) {
   f.add("layout_jitter_m", layout_jitter_m, range(0, 10),
         "fixed layouts: spawn and goal y (and z within the spawn heights) drawn per episode "
         "within +-this of the file's [m]");
+  f.add("mirror_world", mirror_world,
+        "fly the mirror image (y -> -y) of every world, level or layout, start jitter "
+        "included: the same episodes as without, reflected (eval study 'mirrored')");
   f.add("spawn_z_min_m", spawn_z_min_m, range(0.2, 2.8), "lowest spawn/goal height [m]");
   f.add("spawn_z_max_m", spawn_z_max_m, range(0.2, 2.8), "highest spawn/goal height [m]");
   f.add("obstacle_height", obstacle_height, config::one_of({"auto", "asset", "ceiling"}),
@@ -214,6 +217,10 @@ void PpoConfig::describe(config::Fields& f) {
   f.add("rnn_lr_scale", rnn_lr_scale, range(0, 1),
         "GRU policies: the GRU cell and the first layer's state columns learn at this times "
         "lr (0: frozen)");
+  f.add("mirror_coef", mirror_coef, range(0, 100),
+        "weight of the mirror-symmetry loss: the policy's mean on the y -> -y mirror image of "
+        "each step (depth flipped left-right) against the mirrored mean (0: off; on, actors "
+        "encode every image twice)");
 }
 
 void PolicyConfig::describe(config::Fields& f) {

@@ -91,6 +91,7 @@ struct SimConfig {
   std::string layout;                         // a layout name or YAML file; "" = curriculum level
   std::string envs_dir = "deploy/envs";       // where named layouts live
   double layout_jitter_m = 0.0;               // fixed layouts: spawn/goal y, z drawn per episode
+  bool mirror_world = false;                  // fly each world's mirror image (sim/layout.h)
   double spawn_z_min_m = 1.0;                 // spawn/goal heights (thesis §9.2.1)
   double spawn_z_max_m = 2.0;
   // asset: obstacles at their asset height (thesis-like); ceiling: stretched up to the
@@ -180,6 +181,13 @@ struct PpoConfig {
   // function). Issue #18: in sync mode 0.1 and 0.3 held the curriculum where 1 collapsed
   // (deploy/models/README.md, GRU section).
   double rnn_lr_scale = 1.0;
+  // Mirror-symmetry loss (Yu et al. 2018; Mittal et al. 2024): the task is symmetric under
+  // the reflection y -> -y, so the policy's mean on the mirror image of an observation
+  // sequence should be the mirror image of its mean on the sequence (yaw rate negated).
+  // Weight of that squared difference in the PPO loss; 0: off. When on, actors also encode
+  // each depth image flipped left-right and send the latent with the step (obs_dim 141,
+  // idl/experience_chunk.idl).
+  double mirror_coef = 0.0;
 
   void describe(config::Fields& f);
 };

@@ -6,6 +6,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
@@ -76,9 +77,15 @@ void check_params(const CurriculumParams& p, const LevelSpec& spec) {
   require(p.scale_min > 0 && p.scale_min <= p.scale_max, "need 0 < scale_min <= scale_max");
   require(p.wall_fraction >= 0 && p.wall_fraction <= 1, "wall_fraction must be in [0, 1]");
   // The widest opening must still fit between the two distances.
-  require(p.wall_opening_to_side_m >= 0 &&
-              2 * p.wall_opening_to_side_m + kWallGapMax_m <= spec.size_y_m,
-          "wall_opening_to_side_m must be in [0, (Y - 2.6 m widest gap) / 2]");
+  const double to_side_max_m = 0.5 * (spec.size_y_m - kWallGapMax_m);
+  if (!(p.wall_opening_to_side_m >= 0 && p.wall_opening_to_side_m <= to_side_max_m)) {
+    char what[160];
+    std::snprintf(what, sizeof what,
+                  "wall_opening_to_side_m must be in [0, %g] (half of the %g m width less the "
+                  "%g m widest gap), got %g",
+                  to_side_max_m, spec.size_y_m, kWallGapMax_m, p.wall_opening_to_side_m);
+    require(false, what);
+  }
 }
 
 ObstacleSpec random_obstacle(std::mt19937_64& rng, const CurriculumParams& p) {
@@ -388,6 +395,19 @@ WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumPara
     l.obstacles.push_back(o);
   }
   return l;
+}
+
+WorldLayout mirror_layout(const WorldLayout& layout) {
+  WorldLayout m = layout;
+  m.name = layout.name + "-mirrored";
+  m.p_WB_spawn.y() = -layout.p_WB_spawn.y();
+  m.p_WG.y() = -layout.p_WG.y();
+  m.spawn_yaw_rad = -layout.spawn_yaw_rad;
+  for (ObstacleSpec& o : m.obstacles) {
+    o.p_WO.y() = -o.p_WO.y();
+    o.yaw_rad = -o.yaw_rad;
+  }
+  return m;
 }
 
 WorldLayout load_layout(const std::string& path) {

@@ -96,6 +96,14 @@ struct CurriculumParams {
 // std::invalid_argument for a level outside 0-7.
 WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumParams& params = {});
 
+// The layout's mirror image in the world's x-z plane (y -> -y): positions' y and every yaw
+// negated, name + "-mirrored". Exact for the procedural assets that are mirror-symmetric about
+// their own x-z plane (fence, pine tree, U-arch, chair, pyramid); a stone (jittered
+// outline) and an OBJ mesh come out as the same shape turned, not reflected. The task is
+// symmetric under this reflection (sim/observation_layout.h), so a policy should fly both
+// alike; `navrl eval --studies mirrored` measures how far it does.
+WorldLayout mirror_layout(const WorldLayout& layout);
+
 // YAML layout files (deploy/envs/*.yaml); load throws std::runtime_error naming the file and
 // the offending key. Unknown keys are errors. `obstacle_height: asset|ceiling` is optional
 // (default ceiling).

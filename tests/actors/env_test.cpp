@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
+
 #include "actors/env_pool.h"
 #include "sim/scene.h"
 
@@ -327,6 +330,47 @@ TEST(Env, ObstacleCapsAreDrawnPerEpisodeAndChangeOnlyTheImage) {
     ASSERT_EQ(open.state_obs(), capped.state_obs()) << "step " << t;
     ASSERT_EQ(open.info().end.outcome, capped.info().end.outcome) << "step " << t;
     ASSERT_EQ(open.info().reward.total, capped.info().reward.total) << "step " << t;
+  }
+}
+
+// sim.mirror_world flies each episode's reflection (y -> -y), and the simulator is symmetric
+// under it: the reflected flight of the reflected world sees the mirrored state and the
+// image flipped left-right (what ppo.mirror_coef's loss relies on). wall-door has only
+// mirror-symmetric assets (fences, a U-arch); the jitter moves the start off the axis.
+TEST(Env, TheReflectedWorldFlownReflectedGivesTheMirroredObservations) {
+  SimConfig s;
+  s.layout = "wall-door";
+  s.layout_jitter_m = 1.0;
+  EnvParams plain_p = make_env_params(s);
+  s.mirror_world = true;
+  Env plain(plain_p, device()), mirrored(make_env_params(s), device());
+  const int W = plain_p.camera.width, H = plain_p.camera.height;
+  for (std::uint64_t seed : {3u, 4u}) {
+    plain.reset(seed);
+    mirrored.reset(seed);
+    EXPECT_EQ(mirrored.layout().p_WB_spawn.y(), -plain.layout().p_WB_spawn.y());
+    EXPECT_NE(plain.layout().p_WB_spawn.y(), 0.0);
+    std::vector<float> flipped(plain.depth().size());
+    for (int t = 0; t < 25 && !plain.info().end.terminated; ++t) {
+      std::vector<float> act = actions_for(t, 1), act_m = act;
+      act_m[2] = -act[2];  // yaw rate
+      plain.step(act.data());
+      mirrored.step(act_m.data());
+      std::array<float, kStateDim> expect{};
+      mirror_states(plain.state_obs().data(), 1, expect.data());
+      for (int i = 0; i < kStateDim; ++i) {
+        ASSERT_NEAR(mirrored.state_obs()[i], expect[i], 1e-4)
+            << "seed " << seed << " step " << t << " state index " << i;
+      }
+      flip_columns(plain.depth().data(), 1, H, W, flipped.data());
+      int differ = 0;
+      for (std::size_t k = 0; k < flipped.size(); ++k) {
+        differ += std::abs(flipped[k] - mirrored.depth()[k]) > 1e-3f;
+      }
+      EXPECT_LE(differ, W * H / 200) << "seed " << seed << " step " << t;  // 0.5 %: edge pixels
+      ASSERT_NEAR(mirrored.info().reward.total, plain.info().reward.total, 1e-4);
+      ASSERT_EQ(mirrored.info().end.outcome, plain.info().end.outcome);
+    }
   }
 }
 

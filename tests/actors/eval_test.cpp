@@ -71,6 +71,33 @@ class ConstantController : public EvalController {
   float a_[3];
 };
 
+// The `mirrored` study (sim.mirror_world) flies the nominal episodes reflected: a symmetric
+// controller flies them reflected too, one that always turns left does not.
+TEST(Eval, TheMirroredStudyFliesTheNominalEpisodesReflected) {
+  SimConfig nominal = sim_for("wall-door"), mirrored = nominal;
+  mirrored.mirror_world = true;
+  auto straight = make_straight_controller();
+  const auto a = run_episodes(nominal, *straight, 0, 4, 7, 2);
+  const auto b = run_episodes(mirrored, *straight, 0, 4, 7, 2);
+  ASSERT_EQ(a.size(), 4u);
+  ASSERT_EQ(b.size(), 4u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].outcome, b[i].outcome);
+    EXPECT_NEAR(a[i].path_length_m, b[i].path_length_m, 1e-3);
+    ASSERT_EQ(a[i].trajectory_W.size(), b[i].trajectory_W.size());
+    EXPECT_NE(a[i].trajectory_W.front().y(), 0.f);  // the jitter moved the start off the axis
+    for (std::size_t k = 0; k < a[i].trajectory_W.size(); ++k) {
+      ASSERT_NEAR(b[i].trajectory_W[k].y(), -a[i].trajectory_W[k].y(), 1e-3) << "episode " << i;
+      ASSERT_NEAR(b[i].trajectory_W[k].x(), a[i].trajectory_W[k].x(), 1e-3) << "episode " << i;
+    }
+  }
+  ConstantController left(0.5f, 0.f, 0.3f);
+  const auto l = run_episodes(nominal, left, 0, 1, 7, 1);
+  const auto m = run_episodes(mirrored, left, 0, 1, 7, 1);
+  ASSERT_GT(l[0].trajectory_W.size(), 10u);
+  EXPECT_GT(std::abs(m[0].trajectory_W[10].y() + l[0].trajectory_W[10].y()), 0.1);
+}
+
 // What a collision hit is reported from where it was: a wall flown into head-on is seen and
 // ahead; a block backed into is outside the camera's view and behind; the ground sunk onto is
 // below; and the result lines carry it to the eval report.

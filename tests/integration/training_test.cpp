@@ -37,13 +37,16 @@ using namespace std::chrono_literals;
 using namespace testing_support;
 
 // A tiny run: 4 envs per actor, 64 steps per iteration, VAE fine-tuning every 2 iterations.
+// `extra`: YAML before the run's; `ppo_extra`: more keys of its ppo map (", key: value").
 std::string write_config(const std::string& dir, const std::string& run_id, const std::string& mode,
-                         int max_iterations, const std::string& extra = "") {
+                         int max_iterations, const std::string& extra = "",
+                         const std::string& ppo_extra = "") {
   const std::string path = dir + "/test_config.yaml";
   std::ofstream f(path);
   f << extra;
   f << "run: {run_id: " << run_id << ", run_dir: " << dir << "/run, seed: 3}\n"
-    << "ppo: {mode: " << mode << ", steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
+    << "ppo: {mode: " << mode << ", steps_per_iteration: 64, minibatch: 32, mini_epochs: 2"
+    << ppo_extra << "}\n"
     << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
     << "learner: {vae_every: 2, vae_batch: 4, vae_steps: 1, reservoir_frames: 64,\n"
     << "          checkpoint_every: 2, actor_timeout_s: 1.5, sync_timeout_s: 20}\n"
@@ -65,14 +68,16 @@ std::unique_ptr<ChildProcess> start(const std::vector<std::string>& args, const 
 }
 
 // Two runs side by side (different run ids, so different topics): timing differs, the
-// learning must not. `extra`: YAML added to the tiny run's config.
-void expect_sync_runs_identical(const std::string& name, const std::string& extra) {
+// learning must not. `extra`, `ppo_extra`: added to the tiny run's config (write_config).
+// `first`, when given, gets the first run's metrics.
+void expect_sync_runs_identical(const std::string& name, const std::string& extra,
+                                const std::string& ppo_extra = "", Csv* first = nullptr) {
   std::vector<std::string> dirs;
   std::vector<std::unique_ptr<ChildProcess>> learners, actors;
   for (int r = 0; r < 2; ++r) {
     const std::string dir = tmp_dir(name + std::to_string(r));
     const std::string cfg = write_config(
-        dir, name + std::to_string(r) + "-" + std::to_string(getpid()), "sync", 4, extra);
+        dir, name + std::to_string(r) + "-" + std::to_string(getpid()), "sync", 4, extra, ppo_extra);
     learners.push_back(start({"learner", "--config", cfg}, dir + "/learner.log"));
     actors.push_back(start({"actor", "--config", cfg, "--id", "0"}, dir + "/actor.log"));
     dirs.push_back(dir);
@@ -98,6 +103,7 @@ void expect_sync_runs_identical(const std::string& name, const std::string& extr
   EXPECT_EQ(a.get(3, "encoder_version"), "3");  // two VAE rounds took part (iterations 2, 4)
   EXPECT_NE(a.get(3, "vae_loss"), "");
   EXPECT_EQ(a.get(3, "dropped_total"), "0");
+  if (first) *first = a;
 }
 
 TEST(Training, SyncModeGivesIdenticalMetricsForTheSameSeed) {
@@ -108,6 +114,18 @@ TEST(Training, SyncModeGivesIdenticalMetricsForTheSameSeed) {
 // chunks' start states; neither may depend on timing.
 TEST(Training, SyncModeWithAGruPolicyGivesIdenticalMetricsForTheSameSeed) {
   expect_sync_runs_identical("syncgru", "policy: {recurrent: gru, rnn_units: 16}\n");
+}
+
+// ppo.mirror_coef: the actors send each step's flipped-image latent too (obs_dim 141), the
+// learner's loss reads them; every chunk is admitted and the loss is reported.
+TEST(Training, SyncModeWithTheMirrorLossGivesIdenticalMetricsForTheSameSeed) {
+  Csv metrics;
+  expect_sync_runs_identical("syncmirror", "policy: {recurrent: gru, rnn_units: 16}\n",
+                             ", mirror_coef: 1", &metrics);
+  ASSERT_EQ(metrics.rows.size(), 4u);
+  for (std::size_t row = 0; row < 4; ++row) {
+    EXPECT_GT(std::stod(metrics.get(row, "mirror_loss")), 0.0) << "iteration " << row + 1;
+  }
 }
 
 // Bad chunks on the run's experience topic, written by this (test) process.

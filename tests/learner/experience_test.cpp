@@ -9,6 +9,7 @@
 
 #include "learner/episode_stats.h"
 #include "messages/experience_layout.h"
+#include "sim/observation_layout.h"
 
 namespace navrl::learner {
 namespace {
@@ -124,6 +125,53 @@ TEST(AppendChunk, RecurrentChunksBecomeSequencesWithStartStatesAndResets) {
   EXPECT_EQ(gru3.admit(c, 0, 0), "");
   EXPECT_EQ(mlp3.admit(c, 0, 0), "shape");
   EXPECT_NE(mlp3.last_detail().find("rnn_units=2, expected"), std::string::npos);
+}
+
+// ppo.mirror_coef > 0: chunks carry [s | z | z_m] (obs_dim 141); the batch gets o = [s | z]
+// and its mirror image [M s | z_m], in both layouts; the gate wants the width the run sends.
+TEST(AppendChunk, MirrorChunksGiveEachRowItsMirrorImage) {
+  PpoConfig ppo;
+  ppo.horizon = 3;
+  ppo.mirror_coef = 0.5;
+  for (const std::uint32_t H : {0u, 2u}) {
+    msg::ExperienceChunkV2 c;
+    messages::resize_chunk(c, messages::ChunkShape{3, 2, kMirrorChunkObsDim, 3, H});  // T=3, B=2
+    c.run_id("r");
+    for (std::size_t i = 0; i < c.obs().size(); ++i) {
+      c.obs()[i] = static_cast<float>(i % kMirrorChunkObsDim) + 1000.f * (i / kMirrorChunkObsDim);
+    }
+    messages::seal_chunk(c);
+    ChunkGate mirror_on("r", ppo, static_cast<int>(H));
+    EXPECT_EQ(mirror_on.admit(c, 0, 0), "");
+    PpoConfig plain = ppo;
+    plain.mirror_coef = 0;
+    ChunkGate mirror_off("r", plain, static_cast<int>(H));
+    EXPECT_EQ(mirror_off.admit(c, 0, 0), "shape");
+    EXPECT_NE(mirror_off.last_detail().find("obs_dim=141 act_dim=3"), std::string::npos)
+        << mirror_off.last_detail();
+
+    PpoBatch batch;
+    append_chunk(c, ppo, batch);
+    ASSERT_EQ(batch.obs.size(), 6u * kObsDim);
+    ASSERT_EQ(batch.obs_mirror.size(), batch.obs.size());
+    for (std::size_t r = 0; r < 6; ++r) {
+      // The chunk row of batch row r: recurrent batches are env-major (row s*T + t is env s's
+      // step t, chunk row t*B + s).
+      const std::size_t row = H == 0 ? r : (r % 3) * 2 + r / 3;
+      const float base = 1000.f * static_cast<float>(row);
+      for (int k = 0; k < kObsDim; ++k) {
+        EXPECT_EQ(batch.obs[r * kObsDim + k], base + k);
+      }
+      for (int k = 0; k < kStateDim; ++k) {
+        EXPECT_EQ(batch.obs_mirror[r * kObsDim + k], kStateMirrorSign[k] * (base + k));
+      }
+      for (int k = 0; k < kLatentDim; ++k) {
+        EXPECT_EQ(batch.obs_mirror[r * kObsDim + kStateDim + k], base + kObsDim + k);
+      }
+    }
+  }
+  // A 77-wide chunk in a run with the mirror loss is refused as well.
+  EXPECT_EQ(ChunkGate("r", ppo).admit(chunk(0, 0, 3), 0, 0), "shape");
 }
 
 EpisodeRecord episode(int level, sim::Outcome o, bool goal) {

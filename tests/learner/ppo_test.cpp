@@ -155,6 +155,54 @@ TEST(PpoTrainer, SameSeedSameBatchesSamePolicy) {
   EXPECT_EQ(act(a.policy_blob(), probe.obs), act(b.policy_blob(), probe.obs));
 }
 
+// ppo.mirror_coef: mean over rows of |mu(M o) - M_a mu(o)|^2 of an MLP policy blob, the
+// means clipped as the env clips them.
+double asymmetry(const std::vector<std::uint8_t>& blob, const PpoBatch& b) {
+  const std::vector<float> a = act(blob, b.obs), m = act(blob, b.obs_mirror);
+  const std::size_t n = b.size();
+  double sum = 0;
+  for (std::size_t r = 0; r < n; ++r) {
+    for (int k = 0; k < kActionDim; ++k) {
+      // As the env flies them: clipped to [-1, 1].
+      const auto clip = [](float v) { return std::clamp(v, -1.f, 1.f); };
+      const double d =
+          clip(m[r * kActionDim + k]) - kActionMirrorSign[k] * clip(a[r * kActionDim + k]);
+      sum += d * d;
+    }
+  }
+  return sum / static_cast<double>(n);
+}
+
+TEST(PpoTrainer, MirrorLossMakesThePolicyActMirroredOnMirroredObservations) {
+  PpoConfig cfg;
+  cfg.minibatch = 64;
+  cfg.mini_epochs = 4;
+  PpoTrainer off(cfg, 3);
+  cfg.mirror_coef = 1.0;
+  PpoTrainer on(cfg, 3);
+  PpoBatch probe = synthetic_batch(256, 99);
+  add_mirror_images(probe);
+  const double before = asymmetry(on.policy_blob(), probe);
+  double first = 0, last = 0;
+  for (std::uint64_t it = 0; it < 12; ++it) {
+    PpoBatch batch = synthetic_batch(256, it);
+    add_mirror_images(batch);
+    EXPECT_EQ(off.update(batch).mirror_loss, 0.0);  // off: not computed
+    const double loss = on.update(batch).mirror_loss;
+    (it == 0 ? first : last) = loss;
+  }
+  const double a_off = asymmetry(off.policy_blob(), probe),
+               a_on = asymmetry(on.policy_blob(), probe);
+  std::cout << "asymmetry on unseen rows: initial " << before << ", trained without the loss "
+            << a_off << ", with it " << a_on << "; mirror_loss " << first << " -> " << last << "\n";
+  // PPO on random advantages moves the policy (the loss's target) at random: without the loss
+  // it grows 7x more asymmetric on unseen rows; the loss keeps it near its start.
+  EXPECT_GT(first, 0.0);
+  EXPECT_LT(a_on, 0.2 * a_off);
+  // On, a batch without the mirror images is refused.
+  EXPECT_THROW(on.update(synthetic_batch(64, 5)), std::invalid_argument);
+}
+
 TEST(PpoTrainer, CheckpointResumesBitExactly) {
   PpoConfig cfg;
   cfg.minibatch = 64;
@@ -537,6 +585,27 @@ TEST(PpoTrainer, RecurrentSameSeedSameBatchesSamePolicyAndBitExactResume) {
   const PpoBatch next = recurrent_batch(32, 8, 5);
   EXPECT_EQ(a.update(next).actor_loss, c.update(next).actor_loss);
   EXPECT_EQ(a.policy_blob(), c.policy_blob());
+}
+
+// The GRU's mirror loss (both sequences from a zero state) keeps the policy symmetric where
+// a trainer that only measures it (a negligible weight) drifts.
+TEST(PpoTrainer, RecurrentMirrorLossKeepsThePolicySymmetric) {
+  PpoConfig cfg;
+  cfg.minibatch = 64;
+  cfg.mini_epochs = 4;
+  cfg.mirror_coef = 1e-9;
+  PpoTrainer measured(cfg, 3, kUnits);
+  cfg.mirror_coef = 1.0;
+  PpoTrainer on(cfg, 3, kUnits);
+  double a_measured = 0, a_on = 0;
+  for (std::uint64_t it = 0; it < 12; ++it) {
+    PpoBatch batch = recurrent_batch(32, 8, it);
+    add_mirror_images(batch);
+    a_measured = measured.update(batch).mirror_loss;
+    a_on = on.update(batch).mirror_loss;
+  }
+  EXPECT_GT(a_on, 0.0);
+  EXPECT_LT(a_on, 0.5 * a_measured) << "mirror_loss " << a_on << " against " << a_measured;
 }
 
 TEST(PpoTrainer, RecurrentAndMlpBatchesAreNotMixedUp) {

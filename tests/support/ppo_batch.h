@@ -1,6 +1,7 @@
 #pragma once
 // Random experience for PPO tests: standardised observations (the state part with mean 1 and
 // std 3), actions and advantages, behaviour policy N(0, 1), returns around 5.
+#include <algorithm>
 #include <cstdint>
 #include <random>
 
@@ -26,6 +27,19 @@ inline PpoBatch synthetic_batch(std::size_t n, std::uint64_t seed) {
     b.returns.push_back(5.f + g(rng));
   }
   return b;
+}
+
+// Fills b.obs_mirror (ppo.mirror_coef) with each row's mirror image: the state's by the sign
+// table, the latent's stood in for by the latent reversed (a fixed reordering, as flipping
+// the image is a fixed map of it).
+inline void add_mirror_images(PpoBatch& b) {
+  b.obs_mirror.resize(b.obs.size());
+  for (std::size_t r = 0; r < b.size(); ++r) {
+    const float* o = b.obs.data() + r * kObsDim;
+    float* m = b.obs_mirror.data() + r * kObsDim;
+    mirror_states(o, 1, m);
+    std::reverse_copy(o + kStateDim, o + kObsDim, m + kStateDim);
+  }
 }
 
 }  // namespace navrl::learner

@@ -344,7 +344,14 @@ TEST(GenerateLevel, WallOpeningsMayTouchTheSideWallsWhenAllowed) {
   EXPECT_LT(check_walls(p), 0.75);  // 50 draws (the levels share the seeds): 0.54 m
   p.wall_opening_to_side_m = 3.8;   // 2 x 3.8 + 2.6 > 10: no room for the widest gap
   std::mt19937_64 rng(1);
-  EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
+  try {
+    generate_level(3, rng, p);
+    ADD_FAILURE() << "wall_opening_to_side_m 3.8 in a 10 m wide level was accepted";
+  } catch (const std::invalid_argument& e) {
+    // The message names the bound for this level and the value it got.
+    EXPECT_NE(std::string(e.what()).find("must be in [0, 3.7]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("got 3.8"), std::string::npos) << e.what();
+  }
   p.wall_opening_to_side_m = -0.1;
   EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
 }

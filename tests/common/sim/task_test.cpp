@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -220,6 +221,39 @@ TEST(StateObservation, QuaternionSignIsCanonicalWithNonNegativeW) {
   EXPECT_NEAR(b[8], 0.36f, kObsTol);
   EXPECT_NEAR(b[9], 0.48f, kObsTol);
   for (int i = 0; i < kStateDim; ++i) EXPECT_NEAR(a[i], b[i], kObsTol) << "index " << i;
+}
+
+// The sign table of the mirror image (ppo.mirror_coef) against the reflection done on the
+// body state itself: p -> M p, v -> M v, R -> M R M, body rates -> (det M) M w, goal -> M g.
+TEST(StateObservation, MirroringTheStateIsTheObservationOfTheReflectedBody) {
+  const Eigen::Matrix3d M = Eigen::Vector3d(1, -1, 1).asDiagonal();
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-2, 2);
+  for (int k = 0; k < 20; ++k) {
+    BodyState s;
+    s.p_WB = {u(rng), u(rng), 1 + 0.5 * u(rng)};
+    s.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(0.2 * u(rng), Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(0.2 * u(rng), Eigen::Vector3d::UnitX()));
+    s.v_WB_W = {u(rng), u(rng), u(rng)};
+    s.w_WB_B = {u(rng), u(rng), u(rng)};
+    const Eigen::Vector3d p_WG(u(rng), u(rng), 1.5);
+    BodyState r;
+    r.p_WB = M * s.p_WB;
+    r.q_WB = Eigen::Quaterniond(Eigen::Matrix3d(M * s.q_WB.toRotationMatrix() * M));
+    r.v_WB_W = M * s.v_WB_W;
+    r.w_WB_B = -(M * s.w_WB_B);  // det M = -1
+    const auto obs = build_state_observation(s, p_WG, 1.25);
+    const auto reflected = build_state_observation(r, M * p_WG, 1.25);
+    std::array<float, kStateDim> mirrored{};
+    mirror_states(obs.data(), 1, mirrored.data());
+    for (int i = 0; i < kStateDim; ++i) {
+      EXPECT_NEAR(mirrored[i], reflected[i], 1e-5f) << "draw " << k << ", index " << i;
+    }
+    std::array<float, kStateDim> back{};
+    mirror_states(mirrored.data(), 1, back.data());
+    EXPECT_EQ(back, obs);  // an involution
+  }
 }
 
 TEST(StateObservation, PositionScaleDividesPositionOnly) {
