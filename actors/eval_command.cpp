@@ -574,43 +574,47 @@ void draw(const fs::path& path, const SimConfig& sim, const std::vector<EpisodeR
 int run_compare(const Config& cfg, const EvalOptions& o, int workers) {
   const fs::path dir(o.out_dir);
   fs::create_directories(dir / "tmp");
-  const std::string study = o.studies.front();
+  std::string studies;
+  for (const std::string& s : o.studies) studies += (studies.empty() ? "" : ", ") + s;
   std::ostringstream md;
   md << "# navrl eval --compare\n\nA = `" << o.compare[0] << "`, B = `" << o.compare[1]
-     << "`; study " << study << ", " << o.episodes << " episodes per layout, seed " << o.seed
+     << "`; studies " << studies << ", " << o.episodes << " episodes per layout, seed " << o.seed
      << " (the same episodes for both). Intervals: 95 % Wilson for each rate, normal "
         "approximation for the difference.\n\n"
-     << "| layout | rate | A | B | B - A |\n|---|---|---:|---:|---:|\n";
+     << "| study | layout | rate | A | B | B - A |\n|---|---|---|---:|---:|---:|\n";
   std::ofstream csv(dir / "compare.csv");
-  csv << "layout,rate,a,a_lo,a_hi,b,b_lo,b_hi,diff,diff_lo,diff_hi\n";
-  for (const std::string& layout : o.layouts) {
-    std::vector<Row> rows;
-    for (const std::string& ck : o.compare) {
-      const Loaded l = load(o, cfg, ck);
-      const SimConfig sim = study_sim(l.sim, study, layout, o.jitter);
-      rows.push_back(summarize(layout, sim, evaluate(o, ck, study, layout, dir / "tmp", workers)));
-    }
-    for (const auto& [name, pick] :
-         std::vector<std::pair<std::string, int Row::*>>{{"timeout", &Row::timeouts},
-                                                         {"goal reached", &Row::goal_reached},
-                                                         {"collision", &Row::collisions},
-                                                         {"out of bounds", &Row::out_of_bounds}}) {
-      const Row &a = rows[0], &b = rows[1];
-      const double pa = a.rate(a.*pick), pb = b.rate(b.*pick);
-      const auto ca = wilson(a.*pick, a.episodes), cb = wilson(b.*pick, b.episodes);
-      const double se = std::sqrt(pa * (1 - pa) / std::max(1, a.episodes) +
-                                  pb * (1 - pb) / std::max(1, b.episodes));
-      auto pct = [](double v) {
-        std::ostringstream os;
-        os << std::fixed << std::setprecision(1) << 100 * v;
-        return os.str();
-      };
-      md << "| " << layout << " | " << name << " | " << pct(pa) << " [" << pct(ca.first) << ", "
-         << pct(ca.second) << "] | " << pct(pb) << " [" << pct(cb.first) << ", " << pct(cb.second)
-         << "] | " << pct(pb - pa) << " ± " << pct(1.96 * se) << " |\n";
-      csv << layout << ',' << name << ',' << pa << ',' << ca.first << ',' << ca.second << ',' << pb
-          << ',' << cb.first << ',' << cb.second << ',' << pb - pa << ',' << pb - pa - 1.96 * se
-          << ',' << pb - pa + 1.96 * se << '\n';
+  csv << "study,layout,rate,a,a_lo,a_hi,b,b_lo,b_hi,diff,diff_lo,diff_hi\n";
+  for (const std::string& study : o.studies) {
+    for (const std::string& layout : o.layouts) {
+      std::vector<Row> rows;
+      for (const std::string& ck : o.compare) {
+        const Loaded l = load(o, cfg, ck);
+        const SimConfig sim = study_sim(l.sim, study, layout, o.jitter);
+        rows.push_back(
+            summarize(layout, sim, evaluate(o, ck, study, layout, dir / "tmp", workers)));
+      }
+      for (const auto& [name, pick] : std::vector<std::pair<std::string, int Row::*>>{
+               {"timeout", &Row::timeouts},
+               {"goal reached", &Row::goal_reached},
+               {"collision", &Row::collisions},
+               {"out of bounds", &Row::out_of_bounds}}) {
+        const Row &a = rows[0], &b = rows[1];
+        const double pa = a.rate(a.*pick), pb = b.rate(b.*pick);
+        const auto ca = wilson(a.*pick, a.episodes), cb = wilson(b.*pick, b.episodes);
+        const double se = std::sqrt(pa * (1 - pa) / std::max(1, a.episodes) +
+                                    pb * (1 - pb) / std::max(1, b.episodes));
+        auto pct = [](double v) {
+          std::ostringstream os;
+          os << std::fixed << std::setprecision(1) << 100 * v;
+          return os.str();
+        };
+        md << "| " << study << " | " << layout << " | " << name << " | " << pct(pa) << " ["
+           << pct(ca.first) << ", " << pct(ca.second) << "] | " << pct(pb) << " [" << pct(cb.first)
+           << ", " << pct(cb.second) << "] | " << pct(pb - pa) << " ± " << pct(1.96 * se) << " |\n";
+        csv << study << ',' << layout << ',' << name << ',' << pa << ',' << ca.first << ','
+            << ca.second << ',' << pb << ',' << cb.first << ',' << cb.second << ',' << pb - pa
+            << ',' << pb - pa - 1.96 * se << ',' << pb - pa + 1.96 * se << '\n';
+      }
     }
   }
   write_text(dir / "compare.md", md.str());

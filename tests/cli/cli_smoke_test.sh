@@ -93,13 +93,15 @@ check "eval json says what the collisions hit" 0 json_holds "$tmp/evref.json" \
   "sum(r['level5']['collisions_by_surface'].values()) == r['level5']['collisions'] >= r['level5']['collisions_out_of_view']"
 check "eval collisions table" 0 grep -q "outside the camera's view" "$tmp/evref/nominal/collisions.md"
 # --compare: the slim copy and the checkpoint it came from fly the same episodes alike, so
-# every difference is 0, for each of the four rates.
+# every difference is 0, for each of the four rates, in every study asked for.
 check "eval compare" 0 "$navrl" eval --compare "$tmp/policy.ckpt" \
-  "$src/deploy/models/policy_128x72.ckpt" --episodes 4 --layouts level5 --workers 1 -o "$tmp/evcmp"
+  "$src/deploy/models/policy_128x72.ckpt" --episodes 4 --layouts level5 --studies nominal \
+  mirrored --workers 1 -o "$tmp/evcmp"
 check "compare rows and zero differences" 0 python3 -c "
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
-assert [r['rate'] for r in rows] == ['timeout', 'goal reached', 'collision', 'out of bounds'], rows
+assert [r['study'] for r in rows] == ['nominal'] * 4 + ['mirrored'] * 4, rows
+assert [r['rate'] for r in rows] == ['timeout', 'goal reached', 'collision', 'out of bounds'] * 2, rows
 assert all(float(r['diff']) == 0 and r['a'] == r['b'] for r in rows), rows
 " "$tmp/evcmp/compare.csv"
 # --obstacle-cap reaches the workers: with the open space above the obstacles filled, the
