@@ -220,28 +220,16 @@ class Learner {
       vae = finish_vae_round(/*wait=*/true);
     }
 
-    // --- 5. curriculum, checkpoint, broadcast ---
+    // --- 5. curriculum and this iteration's metrics row ---
     const bool promoted = state_.update_curriculum(wall_s());
-    // The checkpoint precedes an async round (saving never waits for one) and records that
-    // the round is due, so a resumed run starts it first.
-    if (cfg_.learner.checkpoint_every > 0 &&
-        state_.iteration() % static_cast<std::uint64_t>(cfg_.learner.checkpoint_every) == 0) {
-      save_checkpoint(/*vae_round_pending=*/vae_due && !sync());
-    }
-    if (vae_due && !sync()) state_.start_vae_round();
-    // Sync actors wait for a control naming the new policy version, so every chunk of it
-    // runs at the level decided here.
-    if (promoted || sync()) broadcast_control(msg::RUN);
-    broadcast_policy();
-    // --- validation, in a child process: the new policy if a round is due, and the result
-    // of one that finished.
-    // Polled first, so a round that has just finished does not make the next one skip.
+    // Polled here, so a round that has just finished does not make the next one skip and
+    // its best policy goes into this iteration's checkpoint.
     const std::optional<ValidationResult> validation = take_validation();
-    if (!feed_ && validator_.due(state_.iteration())) {
-      validator_.start(state_.iteration(), state_.policy_file(wall_s()));
-    }
-
-    // --- 6. metrics ---
+    // The row is written before the checkpoint: a learner killed between the two resumes
+    // from the older checkpoint and drops the newer rows (MetricsLog's keep_up_to), where
+    // the other order lost the checkpoint iteration's row (MultiHost.LearnerKilledAnd-
+    // ResumedActorsStay failed 1 run in 10). iteration_s therefore leaves out the
+    // checkpoint and the broadcast below.
     IterationReport r = report();
     r.ppo = stats;
     r.batch_steps = batch_.size();
@@ -255,6 +243,23 @@ class Learner {
     metrics_->add(metrics_row(r));
     std::cerr << status_line(r) << "\n";
     if (state_.iteration() % 10 == 0) metrics_->plot((dir_ / "plots" / "training.png").string());
+
+    // --- 6. checkpoint, broadcast ---
+    // The checkpoint precedes an async round (saving never waits for one) and records that
+    // the round is due, so a resumed run starts it first.
+    if (cfg_.learner.checkpoint_every > 0 &&
+        state_.iteration() % static_cast<std::uint64_t>(cfg_.learner.checkpoint_every) == 0) {
+      save_checkpoint(/*vae_round_pending=*/vae_due && !sync());
+    }
+    if (vae_due && !sync()) state_.start_vae_round();
+    // Sync actors wait for a control naming the new policy version, so every chunk of it
+    // runs at the level decided here.
+    if (promoted || sync()) broadcast_control(msg::RUN);
+    broadcast_policy();
+    // --- validation, in a child process, of the new policy if a round is due.
+    if (!feed_ && validator_.due(state_.iteration())) {
+      validator_.start(state_.iteration(), state_.policy_file(wall_s()));
+    }
   }
 
   // A finished VAE round (or, with wait, once it has) is a new encoder: published at once.

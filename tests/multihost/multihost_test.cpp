@@ -318,6 +318,9 @@ TEST_F(MultiHost, LearnerKilledAndResumedActorsStay) {
       30s));
   measured("learner SIGKILL + --resume: both actors contributing", seconds_since(restarted));
   EXPECT_TRUE(a1_->running() && a2_->running());
+  // Rows are written before their checkpoint, so the killed learner may have got up to
+  // checkpoint_every iterations past it: wait until the resumed one is past them too.
+  ASSERT_TRUE(eventually([&] { return rows() > before.rows.size(); }, 30s)) << slurp(log2);
   // The checkpointed iterations stay, numbered without gaps; versions only go up.
   const Csv after = metrics();
   for (std::size_t r = 0; r < after.rows.size(); ++r) {
