@@ -76,8 +76,9 @@ void expect_sync_runs_identical(const std::string& name, const std::string& extr
   std::vector<std::unique_ptr<ChildProcess>> learners, actors;
   for (int r = 0; r < 2; ++r) {
     const std::string dir = tmp_dir(name + std::to_string(r));
-    const std::string cfg = write_config(
-        dir, name + std::to_string(r) + "-" + std::to_string(getpid()), "sync", 4, extra, ppo_extra);
+    const std::string cfg =
+        write_config(dir, name + std::to_string(r) + "-" + std::to_string(getpid()), "sync", 4,
+                     extra, ppo_extra);
     learners.push_back(start({"learner", "--config", cfg}, dir + "/learner.log"));
     actors.push_back(start({"actor", "--config", cfg, "--id", "0"}, dir + "/actor.log"));
     dirs.push_back(dir);
