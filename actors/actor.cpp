@@ -81,6 +81,13 @@ class Actor {
     H_ = cfg.policy.hidden_units();
     hidden_.assign(static_cast<std::size_t>(B_) * static_cast<std::size_t>(H_), 0.f);
     mirror_ = cfg.ppo.mirror_coef > 0;
+    if (mirror_ && H_ > 0) {
+      mirror_obs_.assign(obs_.size(), 0.f);
+      scratch_state_.assign(static_cast<std::size_t>(B_) * kStateDim, 0.f);
+      mirror_hidden_ = hidden_;
+      mirror_mean_ = mean_;
+      mirror_value_ = value_;
+    }
     messages::resize_chunk(
         chunk_, messages::ChunkShape{static_cast<std::uint32_t>(cfg.ppo.horizon),
                                      static_cast<std::uint32_t>(B_),
@@ -356,6 +363,10 @@ class Actor {
       flip_columns(pool_.depth(), B_, pool_.image_height(), pool_.image_width(), flipped_.data());
       mirror_latent_.resize(latent_.size());
       encoder_->mu(flipped_.data(), B_, mirror_latent_.data());
+      if (H_ > 0) {
+        mirror_states(pool_.state_obs(), B_, scratch_state_.data());
+        assemble_observations(scratch_state_.data(), mirror_latent_.data(), B_, mirror_obs_.data());
+      }
     }
     obs_encoder_version_ = encoder_version_;
   }
@@ -387,7 +398,10 @@ class Actor {
     }
     std::normal_distribution<float> normal(0.f, 1.f);
     // A recurrent policy's state at the chunk start: the learner replays the chunk from it.
+    // With the mirror loss also the state of the policy run on the mirror images, after h.
     std::copy(hidden_.begin(), hidden_.end(), chunk_.rnn_state().begin());
+    std::copy(mirror_hidden_.begin(), mirror_hidden_.end(),
+              chunk_.rnn_state().begin() + static_cast<long>(hidden_.size()));
     float* hidden = H_ > 0 ? hidden_.data() : nullptr;
     for (int t = 0; t < T; ++t) {
       const std::size_t row = static_cast<std::size_t>(t) * B;
@@ -395,6 +409,13 @@ class Actor {
       {
         ScopedNs p(stage_ns_.policy);
         policy_->act(obs_.data(), B_, mean_.data(), value_.data(), hidden);
+        // The mirror stream only advances its state: the learner's mirror loss replays the
+        // chunk's mirror images from it (a zero state instead would see no decision made
+        // before the chunk).
+        if (!mirror_hidden_.empty()) {
+          policy_->act(mirror_obs_.data(), B_, mirror_mean_.data(), mirror_value_.data(),
+                       mirror_hidden_.data());
+        }
       }
       for (std::size_t b = 0; b < B; ++b) {
         float lp = log_norm;
@@ -467,6 +488,9 @@ class Actor {
     for (std::size_t b = 0; b < static_cast<std::size_t>(B_); ++b) {
       if (pool_.terminated()[b] || pool_.truncated()[b]) {
         std::fill_n(hidden_.begin() + static_cast<long>(b * H), H, 0.f);
+        if (!mirror_hidden_.empty()) {
+          std::fill_n(mirror_hidden_.begin() + static_cast<long>(b * H), H, 0.f);
+        }
       }
     }
   }
@@ -674,6 +698,9 @@ class Actor {
   std::vector<float> flipped_, mirror_latent_;  // the flipped images, their mu
   int H_ = 0;                                   // policy.recurrent's state size (0: MLP)
   std::vector<float> hidden_, scratch_hidden_;  // [B][H] the policy's state per env
+  // Recurrent policy with the mirror loss: the policy's state on the mirror images and its
+  // inputs [M s | z_m] (outputs unused).
+  std::vector<float> mirror_obs_, mirror_hidden_, mirror_mean_, mirror_value_, scratch_state_;
   msg::ExperienceChunkV2 chunk_;
   msg::DepthFrame frame_;
   msg::ControlCommand command_ = msg::PAUSE;

@@ -158,7 +158,12 @@ void append_sequences(const msg::ExperienceChunkV2& c, const PpoConfig& ppo, Ppo
     batch.old_log_std.insert(batch.old_log_std.end(), c.action_log_std().begin(),
                              c.action_log_std().end());
   }
-  batch.rnn_h0.insert(batch.rnn_h0.end(), c.rnn_state().begin(), c.rnn_state().end());
+  // rnn_state is h [B][H], and in the mirror layout h_m [B][H] after it.
+  const auto h_end = c.rnn_state().begin() + static_cast<long>(B * H);
+  batch.rnn_h0.insert(batch.rnn_h0.end(), c.rnn_state().begin(), h_end);
+  if (c.obs_dim() == static_cast<std::uint32_t>(kMirrorChunkObsDim)) {
+    batch.rnn_h0_mirror.insert(batch.rnn_h0_mirror.end(), h_end, c.rnn_state().end());
+  }
   for (std::size_t b = 0; b < B; ++b) {
     // The actor zeroes the state after a step that ended an episode; the chunk's start state
     // already is the one step 0 used.

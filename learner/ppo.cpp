@@ -49,7 +49,7 @@ double adaptive_lr(double lr, double kl, const PpoConfig& cfg) {
 
 void PpoBatch::clear() {
   for (auto* v : {&obs, &obs_mirror, &action, &old_mu, &old_log_std, &old_log_prob, &old_value,
-                  &advantage, &returns, &rnn_h0}) {
+                  &advantage, &returns, &rnn_h0, &rnn_h0_mirror}) {
     v->clear();
   }
   reset.clear();
@@ -254,6 +254,11 @@ void check_batch(const PpoBatch& b, int rnn_units, bool mirror) {
                                 std::to_string(b.seq_len) + ", a reset flag per row and " +
                                 std::to_string(rnn_units) + " start-state values per sequence");
   }
+  if (mirror && b.rnn_h0_mirror.size() != b.rnn_h0.size()) {
+    throw std::invalid_argument(what + " has " + std::to_string(b.rnn_h0_mirror.size()) +
+                                " mirror start-state values, expected " +
+                                std::to_string(b.rnn_h0.size()) + " (ppo.mirror_coef > 0)");
+  }
 }
 }  // namespace
 
@@ -310,9 +315,13 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   const int H = m.net->rnn_units();
   const std::int64_t T = H > 0 ? batch.seq_len : 1;
   const std::int64_t items = n / T;
-  torch::Tensor h0_all, reset_all;
+  torch::Tensor h0_all, h0_mirror_all, reset_all;
   if (H > 0) {
     h0_all = torch::from_blob(const_cast<float*>(batch.rnn_h0.data()), {items, H}, f32);
+    if (mirror) {
+      h0_mirror_all =
+          torch::from_blob(const_cast<float*>(batch.rnn_h0_mirror.data()), {items, H}, f32);
+    }
     reset_all = torch::from_blob(const_cast<std::uint8_t*>(batch.reset.data()), {n}, torch::kUInt8);
   }
   const std::int64_t mb = std::max<std::int64_t>(1, std::min<std::int64_t>(m.cfg.minibatch, n) / T);
@@ -377,25 +386,18 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
         // does on the batch, as the env flies it (clipped to [-1, 1]; beyond a bound nothing
         // is pulled back). The target is held fixed, as in Mittal et al.'s rsl_rl, so the
         // loss teaches the mirror images what the policy does rather than pulling both
-        // towards each other. A GRU runs both sequences from a zero state (every episode's
-        // start), as the mirror image of a stored start state is not known; so the loss
-        // constrains ppo.horizon steps from a fresh state, longer memories only through the
-        // weights. The weight must stay small beside PPO's (README, Training).
+        // towards each other. A GRU replays the mirror images from the state the actor's
+        // policy had on them at the chunk start (rnn_h0_mirror), so the loss also sees the
+        // decisions the state carries in from before the chunk (a wall met seconds ago).
+        // The weight must stay small beside PPO's (README, Training).
         const torch::Tensor obs_m = obs_mirror.index_select(0, idx);
-        torch::Tensor target, mu_m;
-        if (H == 0) {
-          target = out.mean.detach();
-          mu_m = m.net->forward(obs_m).mean;
-        } else {
-          const torch::Tensor zero = torch::zeros({item_ids.size(0), H}, f32);
-          const torch::Tensor reset_mb = reset_all.index_select(0, idx);
-          {
-            torch::NoGradGuard no_grad;
-            target = m.net->sequence(obs_mb, zero, reset_mb).mean;
-          }
-          mu_m = m.net->sequence(obs_m, zero, reset_mb).mean;
-        }
-        target = (target * action_mirror_sign).clamp(-1.0, 1.0);
+        const torch::Tensor target = (out.mean.detach() * action_mirror_sign).clamp(-1.0, 1.0);
+        const torch::Tensor mu_m =
+            H == 0 ? m.net->forward(obs_m).mean
+                   : m.net
+                         ->sequence(obs_m, h0_mirror_all.index_select(0, item_ids),
+                                    reset_all.index_select(0, idx))
+                         .mean;
         torch::Tensor d = mu_m - target;
         d = torch::where(target >= 1.0, d.clamp_max(0.0),
                          torch::where(target <= -1.0, d.clamp_min(0.0), d));

@@ -57,7 +57,10 @@ struct PpoBatch {
   std::vector<float> advantage;     // [N]
   std::vector<float> returns;       // [N] un-normalised
   std::vector<float> rnn_h0;        // [N / seq_len][H] recurrent
-  std::vector<std::uint8_t> reset;  // [N] recurrent
+  // Recurrent with ppo.mirror_coef > 0: each sequence's start state on the mirror images (the
+  // actor runs the policy on them too); else empty.
+  std::vector<float> rnn_h0_mirror;  // [N / seq_len][H]
+  std::vector<std::uint8_t> reset;   // [N] recurrent
 };
 
 struct PpoStats {
@@ -74,8 +77,8 @@ struct PpoStats {
   // columns: frozen ones too, whose gradient still counts in the clipped norm; 0: MLP).
   double grad_norm = 0, grad_norm_recurrent = 0;
   // ppo.mirror_coef: mean over the last mini-epoch of sum_dims (mu(M o) - M_a mu(o))^2, the
-  // policy's asymmetry as the env flies it (means clipped to [-1, 1]; recurrent: both
-  // sequences from a zero start state); 0 when off.
+  // policy's asymmetry as the env flies it (means clipped to [-1, 1]; recurrent: each
+  // sequence from its stored start state, the mirror images from theirs); 0 when off.
   double mirror_loss = 0;
   // Per action (forward, vertical, yaw rate): sigma after the update, and the mean |mu| of the
   // last mini-epoch. The env clips actions to [-1, 1], so a |mu| well above 1 is an action the

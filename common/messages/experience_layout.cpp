@@ -51,7 +51,7 @@ void resize_chunk(msg::ExperienceChunkV2& c, const ChunkShape& s) {
   c.last_obs().assign(std::size_t{s.num_envs} * s.obs_dim, 0.f);
   c.last_value().assign(s.num_envs, 0.f);
   c.rnn_units(s.rnn_units);
-  c.rnn_state().assign(std::size_t{s.num_envs} * s.rnn_units, 0.f);
+  c.rnn_state().assign(s.rnn_state_size(), 0.f);
 }
 
 ChunkShape shape_of(const msg::ExperienceChunkV2& c) {
@@ -81,7 +81,7 @@ std::size_t chunk_payload_bytes(const ChunkShape& s) {
   const std::size_t tb = std::size_t{s.num_steps} * s.num_envs;
   const std::size_t floats =
       tb * (s.obs_dim + 2 * s.act_dim + 3) + s.act_dim + std::size_t{s.num_envs} * (s.obs_dim + 1);
-  return (floats + std::size_t{s.num_envs} * s.rnn_units) * sizeof(float) + 2 * tb;
+  return (floats + s.rnn_state_size()) * sizeof(float) + 2 * tb;
 }
 
 std::string check_chunk(const msg::ExperienceChunkV2& c, const ChunkShape* expected) {
@@ -130,7 +130,7 @@ std::string check_chunk(const msg::ExperienceChunkV2& c, const ChunkShape* expec
       {"truncated", c.truncated().size(), tb},
       {"last_obs", c.last_obs().size(), std::size_t{s.num_envs} * s.obs_dim},
       {"last_value", c.last_value().size(), s.num_envs},
-      {"rnn_state", c.rnn_state().size(), std::size_t{s.num_envs} * s.rnn_units},
+      {"rnn_state", c.rnn_state().size(), s.rnn_state_size()},
   };
   for (const Expect& e : sizes) {
     if (e.got != e.want) return size_error(e.name, e.got, e.want);

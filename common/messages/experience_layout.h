@@ -19,6 +19,12 @@ struct ChunkShape {
   std::uint32_t obs_dim = kObsDim;
   std::uint32_t act_dim = kActionDim;
   std::uint32_t rnn_units = 0;  // H of rnn_state [B][H] (0: not recurrent)
+
+  // The values of rnn_state: [B][H], and in the mirror layout (obs_dim 141) another [B][H],
+  // the state of the policy run on the mirror images (idl/experience_chunk.idl).
+  std::size_t rnn_state_size() const {
+    return std::size_t{num_envs} * rnn_units * (obs_dim == kMirrorChunkObsDim ? 2 : 1);
+  }
 };
 
 // Sets the shape fields and sizes every tensor of the chunk (values zeroed).

@@ -19,6 +19,7 @@
 #include "messages/cdr.h"
 #include "nets/policy_inference.h"
 #include "sim/first_order.h"
+#include "sim/observation_layout.h"
 #include "support/run_files.h"
 #include "weightsPubSubTypes.h"
 
@@ -41,16 +42,17 @@ std::int64_t unix_ns() {
 }
 
 // A tiny sync run: 4 envs, 64 steps per iteration; `learner` and `train` are the YAML flow
-// maps of those sections.
+// maps of those sections, `ppo_extra` more entries of ppo's.
 std::string write_sync_config(const std::string& dir, const std::string& run_line,
-                              const std::string& learner, const std::string& train) {
+                              const std::string& learner, const std::string& train,
+                              const std::string& ppo_extra = "") {
   const std::string path = dir + "/config.yaml";
-  std::ofstream(path)
-      << "run: {" << run_line << "}\n"
-      << "ppo: {mode: sync, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2}\n"
-      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
-      << "learner: {" << learner << "}\n"
-      << "train: {" << train << "}\n";
+  std::ofstream(path) << "run: {" << run_line << "}\n"
+                      << "ppo: {mode: sync, steps_per_iteration: 64, minibatch: 32, mini_epochs: 2"
+                      << (ppo_extra.empty() ? "" : ", " + ppo_extra) << "}\n"
+                      << "actor: {num_envs: 4, depth_every: 8, heartbeat_ms: 200}\n"
+                      << "learner: {" << learner << "}\n"
+                      << "train: {" << train << "}\n";
   return path;
 }
 
@@ -333,25 +335,12 @@ TEST(Record, TrainRecordsInsideTheLearnerAndTheLogReproducesTheRun) {
   EXPECT_NE(slurp(dir + "/sysid.log").find("segments from " + db), std::string::npos);
 }
 
-// A GRU policy (policy.recurrent: gru) trained by navrl train --record: the log reproduces
-// the run (recurrent PPO is deterministic from the chunks' start states), and the chunks
-// show the actor's state handling: replaying each chunk from its start state with the
-// policy version that acted gives the recorded action means, and after the last step (with
-// the state zeroed for every env whose episode ended) exactly the next chunk's start state.
-TEST(Record, GruPolicyStateIsCarriedAcrossChunksResetAtEpisodeEndsAndReplayed) {
-  const std::string dir = tmp_dir("gru_record");
-  const std::string cfg =
-      write_sync_config(dir, "run_id: grurec-" + std::to_string(getpid()) + ", seed: 5", kVaeRounds,
-                        "max_iterations: 6");
-  // An empty room whose episodes time out after 11 steps: ends fall inside 8-step chunks.
-  std::ofstream(dir + "/room.yaml") << "name: room\nsize: [10, 6]\nheight: 3.0\nmax_steps: 11\n"
-                                    << "spawn: {position: [-3, 0, 1.5], yaw: 0}\n"
-                                    << "goal: [3, 0, 1.5]\nobstacles: []\n";
-  std::ofstream(cfg, std::ios::app) << "policy: {recurrent: gru, rnn_units: 16}\n"
-                                    << "sim: {layout: " << dir << "/room.yaml}\n";
-  const std::string db = train_recorded_and_reproduce(dir, cfg);
-  ASSERT_FALSE(::testing::Test::HasFailure());
-
+// Replays each chunk of a recorded GRU run from its start state with the policy version
+// that acted, and expects the recorded action means and, after the last step (with the state
+// zeroed for every env whose episode ended), exactly the next chunk's start state. With the
+// mirror loss (obs_dim 141) the same holds for the second stream, the policy run on the
+// mirror images [M s | z_m] from the state h_m stored after h.
+void expect_states_carried(const std::string& db, bool mirror) {
   const log::LogReader reader(db);
   std::map<std::int64_t, std::string> suffix;
   for (const log::TopicInfo& t : reader.topics()) suffix[t.id] = log::topic_suffix_of(t.name);
@@ -372,7 +361,8 @@ TEST(Record, GruPolicyStateIsCarriedAcrossChunksResetAtEpisodeEndsAndReplayed) {
   });
   ASSERT_GE(chunks.size(), 6u);
   const std::size_t H = 16, B = 4, T = 8;
-  EXPECT_EQ(chunks.begin()->second.rnn_state(), std::vector<float>(B * H, 0.f));
+  const std::size_t D = mirror ? kMirrorChunkObsDim : kObsDim, streams = mirror ? 2 : 1;
+  EXPECT_EQ(chunks.begin()->second.rnn_state(), std::vector<float>(streams * B * H, 0.f));
   int pairs = 0, resets = 0;
   double max_state_error = 0, max_mean_error = 0;
   for (auto it = chunks.begin(); std::next(it) != chunks.end(); ++it) {
@@ -380,24 +370,41 @@ TEST(Record, GruPolicyStateIsCarriedAcrossChunksResetAtEpisodeEndsAndReplayed) {
     const msg::ExperienceChunkV2& next = std::next(it)->second;
     if (next.sequence_number() != c.sequence_number() + 1) continue;
     ASSERT_EQ(c.rnn_units(), H);
+    ASSERT_EQ(c.obs_dim(), D);
+    ASSERT_EQ(c.rnn_state().size(), streams * B * H);
     ASSERT_TRUE(policy.count(c.policy_version())) << "policy v" << c.policy_version();
     nets::PolicyInference p(policy.at(c.policy_version()));
-    std::vector<float> h = c.rnn_state(), mean(B * 3), value(B);
-    for (std::size_t t = 0; t < T; ++t) {
-      p.act(c.obs().data() + t * B * 77, static_cast<int>(B), mean.data(), value.data(), h.data());
-      for (std::size_t i = 0; i < B * 3; ++i) {
-        max_mean_error =
-            std::max(max_mean_error, double(std::abs(mean[i] - c.action_mean()[t * B * 3 + i])));
-      }
-      for (std::size_t b = 0; b < B; ++b) {
-        if (c.terminated()[t * B + b] || c.truncated()[t * B + b]) {
-          std::fill_n(h.begin() + static_cast<long>(b * H), H, 0.f);
-          ++resets;
+    for (std::size_t stream = 0; stream < streams; ++stream) {
+      const auto first = c.rnn_state().begin() + static_cast<long>(stream * B * H);
+      std::vector<float> h(first, first + static_cast<long>(B * H)), mean(B * 3), value(B);
+      std::vector<float> obs(B * kObsDim);
+      for (std::size_t t = 0; t < T; ++t) {
+        for (std::size_t b = 0; b < B; ++b) {
+          const float* row = c.obs().data() + (t * B + b) * D;
+          float* o = obs.data() + b * kObsDim;
+          if (stream == 0) {
+            std::copy_n(row, kObsDim, o);
+          } else {
+            mirror_states(row, 1, o);
+            std::copy_n(row + kObsDim, kLatentDim, o + kStateDim);
+          }
+        }
+        p.act(obs.data(), static_cast<int>(B), mean.data(), value.data(), h.data());
+        for (std::size_t i = 0; stream == 0 && i < B * 3; ++i) {
+          max_mean_error =
+              std::max(max_mean_error, double(std::abs(mean[i] - c.action_mean()[t * B * 3 + i])));
+        }
+        for (std::size_t b = 0; b < B; ++b) {
+          if (c.terminated()[t * B + b] || c.truncated()[t * B + b]) {
+            std::fill_n(h.begin() + static_cast<long>(b * H), H, 0.f);
+            ++resets;
+          }
         }
       }
-    }
-    for (std::size_t i = 0; i < B * H; ++i) {
-      max_state_error = std::max(max_state_error, double(std::abs(h[i] - next.rnn_state()[i])));
+      for (std::size_t i = 0; i < B * H; ++i) {
+        max_state_error = std::max(max_state_error,
+                                   double(std::abs(h[i] - next.rnn_state()[stream * B * H + i])));
+      }
     }
     ++pairs;
   }
@@ -405,6 +412,38 @@ TEST(Record, GruPolicyStateIsCarriedAcrossChunksResetAtEpisodeEndsAndReplayed) {
   EXPECT_GT(resets, 0);  // 11-step episodes in 8-step chunks: ends inside chunks
   EXPECT_LT(max_mean_error, 1e-5);
   EXPECT_LT(max_state_error, 1e-5);
+}
+
+// A recorded GRU run in an empty room whose episodes time out after 11 steps (ends fall
+// inside 8-step chunks), with `ppo_extra` entries of ppo's; returns the log.
+std::string record_gru_run(const std::string& name, const std::string& ppo_extra) {
+  const std::string dir = tmp_dir(name);
+  const std::string cfg =
+      write_sync_config(dir, "run_id: " + name + "-" + std::to_string(getpid()) + ", seed: 5",
+                        kVaeRounds, "max_iterations: 6", ppo_extra);
+  std::ofstream(dir + "/room.yaml") << "name: room\nsize: [10, 6]\nheight: 3.0\nmax_steps: 11\n"
+                                    << "spawn: {position: [-3, 0, 1.5], yaw: 0}\n"
+                                    << "goal: [3, 0, 1.5]\nobstacles: []\n";
+  std::ofstream(cfg, std::ios::app) << "policy: {recurrent: gru, rnn_units: 16}\n"
+                                    << "sim: {layout: " << dir << "/room.yaml}\n";
+  return train_recorded_and_reproduce(dir, cfg);
+}
+
+// A GRU policy (policy.recurrent: gru) trained by navrl train --record: the log reproduces
+// the run (recurrent PPO is deterministic from the chunks' start states), and the chunks
+// show the actor's state handling (expect_states_carried).
+TEST(Record, GruPolicyStateIsCarriedAcrossChunksResetAtEpisodeEndsAndReplayed) {
+  const std::string db = record_gru_run("grurec", "");
+  ASSERT_FALSE(::testing::Test::HasFailure());
+  expect_states_carried(db, false);
+}
+
+// With the mirror loss (ppo.mirror_coef) the actor also carries the policy's state on the
+// mirror images, and the chunks hold both states.
+TEST(Record, GruMirrorStreamStateIsCarriedBesideThePolicyState) {
+  const std::string db = record_gru_run("grumir", "mirror_coef: 0.1");
+  ASSERT_FALSE(::testing::Test::HasFailure());
+  expect_states_carried(db, true);
 }
 
 }  // namespace

@@ -140,6 +140,9 @@ TEST(AppendChunk, MirrorChunksGiveEachRowItsMirrorImage) {
     for (std::size_t i = 0; i < c.obs().size(); ++i) {
       c.obs()[i] = static_cast<float>(i % kMirrorChunkObsDim) + 1000.f * (i / kMirrorChunkObsDim);
     }
+    // Recurrent: rnn_state holds h [B][H], then h_m [B][H], the state on the mirror images.
+    ASSERT_EQ(c.rnn_state().size(), 2u * 2 * H);
+    for (std::size_t i = 0; i < c.rnn_state().size(); ++i) c.rnn_state()[i] = 0.5f * i;
     messages::seal_chunk(c);
     ChunkGate mirror_on("r", ppo, static_cast<int>(H));
     EXPECT_EQ(mirror_on.admit(c, 0, 0), "");
@@ -168,6 +171,12 @@ TEST(AppendChunk, MirrorChunksGiveEachRowItsMirrorImage) {
       for (int k = 0; k < kLatentDim; ++k) {
         EXPECT_EQ(batch.obs_mirror[r * kObsDim + kStateDim + k], base + kObsDim + k);
       }
+    }
+    if (H > 0) {
+      EXPECT_EQ(batch.rnn_h0, (std::vector<float>{0.f, 0.5f, 1.f, 1.5f}));
+      EXPECT_EQ(batch.rnn_h0_mirror, (std::vector<float>{2.f, 2.5f, 3.f, 3.5f}));
+    } else {
+      EXPECT_TRUE(batch.rnn_h0_mirror.empty());
     }
   }
   // A 77-wide chunk in a run with the mirror loss is refused as well.

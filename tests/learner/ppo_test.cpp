@@ -608,6 +608,31 @@ TEST(PpoTrainer, RecurrentMirrorLossKeepsThePolicySymmetric) {
   EXPECT_LT(a_on, 0.5 * a_measured) << "mirror_loss " << a_on << " against " << a_measured;
 }
 
+// The mirror images replay from their own start states (the actor's policy state on them),
+// not from the batch's or a zero state: the loss changes with them, and a batch without
+// them is refused.
+TEST(PpoTrainer, RecurrentMirrorLossReplaysTheMirrorImagesFromTheirStartStates) {
+  PpoConfig cfg;
+  cfg.minibatch = 64;
+  cfg.mini_epochs = 1;
+  cfg.mirror_coef = 1e-9;  // measured, no pull
+  PpoBatch batch = recurrent_batch(16, 8, 5);
+  add_mirror_images(batch);
+  PpoTrainer same_start(cfg, 3, kUnits), zero_start(cfg, 3, kUnits);
+  const double from_h = same_start.update(batch).mirror_loss;
+  std::fill(batch.rnn_h0_mirror.begin(), batch.rnn_h0_mirror.end(), 0.f);
+  const double from_zero = zero_start.update(batch).mirror_loss;
+  EXPECT_GT(std::abs(from_h - from_zero), 1e-4 * from_h) << from_h << " vs " << from_zero;
+  batch.rnn_h0_mirror.pop_back();
+  try {
+    zero_start.update(batch);
+    ADD_FAILURE() << "a batch without every mirror start state was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("mirror start-state values, expected"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(PpoTrainer, RecurrentAndMlpBatchesAreNotMixedUp) {
   PpoTrainer gru(PpoConfig{}, 1, kUnits), mlp(PpoConfig{}, 1);
   EXPECT_THROW(gru.update(synthetic_batch(64, 1)), std::invalid_argument);

@@ -31,8 +31,10 @@ inline PpoBatch synthetic_batch(std::size_t n, std::uint64_t seed) {
 
 // Fills b.obs_mirror (ppo.mirror_coef) with each row's mirror image: the state's by the sign
 // table, the latent's stood in for by the latent reversed (a fixed reordering, as flipping
-// the image is a fixed map of it).
+// the image is a fixed map of it). A recurrent batch's mirror start states are its start
+// states (any state the policy could have on the mirror images).
 inline void add_mirror_images(PpoBatch& b) {
+  b.rnn_h0_mirror = b.rnn_h0;
   b.obs_mirror.resize(b.obs.size());
   for (std::size_t r = 0; r < b.size(); ++r) {
     const float* o = b.obs.data() + r * kObsDim;

@@ -13,7 +13,9 @@ weights_codec.cpp). The tensor layout is documented once, in idl/experience_chun
   last_obs       [B][obs_dim]      o_T, for GAE
   last_value     [B]               V_behaviour(o_T)
   rnn_state      [B][rnn_units]    ExperienceChunkV2: a GRU policy's state at the chunk start
-                                   (empty for the MLP policy; absent from ExperienceChunk)
+                                   (empty for the MLP policy; absent from ExperienceChunk);
+                                   [2][B][rnn_units] in the mirror layout (obs_dim 141): h,
+                                   then h_m, the state on the mirror images
 """
 
 import hashlib
@@ -21,6 +23,8 @@ import struct
 import zlib
 
 import numpy as np
+
+MIRROR_CHUNK_OBS_DIM = 141  # [ s | z | z_m ], a run with the mirror loss (ppo.mirror_coef)
 
 CHUNK_TENSORS = ("obs", "action", "action_mean", "action_log_std", "log_prob", "value", "reward",
                  "terminated", "truncated", "last_obs", "last_value")
@@ -45,7 +49,8 @@ def chunk_shapes(chunk):
         "truncated": (t, b), "last_obs": (b, o), "last_value": (b,),
     }
     if "rnn_state" in chunk:
-        shapes["rnn_state"] = (b, chunk["rnn_units"])
+        h = chunk["rnn_units"]
+        shapes["rnn_state"] = (2, b, h) if o == MIRROR_CHUNK_OBS_DIM else (b, h)
     return shapes
 
 

@@ -89,6 +89,26 @@ TEST(ExperienceLayout, RecurrentStateIsSizedCheckedAndCovered) {
   EXPECT_EQ(check_chunk(m), "");
 }
 
+// The mirror layout (obs_dim 141, ppo.mirror_coef) carries a second state per env, h_m.
+TEST(ExperienceLayout, MirrorLayoutCarriesTheMirrorStreamStateToo) {
+  msg::ExperienceChunkV2 c;
+  resize_chunk(c, ChunkShape{8, 4, kMirrorChunkObsDim, 3, 16});
+  EXPECT_EQ(c.rnn_state().size(), 2u * 4 * 16);
+  seal_chunk(c);
+  EXPECT_EQ(check_chunk(c), "");
+  EXPECT_EQ(chunk_payload_bytes(ChunkShape{8, 4, kMirrorChunkObsDim, 3, 16}) -
+                chunk_payload_bytes(ChunkShape{8, 4, kMirrorChunkObsDim, 3, 0}),
+            2u * 4 * 16 * sizeof(float));
+  msg::ExperienceChunkV2 one_state = c;
+  one_state.rnn_state().resize(4 * 16);
+  seal_chunk(one_state);
+  EXPECT_NE(check_chunk(one_state).find("'rnn_state' has 64 elements, expected 128"),
+            std::string::npos);
+  // The MLP policy has no state in either layout.
+  resize_chunk(c, ChunkShape{8, 4, kMirrorChunkObsDim, 3, 0});
+  EXPECT_TRUE(c.rnn_state().empty());
+}
+
 TEST(ExperienceLayout, HugeDimensionsAreRejectedBeforeMultiplying) {
   // 2^21 x 2^21 x 2^22 wraps a 64-bit size to 0: without the bound an empty chunk could
   // claim such a shape and pass the size checks.
