@@ -220,7 +220,7 @@ void PpoConfig::describe(config::Fields& f) {
   f.add("mirror_coef", mirror_coef, range(0, 100),
         "weight of the mirror-symmetry loss: the policy's mean on the y -> -y mirror image of "
         "each step (depth flipped left-right) against the mirrored mean (0: off; on, actors "
-        "encode every image twice)");
+        "encode every image twice and run a GRU policy on the mirror images too)");
 }
 
 void PolicyConfig::describe(config::Fields& f) {

@@ -186,7 +186,8 @@ struct PpoConfig {
   // sequence should be the mirror image of its mean on the sequence (yaw rate negated).
   // Weight of that squared difference in the PPO loss; 0: off. When on, actors also encode
   // each depth image flipped left-right and send the latent with the step (obs_dim 141,
-  // idl/experience_chunk.idl).
+  // idl/experience_chunk.idl); a GRU policy also runs on the mirror images, and its state
+  // there starts each chunk's mirrored replay.
   double mirror_coef = 0.0;
 
   void describe(config::Fields& f);

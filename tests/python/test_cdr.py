@@ -116,6 +116,26 @@ class EveryType(unittest.TestCase):
         d["reward"][0] += 1  # one flipped value: the CRC catches it
         self.assertEqual(messages.check_chunk(d), "checksum mismatch (corrupted payload)")
 
+    def test_mirror_layout_chunk_carries_both_recurrent_states(self):
+        # obs_dim 141 (ppo.mirror_coef) with a GRU: rnn_state is h, then h_m, [2][B][H].
+        c = {"run_id": "r1", "actor_id": 4, "sequence_number": 9, "policy_version": 5,
+             "encoder_version": 2, "curriculum_level": 1, "stamp_ns": 42, "num_steps": 2,
+             "num_envs": 3, "obs_dim": messages.MIRROR_CHUNK_OBS_DIM, "act_dim": 3,
+             "depth_frames": 0, "rnn_units": 4, "rnn_state": None}
+        rng = np.random.default_rng(2)
+        for name, dims in messages.chunk_shapes(c).items():
+            n = int(np.prod(dims))
+            c[name] = (np.zeros(n, np.uint8) if name in ("terminated", "truncated")
+                       else rng.standard_normal(n).astype(np.float32))
+        c["checksum"] = messages.chunk_checksum(c)
+        d = cdr.decode("ExperienceChunkV2", cdr.encode("ExperienceChunkV2", c))
+        self.assertEqual(messages.check_chunk(d), "")
+        t = messages.chunk_tensors(d)
+        self.assertEqual(t["rnn_state"].shape, (2, 3, 4))
+        np.testing.assert_array_equal(t["rnn_state"][1].ravel(), c["rnn_state"][12:])
+        d["rnn_state"] = d["rnn_state"][:12]  # h alone: the mirror stream's state is missing
+        self.assertEqual(messages.check_chunk(d), "rnn_state has 12 elements, expected 24 [2, 3, 4]")
+
     def test_every_navrl_type_has_a_decoder(self):
         names = {t.split("::")[-1] for t in cdr.TYPES}
         self.assertEqual(names, {"ExperienceChunk", "ExperienceChunkV2", "EpisodeEnd",
