@@ -264,6 +264,26 @@ void check_batch(const PpoBatch& b, int rnn_units, bool mirror) {
 
 double PpoTrainer::lr() const { return impl_->lr; }
 
+std::array<double, kActionDim> PpoTrainer::raise_sigma(double at_least) {
+  if (!(at_least > 0)) {
+    throw std::invalid_argument("raise_sigma: the least sigma must be > 0, got " +
+                                std::to_string(at_least));
+  }
+  Impl& m = *impl_;
+  torch::NoGradGuard no_grad;
+  torch::Tensor& log_std = m.net->net->log_std;
+  std::array<double, kActionDim> before{};
+  for (int k = 0; k < kActionDim; ++k) before[k] = std::exp(log_std[k].item<double>());
+  const double floor = std::log(at_least);
+  log_std.clamp_min_(floor);
+  // The average holds the parameters in net->parameters() order; log_std is among them.
+  const std::vector<torch::Tensor> params = m.net->parameters();
+  for (std::size_t i = 0; i < params.size() && i < m.average.size(); ++i) {
+    if (params[i].is_same(log_std)) m.average[i].clamp_min_(floor);
+  }
+  return before;
+}
+
 PpoStats PpoTrainer::update(const PpoBatch& batch) {
   Impl& m = *impl_;
   const auto t0 = std::chrono::steady_clock::now();

@@ -12,6 +12,7 @@
 
 #include "config/config.h"
 #include "nets/running_stats.h"
+#include "sim/observation_layout.h"
 
 namespace navrl::learner {
 
@@ -125,6 +126,9 @@ class PpoTrainer {
   // keeps its seeded initialisation and fresh Adam state. std::invalid_argument for a
   // non-recurrent trainer or a recurrent checkpoint.
   void restore_from_mlp(const std::vector<std::uint8_t>& mlp_checkpoint);
+  // Raises each action's sigma to at least `at_least` (> 0), in the trained weights and in
+  // their moving average; Adam's moments stay. Returns the sigmas before.
+  std::array<double, kActionDim> raise_sigma(double at_least);
 
   struct Impl;
 

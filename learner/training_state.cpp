@@ -123,6 +123,12 @@ void TrainingState::init_from(const std::string& path) {
   } catch (const std::exception& e) {
     throw std::runtime_error("learner.init_from '" + path + "': " + e.what());
   }
+  if (cfg_.learner.init_sigma_min > 0) {
+    const auto before = ppo_.raise_sigma(cfg_.learner.init_sigma_min);
+    std::cerr << "learner: policy sigma (forward, vertical, yaw) " << before[0] << ", " << before[1]
+              << ", " << before[2] << " raised to at least " << cfg_.learner.init_sigma_min
+              << " (learner.init_sigma_min)\n";
+  }
   const auto counter = [&](const std::string& key, double fallback) {
     const auto it = f.counters.find(key);
     return it == f.counters.end() ? fallback : it->second;

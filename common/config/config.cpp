@@ -260,6 +260,9 @@ void LearnerConfig::describe(config::Fields& f) {
         "start from this policy file or checkpoint (its policy with Adam, normalisers and lr, "
         "the VAE it was trained with, its level and counters; the depth reservoir starts "
         "empty); empty: from scratch");
+  f.add("init_sigma_min", init_sigma_min, range(0, 2),
+        "with init_from: raise each action's policy sigma to at least this (re-opens "
+        "exploration; 0: keep the file's)");
   f.add("episode_window", episode_window, range(1, 1000000), "episodes in the outcome rates");
   f.add("promote_metric", promote_metric, config::one_of({"goal_reached", "timeout"}),
         "success measure for promotion: goal_reached (timeout within 1 m) or timeout");

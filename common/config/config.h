@@ -226,6 +226,10 @@ struct LearnerConfig {
   // policy_128x72.ckpt, or a checkpoint): its PPO state, the VAE it was trained with, its
   // level and counters (TrainingState::init_from). "" = from scratch.
   std::string init_from;
+  // With init_from: each action's sigma raised to at least this (0: the file's). A trained
+  // policy's yaw sigma ends near 0.06 (README, Training), too little to explore a turn the
+  // policy never takes; raising it re-opens exploration without relearning the rest.
+  double init_sigma_min = 0.0;
   int episode_window = 1000;                    // episode-end rates over this many episodes
   std::string promote_metric = "goal_reached";  // goal_reached | timeout
   double promote_threshold = 0.85;              // promote when the rate at the level passes this

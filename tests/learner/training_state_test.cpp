@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
+#include "nets/policy_inference.h"
 #include "support/ppo_batch.h"
 #include "util/sections.h"
 
@@ -78,6 +80,40 @@ TEST(TrainingState, APolicyFileOfAnAveragingRunHoldsTheAverage) {
   TrainingState b(cfg);
   b.init_from(file.string());
   EXPECT_EQ(b.policy_blob(), p.policy);
+}
+
+// learner.init_sigma_min re-opens exploration: sigmas below it are raised to it, the rest of
+// the policy (its means) is the file's.
+TEST(TrainingState, InitFromRaisesTheSigmasBelowInitSigmaMin) {
+  Config cfg;
+  cfg.ppo.initial_log_std = -2.0;  // sigma 0.135
+  TrainingState a(cfg);
+  a.load_vae();
+  a.update(synthetic_batch(static_cast<std::size_t>(cfg.ppo.steps_per_iteration), 5), 0);
+  const fs::path file = temp_file("narrow.ckpt");
+  write_file_atomic(file.string(), nets::encode_policy_file(a.policy_file(0)));
+  nets::PolicyInference trained(a.policy_blob());
+
+  Config low = cfg;
+  low.learner.init_sigma_min = 0.01;  // below every sigma: nothing changes
+  TrainingState kept(low);
+  kept.init_from(file.string());
+  EXPECT_EQ(kept.policy_blob(), a.policy_blob());
+
+  Config high = cfg;
+  high.learner.init_sigma_min = 0.3;
+  TrainingState raised(high);
+  raised.init_from(file.string());
+  nets::PolicyInference p(raised.policy_blob());
+  const PpoBatch probe = synthetic_batch(8, 9);
+  std::vector<float> m0(8 * 3), m1(8 * 3), v(8);
+  trained.act(probe.obs.data(), 8, m0.data(), v.data());
+  p.act(probe.obs.data(), 8, m1.data(), v.data());
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(trained.log_std()[k], std::log(0.3f)) << k;
+    EXPECT_NEAR(p.log_std()[k], std::log(0.3f), 1e-6) << k;
+  }
+  EXPECT_EQ(m1, m0);  // the means are the file's
 }
 
 TEST(TrainingState, InitFromRefusesAPolicyWithoutTrainerStateAndDamagedFiles) {
