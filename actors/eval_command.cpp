@@ -68,6 +68,9 @@ struct EvalOptions {
   // The evaluated worlds' sim.obstacle_cap_m, whatever the run's; < 0: this command line's
   // (--set sim.obstacle_cap_m, default 0).
   double obstacle_cap_m = -1;
+  // Fly the policy symmetrised, (pi(o) + S pi(M o)) / 2 (make_policy_controller): 1 on, 0 off,
+  // -1 as the checkpoint's policy.symmetric says.
+  int symmetric = -1;
   std::string config_file;  // the parent's effective config, for the workers
 };
 
@@ -153,6 +156,12 @@ std::string controller_label(const std::string& planner) {
                                : planner;
 }
 
+// Whether the checkpoint's policy flies symmetrised: --symmetric / --no-symmetric, else its
+// run's policy.symmetric.
+bool flies_symmetric(const EvalOptions& o, const Loaded& l) {
+  return !scripted(o) && (o.symmetric >= 0 ? o.symmetric == 1 : l.policy.config.policy.symmetric);
+}
+
 Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoint) {
   Loaded l;
   if (scripted(o)) {
@@ -198,7 +207,8 @@ std::unique_ptr<EvalController> controller(const EvalOptions& o, const Config& c
   if (o.planner == "ceres") return make_ceres_planner(make_env_params(sim), cfg.planner);
   // The encoder's arithmetic is this machine's (--set actor.encoder_precision), not the run's.
   return make_policy_controller(l.policy, l.sim.camera_height, l.sim.camera_width,
-                                nets::encoder_precision(cfg.actor.encoder_precision));
+                                nets::encoder_precision(cfg.actor.encoder_precision),
+                                flies_symmetric(o, l));
 }
 
 // --straight is --planner straight.
@@ -238,6 +248,7 @@ std::vector<std::string> worker_args(const EvalOptions& o, const std::string& ch
   a.insert(a.end(), {"--seed", std::to_string(o.seed), "--jitter", std::to_string(o.jitter),
                      "--batch", std::to_string(o.batch)});
   if (!o.obstacle_height.empty()) a.insert(a.end(), {"--obstacle-height", o.obstacle_height});
+  if (o.symmetric >= 0) a.push_back(o.symmetric == 1 ? "--symmetric" : "--no-symmetric");
   if (o.obstacle_cap_m > 0) {
     std::ostringstream cap;
     cap << std::setprecision(17) << o.obstacle_cap_m;
@@ -702,7 +713,12 @@ int run_eval(const Config& cfg, EvalOptions o) {
            << l.policy.config.run.run_id << "', preset " << l.policy.config.run.preset << ")";
   }
   report << "\n- " << o.episodes << " episodes per layout, deterministic policy (mean action, "
-         << "mu latent), seed " << o.seed << ", spawn/goal jitter ±" << o.jitter << " m\n"
+         << "mu latent"
+         << (flies_symmetric(o, l)
+                 ? "; symmetrised: the mean of the policy on the observation and, mirrored back, "
+                   "on its mirror image"
+                 : "")
+         << "), seed " << o.seed << ", spawn/goal jitter ±" << o.jitter << " m\n"
          << "- studies: nominal; mirrored = the nominal episodes reflected y -> -y "
             "(sim.mirror_world: the same task, so a gap to nominal is a side bias); state_noise = "
             "multiplicative N(1, 0.2) on states and actions "
@@ -718,6 +734,9 @@ int run_eval(const Config& cfg, EvalOptions o) {
             "gains over flying straight is the navigation\n"
          << "- command: `navrl eval"
          << (scripted(o) ? " --planner " + o.planner : " --checkpoint " + o.checkpoint)
+         << (o.symmetric == 1   ? " --symmetric"
+             : o.symmetric == 0 ? " --no-symmetric"
+                                : "")
          << " --episodes " << o.episodes << " --seed " << o.seed << "`\n\n";
   // The baselines, once per layout on the nominal study's episodes (a row's own planner is
   // its own baseline on the nominal study).
@@ -823,6 +842,12 @@ void add_eval_options(CLI::App& cmd, EvalOptions& o) {
                  "(default: --set sim.obstacle_cap_m, else 0: obstacles end at the height "
                  "bound); every episode has the cap [m]")
       ->check(CLI::Range(0.0, 10.0));
+  cmd.add_flag("--symmetric{1}", o.symmetric,
+               "fly the policy symmetrised (policy.symmetric): the mean of its action on the "
+               "observation and, mirrored back, on the observation's mirror image, so a mirrored "
+               "world is flown as the mirrored flight (twice the encoder and policy work)");
+  cmd.add_flag("--no-symmetric{0}", o.symmetric,
+               "fly the policy itself, whatever its run's policy.symmetric says");
   cmd.add_option("--batch", o.batch, "envs per worker stepped together")
       ->check(CLI::Range(1, 1024));
 }

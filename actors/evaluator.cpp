@@ -48,12 +48,12 @@ EvalPolicy load_eval_policy(const std::string& path) {
 
 namespace {
 
-class PolicyController : public EvalController {
+// One stream of the policy: the encoder's mu, the policy's mean and, for a GRU, a state per
+// slot, zeroed when a slot starts an episode.
+class PolicyStream {
  public:
-  PolicyController(const EvalPolicy& p, int h, int w, nets::EncoderPrecision precision)
-      : encoder_(nets::make_fast_encoder(p.encoder, h, w, precision)), policy_(p.policy) {}
-  // A recurrent policy keeps a state per slot, zeroed when a slot starts an episode.
-  void observe(const EnvView* views, int n) override {
+  explicit PolicyStream(const std::vector<std::uint8_t>& blob) : policy_(blob) {}
+  void observe(const EnvView* views, int n) {
     const std::size_t H = static_cast<std::size_t>(policy_.rnn_units());
     if (H == 0) return;
     slots_.assign(views, views + n);
@@ -66,12 +66,11 @@ class PolicyController : public EvalController {
       std::copy_n(h, H, batch_hidden_.data() + static_cast<std::size_t>(i) * H);
     }
   }
-  void act(const float* state, const float* depth, int n, float* actions) override {
-    latent_.resize(static_cast<std::size_t>(n) * kLatentDim);
+  // actions [n][3] = the policy's mean for state [n][13] and the latent mu [n][64].
+  void act(const float* state, const float* latent, int n, float* actions) {
     obs_.resize(static_cast<std::size_t>(n) * kObsDim);
     value_.resize(static_cast<std::size_t>(n));
-    encoder_->mu(depth, n, latent_.data());
-    assemble_observations(state, latent_.data(), n, obs_.data());
+    assemble_observations(state, latent, n, obs_.data());
     const std::size_t H = static_cast<std::size_t>(policy_.rnn_units());
     if (H == 0) {
       policy_.act(obs_.data(), n, actions, value_.data());  // deterministic: the mean
@@ -88,11 +87,53 @@ class PolicyController : public EvalController {
   }
 
  private:
-  std::unique_ptr<nets::EncoderInference> encoder_;
   nets::PolicyInference policy_;
-  std::vector<float> latent_, obs_, value_;
+  std::vector<float> obs_, value_;
   std::vector<EnvView> slots_;                     // the batch observe() saw
   std::vector<float> slot_hidden_, batch_hidden_;  // recurrent state [slot][H], [batch][H]
+};
+
+// The checkpoint's policy. Symmetric: the mean of the policy and of its mirror image,
+// a = (pi(o) + S pi(M o)) / 2 (sim/observation_layout.h), which flies the mirror image of a
+// world as the mirror image of its flight; a GRU keeps a state for each of the two streams.
+class PolicyController : public EvalController {
+ public:
+  PolicyController(const EvalPolicy& p, int h, int w, nets::EncoderPrecision precision,
+                   bool symmetric)
+      : encoder_(nets::make_fast_encoder(p.encoder, h, w, precision)),
+        height_(h),
+        width_(w),
+        stream_(p.policy) {
+    if (symmetric) mirror_ = std::make_unique<PolicyStream>(p.policy);
+  }
+  void observe(const EnvView* views, int n) override {
+    stream_.observe(views, n);
+    if (mirror_) mirror_->observe(views, n);
+  }
+  void act(const float* state, const float* depth, int n, float* actions) override {
+    latent_.resize(static_cast<std::size_t>(n) * kLatentDim);
+    encoder_->mu(depth, n, latent_.data());
+    stream_.act(state, latent_.data(), n, actions);
+    if (!mirror_) return;
+    const std::size_t un = static_cast<std::size_t>(n);
+    flipped_.resize(un * static_cast<std::size_t>(height_ * width_));
+    flip_columns(depth, n, height_, width_, flipped_.data());
+    encoder_->mu(flipped_.data(), n, latent_.data());
+    mirror_state_.resize(un * kStateDim);
+    mirror_states(state, n, mirror_state_.data());
+    mirror_actions_.resize(un * kActionDim);
+    mirror_->act(mirror_state_.data(), latent_.data(), n, mirror_actions_.data());
+    for (std::size_t i = 0; i < un * kActionDim; ++i) {
+      actions[i] = 0.5f * (actions[i] + kActionMirrorSign[i % kActionDim] * mirror_actions_[i]);
+    }
+  }
+
+ private:
+  std::unique_ptr<nets::EncoderInference> encoder_;
+  int height_, width_;
+  PolicyStream stream_;
+  std::unique_ptr<PolicyStream> mirror_;  // symmetric only
+  std::vector<float> latent_, flipped_, mirror_state_, mirror_actions_;
 };
 
 class StraightController : public EvalController {
@@ -114,8 +155,9 @@ class StraightController : public EvalController {
 }  // namespace
 
 std::unique_ptr<EvalController> make_policy_controller(const EvalPolicy& p, int height, int width,
-                                                       nets::EncoderPrecision precision) {
-  return std::make_unique<PolicyController>(p, height, width, precision);
+                                                       nets::EncoderPrecision precision,
+                                                       bool symmetric) {
+  return std::make_unique<PolicyController>(p, height, width, precision, symmetric);
 }
 
 std::unique_ptr<EvalController> make_straight_controller() {

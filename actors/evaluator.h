@@ -76,9 +76,12 @@ class EvalController {
 
 // The checkpoint's policy: fast encoder mu, then the policy mean.
 // precision: the fast encoder's arithmetic (the machine's choice, not the checkpoint's).
+// symmetric: act with the mean of the policy and its mirror image, (pi(o) + S pi(M o)) / 2
+// (sim/observation_layout.h), so that the mirror image of a world is flown as the mirror image
+// of its flight; twice the encoder and policy work.
 std::unique_ptr<EvalController> make_policy_controller(
     const EvalPolicy& p, int height, int width,
-    nets::EncoderPrecision precision = nets::EncoderPrecision::kFp32);
+    nets::EncoderPrecision precision = nets::EncoderPrecision::kFp32, bool symmetric = false);
 // Flies straight at the goal (turns towards it, climbs/sinks to its height): a reference
 // policy for tests and sanity checks.
 std::unique_ptr<EvalController> make_straight_controller();

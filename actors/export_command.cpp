@@ -222,6 +222,12 @@ std::string model_yaml(const EvalPolicy& p, const nets::PolicyWeights& w, const 
     << "  units: " << w.rnn_units << "   # 0: none (the MLP policy)\n"
     << "  note: \"feed each step's hidden_out back as the next step's hidden; zeros when an "
        "episode (flight) starts\"\n"
+    << "symmetric: " << (p.config.policy.symmetric ? "true" : "false")
+    << "   # policy.symmetric: navrl flies this policy symmetrised\n"
+    << "symmetric_note: \"when true, act with (a + S a_m) / 2, S = diag(1, 1, -1): a_m is "
+       "action_mean for the mirror image, depth flipped left-right and state times "
+    << yaml_list({kStateMirrorSign.begin(), kStateMirrorSign.end()})
+    << ", with its own recurrent state; samples.npz holds the policy itself\"\n"
     << "action_log_std: " << yaml_list({w.log_std.begin(), w.log_std.end()})
     << "   # the training policy's exploration noise; deployments act on the mean\n"
     << "verification:   # OpenCV dnn on samples.npz against navrl's libtorch outputs\n"

@@ -228,6 +228,11 @@ void PolicyConfig::describe(config::Fields& f) {
         "none: the thesis' MLP; gru: a GRU on the normalised observation whose state feeds the "
         "MLP beside the observation, trained by recurrent PPO over ppo.horizon-step sequences");
   f.add("rnn_units", rnn_units, config::range(1, 1024), "GRU hidden size (policy.recurrent: gru)");
+  f.add("symmetric", symmetric,
+        "fly the mean of the policy's action on the observation and, mirrored back, on its "
+        "y -> -y mirror image (depth flipped left-right), so a mirrored world is flown as the "
+        "mirrored flight: in navrl eval and validation (twice the encoder and policy work; "
+        "training rollouts sample the policy itself)");
 }
 
 void ActorConfig::describe(config::Fields& f) {

@@ -198,6 +198,10 @@ struct PpoConfig {
 struct PolicyConfig {
   std::string recurrent = "none";  // none | gru
   int rnn_units = 64;              // GRU hidden size (recurrent: gru)
+  // Fly the policy symmetrised, a = (pi(o) + S pi(M o)) / 2 (actors/evaluator.h), wherever it
+  // is flown deterministically: navrl eval and the learner's validation. Training rollouts
+  // sample the policy itself.
+  bool symmetric = false;
 
   // The recurrent state's size: rnn_units with a GRU, else 0.
   int hidden_units() const { return recurrent == "gru" ? rnn_units : 0; }

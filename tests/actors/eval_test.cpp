@@ -10,6 +10,7 @@
 
 #include "actors/ceres_planner.h"
 #include "actors/env.h"
+#include "sim/observation_layout.h"
 #include "sim/scene.h"
 #include "sim/task.h"
 
@@ -96,6 +97,48 @@ TEST(Eval, TheMirroredStudyFliesTheNominalEpisodesReflected) {
   const auto m = run_episodes(mirrored, left, 0, 1, 7, 1);
   ASSERT_GT(l[0].trajectory_W.size(), 10u);
   EXPECT_GT(std::abs(m[0].trajectory_W[10].y() + l[0].trajectory_W[10].y()), 0.1);
+}
+
+// policy.symmetric: the symmetrised GRU policy given the mirror image of every observation of a
+// flight (state mirrored, depth flipped left-right) acts as the mirror image of its actions,
+// step by step with both streams' states carried; the policy itself does not.
+TEST(Eval, SymmetricPolicyActsOnMirroredObservationsAsTheMirroredActions) {
+  const EvalPolicy p =
+      load_eval_policy(std::string(NAVRL_SOURCE_DIR) + "/deploy/models/policy_128x72_gru.ckpt");
+  SimConfig sim = p.config.sim;
+  sim.layout = "wall-door";
+  const EnvParams params = make_env_params(sim);
+  static const sim::EmbreeDevice device;
+  Env env(params, device);
+  env.reset(11);
+  const int h = params.camera.height, w = params.camera.width;
+  auto sym = make_policy_controller(p, h, w, nets::EncoderPrecision::kFp32, true);
+  auto sym_m = make_policy_controller(p, h, w, nets::EncoderPrecision::kFp32, true);
+  auto plain = make_policy_controller(p, h, w, nets::EncoderPrecision::kFp32, false);
+  auto plain_m = make_policy_controller(p, h, w, nets::EncoderPrecision::kFp32, false);
+  std::vector<float> state_m(kStateDim), depth_m(static_cast<std::size_t>(h * w));
+  float a[kActionDim], a_m[kActionDim], b[kActionDim], b_m[kActionDim];
+  double plain_gap = 0;
+  for (int t = 0; t < 40; ++t) {
+    const EnvView view{0, t == 0, env.position_scale()};
+    mirror_states(env.state_obs().data(), 1, state_m.data());
+    flip_columns(env.depth().data(), 1, h, w, depth_m.data());
+    for (EvalController* c : {sym.get(), sym_m.get(), plain.get(), plain_m.get()}) {
+      c->observe(&view, 1);
+    }
+    sym->act(env.state_obs().data(), env.depth().data(), 1, a);
+    sym_m->act(state_m.data(), depth_m.data(), 1, a_m);
+    plain->act(env.state_obs().data(), env.depth().data(), 1, b);
+    plain_m->act(state_m.data(), depth_m.data(), 1, b_m);
+    for (int k = 0; k < kActionDim; ++k) {
+      ASSERT_NEAR(a_m[k], kActionMirrorSign[static_cast<std::size_t>(k)] * a[k], 1e-6)
+          << "step " << t << ", action " << k;
+      plain_gap = std::max<double>(
+          plain_gap, std::abs(b_m[k] - kActionMirrorSign[static_cast<std::size_t>(k)] * b[k]));
+    }
+    if (env.step(a).end.outcome != sim::Outcome::kNone) break;
+  }
+  EXPECT_GT(plain_gap, 1e-3) << "the policy itself is already symmetric: the test shows nothing";
 }
 
 // What a collision hit is reported from where it was: a wall flown into head-on is seen and
