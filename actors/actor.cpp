@@ -80,8 +80,10 @@ class Actor {
     actions_.resize(static_cast<std::size_t>(B_) * kActionDim);
     H_ = cfg.policy.hidden_units();
     hidden_.assign(static_cast<std::size_t>(B_) * static_cast<std::size_t>(H_), 0.f);
-    mirror_ = cfg.ppo.mirror_coef > 0;
-    if (mirror_ && H_ > 0) {
+    mirror_ = cfg.ppo.mirror_coef > 0 || cfg.policy.symmetric;
+    symmetric_ = cfg.policy.symmetric;
+    mirror_stream_ = symmetric_ || (mirror_ && H_ > 0);
+    if (mirror_stream_) {
       mirror_obs_.assign(obs_.size(), 0.f);
       scratch_state_.assign(static_cast<std::size_t>(B_) * kStateDim, 0.f);
       mirror_hidden_ = hidden_;
@@ -351,6 +353,13 @@ class Actor {
     follower_.accepted(stream, from, now);
   }
 
+  // policy.symmetric: the means and values of the policy become those of the symmetrised one,
+  // (mu(o) + S mu(M o)) / 2 and (V(o) + V(M o)) / 2, from the mirror stream's.
+  void symmetrise(std::vector<float>& mean, std::vector<float>& value) const {
+    symmetrise_actions(mean.data(), mirror_mean_.data(), B_);
+    for (std::size_t b = 0; b < value.size(); ++b) value[b] = 0.5f * (value[b] + mirror_value_[b]);
+  }
+
   // obs_ = [state | mu(depth)] for the pool's current observation; with the mirror loss
   // (ppo.mirror_coef) also mirror_latent_ = mu(depth flipped left-right).
   void observe() {
@@ -363,7 +372,7 @@ class Actor {
       flip_columns(pool_.depth(), B_, pool_.image_height(), pool_.image_width(), flipped_.data());
       mirror_latent_.resize(latent_.size());
       encoder_->mu(flipped_.data(), B_, mirror_latent_.data());
-      if (H_ > 0) {
+      if (mirror_stream_) {
         mirror_states(pool_.state_obs(), B_, scratch_state_.data());
         assemble_observations(scratch_state_.data(), mirror_latent_.data(), B_, mirror_obs_.data());
       }
@@ -409,12 +418,13 @@ class Actor {
       {
         ScopedNs p(stage_ns_.policy);
         policy_->act(obs_.data(), B_, mean_.data(), value_.data(), hidden);
-        // The mirror stream only advances its state: the learner's mirror loss replays the
-        // chunk's mirror images from it (a zero state instead would see no decision made
-        // before the chunk).
-        if (!mirror_hidden_.empty()) {
+        // The mirror stream: the symmetrised policy acts with the mean of both; with the
+        // mirror loss it only advances its state, from which the learner replays the chunk's
+        // mirror images (a zero state instead would see no decision made before the chunk).
+        if (mirror_stream_) {
           policy_->act(mirror_obs_.data(), B_, mirror_mean_.data(), mirror_value_.data(),
-                       mirror_hidden_.data());
+                       H_ > 0 ? mirror_hidden_.data() : nullptr);
+          if (symmetric_) symmetrise(mean_, value_);
         }
       }
       for (std::size_t b = 0; b < B; ++b) {
@@ -458,6 +468,12 @@ class Actor {
       scratch_hidden_ = hidden_;
       policy_->act(obs_.data(), B_, mean_.data(), value_.data(),
                    H_ > 0 ? scratch_hidden_.data() : nullptr);
+      if (symmetric_) {
+        scratch_hidden_ = mirror_hidden_;
+        policy_->act(mirror_obs_.data(), B_, mirror_mean_.data(), mirror_value_.data(),
+                     H_ > 0 ? scratch_hidden_.data() : nullptr);
+        symmetrise(mean_, value_);
+      }
     }
     std::copy(value_.begin(), value_.end(), chunk_.last_value().begin());
     std::copy(log_std.begin(), log_std.end(), chunk_.action_log_std().begin());
@@ -694,7 +710,9 @@ class Actor {
   std::uint64_t controls_rejected_ = 0;  // malformed control samples ignored
   std::string hostname_;
   std::vector<float> obs_, latent_, mean_, value_, actions_;
-  bool mirror_ = false;                         // ppo.mirror_coef > 0
+  bool mirror_ = false;         // chunks carry z_m: ppo.mirror_coef > 0 or policy.symmetric
+  bool symmetric_ = false;      // policy.symmetric: act with the symmetrised policy
+  bool mirror_stream_ = false;  // the policy runs on the mirror images too
   std::vector<float> flipped_, mirror_latent_;  // the flipped images, their mu
   int H_ = 0;                                   // policy.recurrent's state size (0: MLP)
   std::vector<float> hidden_, scratch_hidden_;  // [B][H] the policy's state per env

@@ -123,9 +123,7 @@ class PolicyController : public EvalController {
     mirror_states(state, n, mirror_state_.data());
     mirror_actions_.resize(un * kActionDim);
     mirror_->act(mirror_state_.data(), latent_.data(), n, mirror_actions_.data());
-    for (std::size_t i = 0; i < un * kActionDim; ++i) {
-      actions[i] = 0.5f * (actions[i] + kActionMirrorSign[i % kActionDim] * mirror_actions_[i]);
-    }
+    symmetrise_actions(actions, mirror_actions_.data(), n);
   }
 
  private:

@@ -30,8 +30,9 @@ std::string ChunkGate::admit(const msg::ExperienceChunkV2& c, std::uint64_t poli
   if (const std::string why = messages::check_chunk(c); !why.empty()) {
     return drop("malformed", from + ": " + why);
   }
-  // With the mirror loss each step also carries the flipped image's latent.
-  const int obs_dim = ppo_.mirror_coef > 0 ? kMirrorChunkObsDim : kObsDim;
+  // With the mirror loss or the symmetrised policy each step also carries the flipped image's
+  // latent.
+  const int obs_dim = mirror_layout_ ? kMirrorChunkObsDim : kObsDim;
   if (c.num_steps() != static_cast<std::uint32_t>(ppo_.horizon) ||
       c.obs_dim() != static_cast<std::uint32_t>(obs_dim) ||
       c.act_dim() != static_cast<std::uint32_t>(kActionDim) ||
@@ -41,7 +42,7 @@ std::string ChunkGate::admit(const msg::ExperienceChunkV2& c, std::uint64_t poli
                              " act_dim=" + std::to_string(c.act_dim()) +
                              " rnn_units=" + std::to_string(c.rnn_units()) + ", expected T=" +
                              std::to_string(ppo_.horizon) + " obs_dim=" + std::to_string(obs_dim) +
-                             (ppo_.mirror_coef > 0 ? " (ppo.mirror_coef > 0)" : "") +
+                             (mirror_layout_ ? " (ppo.mirror_coef > 0 or policy.symmetric)" : "") +
                              " act_dim=" + std::to_string(kActionDim) +
                              " rnn_units=" + std::to_string(rnn_units_) + " (policy.recurrent)");
   }

@@ -20,8 +20,12 @@ namespace navrl::learner {
 class ChunkGate {
  public:
   // rnn_units: the policy's GRU size (0: MLP); chunks must carry a state of that size.
-  ChunkGate(std::string run_id, const PpoConfig& ppo, int rnn_units = 0)
-      : run_id_(std::move(run_id)), ppo_(ppo), rnn_units_(rnn_units) {}
+  // symmetric: policy.symmetric (chunks carry the mirror images, as with ppo.mirror_coef).
+  ChunkGate(std::string run_id, const PpoConfig& ppo, int rnn_units = 0, bool symmetric = false)
+      : run_id_(std::move(run_id)),
+        ppo_(ppo),
+        rnn_units_(rnn_units),
+        mirror_layout_(ppo.mirror_coef > 0 || symmetric) {}
 
   // "" when the chunk may enter the current iteration; else the drop reason (a short
   // category: wrong_run, malformed, shape, future_version, stale_policy, stale_encoder).
@@ -38,6 +42,7 @@ class ChunkGate {
   std::string run_id_;
   PpoConfig ppo_;
   int rnn_units_ = 0;
+  bool mirror_layout_ = false;  // chunks of [s | z | z_m] rows
   std::map<std::string, std::uint64_t> dropped_;
   std::string detail_;
 };

@@ -14,7 +14,7 @@ ExperienceIntake::ExperienceIntake(const Config& cfg, LearnerEndpoints& io, LogF
       feed_(feed),
       state_(state),
       records_(cfg.run.run_id, cfg.sim.camera_width, cfg.sim.camera_height, std::cerr),
-      assembler_(cfg.run.run_id, cfg.ppo, cfg.policy.hidden_units()),
+      assembler_(cfg.run.run_id, cfg.ppo, cfg.policy.hidden_units(), cfg.policy.symmetric),
       actors_(cfg.learner.actor_timeout_s, std::cerr) {
   for (dds::ReaderBase* r : std::initializer_list<dds::ReaderBase*>{
            &io_.experience, &io_.episode_end, &io_.status, &io_.depth}) {

@@ -7,10 +7,10 @@
 namespace navrl::learner {
 
 IterationAssembler::IterationAssembler(const std::string& run_id, const PpoConfig& ppo,
-                                       int rnn_units)
+                                       int rnn_units, bool symmetric)
     : sync_(ppo.mode == "sync"),
       target_steps_(static_cast<std::uint64_t>(ppo.steps_per_iteration)),
-      gate_(run_id, ppo, rnn_units) {}
+      gate_(run_id, ppo, rnn_units, symmetric) {}
 
 std::string IterationAssembler::add_chunk(msg::ExperienceChunkV2& c, std::uint64_t policy_version,
                                           std::uint64_t encoder_version) {

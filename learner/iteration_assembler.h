@@ -32,7 +32,8 @@ class IterationAssembler {
   using Clock = std::chrono::steady_clock;
 
   // rnn_units: the policy's GRU size (ChunkGate).
-  IterationAssembler(const std::string& run_id, const PpoConfig& ppo, int rnn_units = 0);
+  IterationAssembler(const std::string& run_id, const PpoConfig& ppo, int rnn_units = 0,
+                     bool symmetric = false);
 
   // Through the gate into the pending iteration: "" when accepted, else the drop reason
   // (counted by the gate; gate().last_detail() has the message).

@@ -219,11 +219,20 @@ struct PpoTrainer::Impl {
   double lr;
   std::mt19937_64 rng;
   std::vector<torch::Tensor> average;  // empty: off, or no update yet
+  bool symmetric = false;              // policy.symmetric
 };
 
-PpoTrainer::PpoTrainer(const PpoConfig& cfg, std::uint64_t seed, int rnn_units) {
+PpoTrainer::PpoTrainer(const PpoConfig& cfg, std::uint64_t seed, int rnn_units, bool symmetric) {
+  if (symmetric && cfg.mirror_coef > 0) {
+    throw std::invalid_argument(
+        "ppo.mirror_coef " + std::to_string(cfg.mirror_coef) +
+        " with policy.symmetric: the symmetrised policy is symmetric by construction, so the "
+        "mirror loss has nothing to pull on; expected ppo.mirror_coef 0 or policy.symmetric "
+        "false");
+  }
   torch::manual_seed(seed);  // seeded initialisation
   impl_ = std::make_unique<Impl>(cfg, seed, rnn_units);
+  impl_->symmetric = symmetric;
 }
 
 PpoTrainer::~PpoTrainer() = default;
@@ -291,14 +300,15 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   PpoStats stats;
   if (n == 0) return stats;
   const bool mirror = m.cfg.mirror_coef > 0;
-  check_batch(batch, m.net->rnn_units(), mirror);
+  check_batch(batch, m.net->rnn_units(), mirror || m.symmetric);
 
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   auto view = [&](const std::vector<float>& v, std::int64_t cols) {
     return torch::from_blob(const_cast<float*>(v.data()), {n, cols}, f32);
   };
   const torch::Tensor obs = view(batch.obs, kObsDim);
-  const torch::Tensor obs_mirror = mirror ? view(batch.obs_mirror, kObsDim) : torch::Tensor();
+  const torch::Tensor obs_mirror =
+      mirror || m.symmetric ? view(batch.obs_mirror, kObsDim) : torch::Tensor();
   const torch::Tensor action_mirror_sign =
       torch::tensor(std::vector<float>(kActionMirrorSign.begin(), kActionMirrorSign.end()));
   const torch::Tensor action = view(batch.action, kActionDim);
@@ -338,7 +348,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   torch::Tensor h0_all, h0_mirror_all, reset_all;
   if (H > 0) {
     h0_all = torch::from_blob(const_cast<float*>(batch.rnn_h0.data()), {items, H}, f32);
-    if (mirror) {
+    if (mirror || m.symmetric) {
       h0_mirror_all =
           torch::from_blob(const_cast<float*>(batch.rnn_h0_mirror.data()), {items, H}, f32);
     }
@@ -353,6 +363,24 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
     if (H == 0) return item_ids;
     return (item_ids.unsqueeze(0) * T + torch::arange(T, torch::kInt64).unsqueeze(1)).reshape(-1);
   };
+  // The policy on the rows `idx` of the items `item_ids`: a GRU replays each sequence from its
+  // start state. policy.symmetric: the symmetrised policy, the mean of the policy on the rows
+  // and, mirrored back, on their mirror images (replayed from their own start states), as the
+  // actors act with it.
+  const auto policy_on = [&](const torch::Tensor& idx, const torch::Tensor& item_ids) {
+    const auto run = [&](const torch::Tensor& o, const torch::Tensor& h0) {
+      return H == 0 ? m.net->forward(o.index_select(0, idx))
+                    : m.net->sequence(o.index_select(0, idx), h0.index_select(0, item_ids),
+                                      reset_all.index_select(0, idx));
+    };
+    nets::PolicyOutput out = run(obs, h0_all);
+    if (m.symmetric) {
+      const nets::PolicyOutput mo = run(obs_mirror, h0_mirror_all);
+      out.mean = 0.5 * (out.mean + mo.mean * action_mirror_sign);
+      out.value = 0.5 * (out.value + mo.value);
+    }
+    return out;
+  };
   {
     // How far the learner's policy already is from the one that acted, before it learns from
     // the batch (and before the first pass updates the state normaliser): the policy lag's
@@ -360,11 +388,9 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
     // The exact KL, without rl_games' guards (which put equal policies at about -3e-4 with
     // sigmas near 0.2), so that 0 means the same policy.
     torch::NoGradGuard no_grad;
-    const torch::Tensor idx = rows_of(torch::arange(items, torch::kInt64));
-    const torch::Tensor obs_all = obs.index_select(0, idx);
-    const nets::PolicyOutput out =
-        H == 0 ? m.net->forward(obs_all)
-               : m.net->sequence(obs_all, h0_all, reset_all.index_select(0, idx));
+    const torch::Tensor all_items = torch::arange(items, torch::kInt64);
+    const torch::Tensor idx = rows_of(all_items);
+    const nets::PolicyOutput out = policy_on(idx, all_items);
     const torch::Tensor sigma = torch::exp(out.log_std).expand_as(out.mean);
     stats.kl_behaviour = nets::gaussian_kl(out.mean, sigma, ref_mu.index_select(0, idx),
                                            ref_sigma.index_select(0, idx), 0.0)
@@ -388,12 +414,13 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
       const std::int64_t lo = k * items / num_mb, hi = (k + 1) * items / num_mb;
       const torch::Tensor item_ids = perm.slice(0, lo, hi);
       const torch::Tensor idx = rows_of(item_ids);
-      const torch::Tensor obs_mb = obs.index_select(0, idx);
-      if (epoch == 0) m.update_obs_stats(obs_mb);
-      const nets::PolicyOutput out = H == 0
-                                         ? m.net->forward(obs_mb)
-                                         : m.net->sequence(obs_mb, h0_all.index_select(0, item_ids),
-                                                           reset_all.index_select(0, idx));
+      if (epoch == 0) {
+        // The symmetrised policy sees both images of each row: its normaliser does too.
+        m.update_obs_stats(
+            m.symmetric ? torch::cat({obs.index_select(0, idx), obs_mirror.index_select(0, idx)})
+                        : obs.index_select(0, idx));
+      }
+      const nets::PolicyOutput out = policy_on(idx, item_ids);
       const torch::Tensor a = action.index_select(0, idx);
       const torch::Tensor log_prob = nets::gaussian_log_prob(out.mean, out.log_std, a);
       const PpoLossTerms loss =

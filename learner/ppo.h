@@ -96,7 +96,11 @@ class PpoTrainer {
  public:
   // rnn_units > 0: the recurrent policy (policy.recurrent gru, nets/actor_critic.h), trained
   // by BPTT over each batch sequence from its stored start state (rl_games' seq_length).
-  PpoTrainer(const PpoConfig& cfg, std::uint64_t seed, int rnn_units = 0);
+  // symmetric (policy.symmetric): PPO trains the symmetrised policy, mean
+  // (mu(o) + S mu(M o)) / 2 and value (V(o) + V(M o)) / 2, which the actors act with; batches
+  // carry the mirror images (obs_mirror, rnn_h0_mirror). std::invalid_argument with the
+  // mirror loss, which has nothing to pull on a policy symmetric by construction.
+  PpoTrainer(const PpoConfig& cfg, std::uint64_t seed, int rnn_units = 0, bool symmetric = false);
   ~PpoTrainer();
   PpoTrainer(const PpoTrainer&) = delete;
   PpoTrainer& operator=(const PpoTrainer&) = delete;

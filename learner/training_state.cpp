@@ -35,7 +35,8 @@ std::vector<std::uint8_t> trained_vae(
 
 TrainingState::TrainingState(const Config& cfg)
     : cfg_(cfg),
-      ppo_(cfg.ppo, static_cast<std::uint64_t>(cfg.run.seed), cfg.policy.hidden_units()),
+      ppo_(cfg.ppo, static_cast<std::uint64_t>(cfg.run.seed), cfg.policy.hidden_units(),
+           cfg.policy.symmetric),
       vae_(cfg.sim.camera_height, cfg.sim.camera_width, finetune_config(cfg),
            static_cast<std::uint64_t>(cfg.run.seed) + 1, cfg.sim.camera_max_range_m),
       reservoir_(static_cast<std::size_t>(cfg.learner.reservoir_frames),

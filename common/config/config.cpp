@@ -229,10 +229,11 @@ void PolicyConfig::describe(config::Fields& f) {
         "MLP beside the observation, trained by recurrent PPO over ppo.horizon-step sequences");
   f.add("rnn_units", rnn_units, config::range(1, 1024), "GRU hidden size (policy.recurrent: gru)");
   f.add("symmetric", symmetric,
-        "fly the mean of the policy's action on the observation and, mirrored back, on its "
-        "y -> -y mirror image (depth flipped left-right), so a mirrored world is flown as the "
-        "mirrored flight: in navrl eval and validation (twice the encoder and policy work; "
-        "training rollouts sample the policy itself)");
+        "the symmetrised policy: the mean of the network's action on the observation and, "
+        "mirrored back, on its y -> -y mirror image (depth flipped left-right), and of its two "
+        "values, so a mirrored world is flown as the mirrored flight. Actors act with it, PPO "
+        "trains it, eval and validation fly it (twice the encoder and policy work; chunks "
+        "carry the mirror images as with ppo.mirror_coef, which it excludes)");
 }
 
 void ActorConfig::describe(config::Fields& f) {

@@ -198,9 +198,9 @@ struct PpoConfig {
 struct PolicyConfig {
   std::string recurrent = "none";  // none | gru
   int rnn_units = 64;              // GRU hidden size (recurrent: gru)
-  // Fly the policy symmetrised, a = (pi(o) + S pi(M o)) / 2 (actors/evaluator.h), wherever it
-  // is flown deterministically: navrl eval and the learner's validation. Training rollouts
-  // sample the policy itself.
+  // The symmetrised policy: mean (mu(o) + S mu(M o)) / 2 and value (V(o) + V(M o)) / 2 of the
+  // network on the observation and its mirror image (sim/observation_layout.h). Actors act
+  // with it, PPO trains it (learner/ppo.h), navrl eval and validation fly it.
   bool symmetric = false;
 
   // The recurrent state's size: rnn_units with a GRU, else 0.

@@ -47,6 +47,14 @@ inline void mirror_states(const float* s, int n, float* out) {
   for (int i = 0; i < n * kStateDim; ++i) out[i] = kStateMirrorSign[i % kStateDim] * s[i];
 }
 
+// policy.symmetric: n actions [n][kActionDim] become the mean of themselves and the mirror image
+// of `mirror` (the actions for the mirror images), a = (a + S a_m) / 2.
+inline void symmetrise_actions(float* a, const float* mirror, int n) {
+  for (int i = 0; i < n * kActionDim; ++i) {
+    a[i] = 0.5f * (a[i] + kActionMirrorSign[i % kActionDim] * mirror[i]);
+  }
+}
+
 // n depth images [n][height][width], row-major, flipped left-right into `out` (not in place).
 inline void flip_columns(const float* depth, int n, int height, int width, float* out) {
   for (int r = 0; r < n * height; ++r) {

@@ -339,8 +339,9 @@ TEST(Record, TrainRecordsInsideTheLearnerAndTheLogReproducesTheRun) {
 // that acted, and expects the recorded action means and, after the last step (with the state
 // zeroed for every env whose episode ended), exactly the next chunk's start state. With the
 // mirror loss (obs_dim 141) the same holds for the second stream, the policy run on the
-// mirror images [M s | z_m] from the state h_m stored after h.
-void expect_states_carried(const std::string& db, bool mirror) {
+// mirror images [M s | z_m] from the state h_m stored after h. With policy.symmetric the
+// actors acted with the mean of both streams, (mu + S mu_m) / 2.
+void expect_states_carried(const std::string& db, bool mirror, bool symmetric = false) {
   const log::LogReader reader(db);
   std::map<std::int64_t, std::string> suffix;
   for (const log::TopicInfo& t : reader.topics()) suffix[t.id] = log::topic_suffix_of(t.name);
@@ -364,7 +365,7 @@ void expect_states_carried(const std::string& db, bool mirror) {
   const std::size_t D = mirror ? kMirrorChunkObsDim : kObsDim, streams = mirror ? 2 : 1;
   EXPECT_EQ(chunks.begin()->second.rnn_state(), std::vector<float>(streams * B * H, 0.f));
   int pairs = 0, resets = 0;
-  double max_state_error = 0, max_mean_error = 0;
+  double max_state_error = 0, max_mean_error = 0, max_plain_gap = 0;
   for (auto it = chunks.begin(); std::next(it) != chunks.end(); ++it) {
     const msg::ExperienceChunkV2& c = it->second;
     const msg::ExperienceChunkV2& next = std::next(it)->second;
@@ -374,6 +375,7 @@ void expect_states_carried(const std::string& db, bool mirror) {
     ASSERT_EQ(c.rnn_state().size(), streams * B * H);
     ASSERT_TRUE(policy.count(c.policy_version())) << "policy v" << c.policy_version();
     nets::PolicyInference p(policy.at(c.policy_version()));
+    std::vector<float> means[2];  // [T][B][3] of each stream
     for (std::size_t stream = 0; stream < streams; ++stream) {
       const auto first = c.rnn_state().begin() + static_cast<long>(stream * B * H);
       std::vector<float> h(first, first + static_cast<long>(B * H)), mean(B * 3), value(B);
@@ -390,10 +392,7 @@ void expect_states_carried(const std::string& db, bool mirror) {
           }
         }
         p.act(obs.data(), static_cast<int>(B), mean.data(), value.data(), h.data());
-        for (std::size_t i = 0; stream == 0 && i < B * 3; ++i) {
-          max_mean_error =
-              std::max(max_mean_error, double(std::abs(mean[i] - c.action_mean()[t * B * 3 + i])));
-        }
+        means[stream].insert(means[stream].end(), mean.begin(), mean.end());
         for (std::size_t b = 0; b < B; ++b) {
           if (c.terminated()[t * B + b] || c.truncated()[t * B + b]) {
             std::fill_n(h.begin() + static_cast<long>(b * H), H, 0.f);
@@ -406,17 +405,28 @@ void expect_states_carried(const std::string& db, bool mirror) {
                                    double(std::abs(h[i] - next.rnn_state()[stream * B * H + i])));
       }
     }
+    std::vector<float> acted = means[0];
+    if (symmetric) symmetrise_actions(acted.data(), means[1].data(), static_cast<int>(T * B));
+    for (std::size_t i = 0; i < T * B * 3; ++i) {
+      max_mean_error = std::max(max_mean_error, double(std::abs(acted[i] - c.action_mean()[i])));
+      // The symmetrised policy is not the policy itself: the test can tell them apart.
+      if (symmetric)
+        max_plain_gap = std::max(max_plain_gap, double(std::abs(means[0][i] - acted[i])));
+    }
     ++pairs;
   }
   EXPECT_GE(pairs, 5);
   EXPECT_GT(resets, 0);  // 11-step episodes in 8-step chunks: ends inside chunks
   EXPECT_LT(max_mean_error, 1e-5);
   EXPECT_LT(max_state_error, 1e-5);
+  if (symmetric) EXPECT_GT(max_plain_gap, 1e-4);
 }
 
 // A recorded GRU run in an empty room whose episodes time out after 11 steps (ends fall
-// inside 8-step chunks), with `ppo_extra` entries of ppo's; returns the log.
-std::string record_gru_run(const std::string& name, const std::string& ppo_extra) {
+// inside 8-step chunks), with `ppo_extra` entries of ppo's and `policy_extra` of policy's;
+// returns the log.
+std::string record_gru_run(const std::string& name, const std::string& ppo_extra,
+                           const std::string& policy_extra = "") {
   const std::string dir = tmp_dir(name);
   const std::string cfg =
       write_sync_config(dir, "run_id: " + name + "-" + std::to_string(getpid()) + ", seed: 5",
@@ -424,7 +434,8 @@ std::string record_gru_run(const std::string& name, const std::string& ppo_extra
   std::ofstream(dir + "/room.yaml") << "name: room\nsize: [10, 6]\nheight: 3.0\nmax_steps: 11\n"
                                     << "spawn: {position: [-3, 0, 1.5], yaw: 0}\n"
                                     << "goal: [3, 0, 1.5]\nobstacles: []\n";
-  std::ofstream(cfg, std::ios::app) << "policy: {recurrent: gru, rnn_units: 16}\n"
+  std::ofstream(cfg, std::ios::app) << "policy: {recurrent: gru, rnn_units: 16"
+                                    << (policy_extra.empty() ? "" : ", " + policy_extra) << "}\n"
                                     << "sim: {layout: " << dir << "/room.yaml}\n";
   return train_recorded_and_reproduce(dir, cfg);
 }
@@ -444,6 +455,15 @@ TEST(Record, GruMirrorStreamStateIsCarriedBesideThePolicyState) {
   const std::string db = record_gru_run("grumir", "mirror_coef: 0.1");
   ASSERT_FALSE(::testing::Test::HasFailure());
   expect_states_carried(db, true);
+}
+
+// The symmetrised policy (policy.symmetric): the actors act with the mean of the policy on
+// each observation and, mirrored back, on its mirror image, carrying both streams' states;
+// the learner trains that policy from the chunks and the log reproduces the run.
+TEST(Record, SymmetricGruActsWithTheMeanOfBothStreams) {
+  const std::string db = record_gru_run("grusym", "", "symmetric: true");
+  ASSERT_FALSE(::testing::Test::HasFailure());
+  expect_states_carried(db, true, true);
 }
 
 }  // namespace

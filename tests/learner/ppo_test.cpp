@@ -633,6 +633,60 @@ TEST(PpoTrainer, RecurrentMirrorLossReplaysTheMirrorImagesFromTheirStartStates) 
   }
 }
 
+// policy.symmetric: PPO on the symmetrised policy learns the same from a batch as from its
+// mirror image (each row swapped with its mirror image, start states with theirs, actions
+// mirrored): two trainers from the same seed end with the same weights. Trainers of the
+// policy itself end apart, and the mirror loss is refused beside it.
+TEST(PpoTrainer, SymmetricPolicyLearnsTheSameFromABatchAndItsMirrorImage) {
+  for (const int units : {0, kUnits}) {
+    SCOPED_TRACE(units ? "GRU" : "MLP");
+    PpoConfig cfg;
+    cfg.minibatch = 64;
+    cfg.mini_epochs = 2;
+    PpoBatch batch = units ? recurrent_batch(16, 8, 5) : synthetic_batch(128, 5);
+    add_mirror_images(batch);
+    std::mt19937_64 rng(17);
+    std::normal_distribution<float> g(0.f, 0.5f);
+    for (float& h : batch.rnn_h0_mirror) h = g(rng);
+    PpoBatch mirrored = batch;
+    std::swap(mirrored.obs, mirrored.obs_mirror);
+    std::swap(mirrored.rnn_h0, mirrored.rnn_h0_mirror);
+    for (std::size_t i = 0; i < mirrored.action.size(); ++i) {
+      mirrored.action[i] *= kActionMirrorSign[i % kActionDim];
+      mirrored.old_mu[i] *= kActionMirrorSign[i % kActionDim];
+    }
+    const PpoBatch probe = synthetic_batch(16, 99);
+    std::vector<float> hidden_a(16 * static_cast<std::size_t>(units), 0.f), hidden_b = hidden_a;
+    for (const bool symmetric : {true, false}) {
+      PpoTrainer a(cfg, 3, units, symmetric), b(cfg, 3, units, symmetric);
+      const PpoStats sa = a.update(batch), sb = b.update(mirrored);
+      nets::PolicyInference pa(a.policy_blob()), pb(b.policy_blob());
+      std::vector<float> ma(48), mb(48), va(16), vb(16);
+      pa.act(probe.obs.data(), 16, ma.data(), va.data(), units ? hidden_a.data() : nullptr);
+      pb.act(probe.obs.data(), 16, mb.data(), vb.data(), units ? hidden_b.data() : nullptr);
+      double gap = 0;
+      for (std::size_t i = 0; i < ma.size(); ++i)
+        gap = std::max<double>(gap, std::abs(ma[i] - mb[i]));
+      if (symmetric) {
+        EXPECT_LT(gap, 1e-4) << "the symmetrised policy learnt differently from the mirror image";
+        EXPECT_NEAR(sa.actor_loss, sb.actor_loss, 1e-5 * (1 + std::abs(sa.actor_loss)));
+        EXPECT_NEAR(sa.kl, sb.kl, 1e-6 + 1e-4 * sa.kl);
+      } else {
+        EXPECT_GT(gap, 1e-3) << "the policy itself learnt the same: the test shows nothing";
+      }
+    }
+  }
+  PpoConfig both;
+  both.mirror_coef = 0.1;
+  try {
+    PpoTrainer t(both, 1, 0, true);
+    ADD_FAILURE() << "the mirror loss was taken beside policy.symmetric";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("symmetric by construction"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(PpoTrainer, RecurrentAndMlpBatchesAreNotMixedUp) {
   PpoTrainer gru(PpoConfig{}, 1, kUnits), mlp(PpoConfig{}, 1);
   EXPECT_THROW(gru.update(synthetic_batch(64, 1)), std::invalid_argument);
