@@ -223,11 +223,15 @@ std::string model_yaml(const EvalPolicy& p, const nets::PolicyWeights& w, const 
     << "  note: \"feed each step's hidden_out back as the next step's hidden; zeros when an "
        "episode (flight) starts\"\n"
     << "symmetric: " << (p.config.policy.symmetric ? "true" : "false")
-    << "   # policy.symmetric: navrl flies this policy symmetrised\n"
-    << "symmetric_note: \"when true, act with (a + S a_m) / 2, S = diag(1, 1, -1): a_m is "
-       "action_mean for the mirror image, depth flipped left-right and state times "
-    << yaml_list({kStateMirrorSign.begin(), kStateMirrorSign.end()})
-    << ", with its own recurrent state; samples.npz holds the policy itself\"\n"
+    << "   # policy.symmetric: command = (a + S a_m) / 2, mirror: below\n"
+    << "mirror:   # the y -> -y mirror image of a step, for a symmetric policy's second stream\n"
+    << "  depth: flip_left_right   # the preprocessed image's columns reversed\n"
+    << "  state_sign: " << yaml_list({kStateMirrorSign.begin(), kStateMirrorSign.end()})
+    << "   # a_m = action_mean of (state * state_sign, mu of the flipped image)\n"
+    << "  action_sign: " << yaml_list({kActionMirrorSign.begin(), kActionMirrorSign.end()})
+    << "   # S\n"
+    << "  note: \"the mirror stream keeps its own recurrent state; samples.npz holds the "
+       "network itself (one stream)\"\n"
     << "action_log_std: " << yaml_list({w.log_std.begin(), w.log_std.end()})
     << "   # the training policy's exploration noise; deployments act on the mean\n"
     << "verification:   # OpenCV dnn on samples.npz against navrl's libtorch outputs\n"

@@ -71,11 +71,20 @@ class Policy:
         self.policy = cv2.dnn.readNetFromONNX(os.path.join(export_dir, "policy.onnx"))
         # A GRU policy's state (model.yaml recurrent_state): carried from step to step.
         self.rnn_units = int(self.model.get("recurrent_state", {}).get("units", 0))
+        # A symmetric policy (model.yaml symmetric, policy.symmetric) also runs on the mirror
+        # image of each step and commands the mean of both, the second mirrored back.
+        self.symmetric = bool(self.model.get("symmetric", False))
+        if self.symmetric:
+            mirror = self.model["mirror"]
+            self.state_sign = np.array(mirror["state_sign"], np.float32)
+            self.action_sign = np.array(mirror["action_sign"], np.float32)
         self.reset()
 
     def reset(self):
         """Call when a flight (episode) starts: a GRU policy forgets what it saw."""
-        self.hidden = np.zeros((1, self.rnn_units), np.float32) if self.rnn_units else None
+        zeros = np.zeros((1, self.rnn_units), np.float32) if self.rnn_units else None
+        self.hidden = zeros
+        self.mirror_hidden = None if zeros is None else zeros.copy()
 
     def preprocess(self, depth_m):
         """z-depth [m] (H x W, NaN/0/inf = no return) -> the encoder's [1,1,H,W] input."""
@@ -94,21 +103,32 @@ class Policy:
         self.encoder.setInput(depth_input, "depth")
         return self.encoder.forward("mu")
 
-    def act(self, state, mu):
-        """action_mean [3] in policy units and the critic's value."""
+    def act(self, state, mu, mirror=False):
+        """action_mean [3] in policy units and the critic's value; mirror: the symmetric
+        policy's second stream (its own recurrent state)."""
         self.policy.setInput(np.asarray(state, np.float32).reshape(1, -1), "state")
         self.policy.setInput(mu, "latent")
-        if self.hidden is None:
+        hidden = self.mirror_hidden if mirror else self.hidden
+        if hidden is None:
             mean, value = self.policy.forward(["action_mean", "value"])
         else:
-            self.policy.setInput(self.hidden, "hidden")
+            self.policy.setInput(hidden, "hidden")
             mean, value, hidden = self.policy.forward(["action_mean", "value", "hidden_out"])
-            self.hidden = hidden.reshape(1, -1).copy()
+            if mirror:
+                self.mirror_hidden = hidden.reshape(1, -1).copy()
+            else:
+                self.hidden = hidden.reshape(1, -1).copy()
         return mean.reshape(-1), float(value.reshape(-1)[0])
 
     def command(self, depth_m, state):
         """Velocity command (u [m/s], w [m/s], r [rad/s]) for one control step."""
-        mean, _ = self.act(state, self.latent(self.preprocess(depth_m)))
+        x = self.preprocess(depth_m)
+        mean, _ = self.act(state, self.latent(x))
+        if self.symmetric:
+            flipped = np.ascontiguousarray(x[..., ::-1])
+            mirrored, _ = self.act(np.asarray(state, np.float32) * self.state_sign,
+                                   self.latent(flipped), mirror=True)
+            mean = 0.5 * (mean + self.action_sign * mirrored)
         return np.clip(mean, -1.0, 1.0) * self.limits
 
 

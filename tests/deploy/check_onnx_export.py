@@ -88,6 +88,37 @@ class ExportTest(unittest.TestCase):
     def test_deployment_example_reproduces_navrls_commands(self):
         self.assertEqual(fly_onnx.main([self.dir, "--check", "--tolerance", "1e-4"]), 0)
 
+    def test_symmetric_policy_commands_the_mirror_image_on_the_mirrored_step(self):
+        # model.yaml's symmetric flag on the same ONNX files: the example then runs the mirror
+        # stream, and the mirror image of a step (depth flipped, state by mirror.state_sign)
+        # gets the mirrored command; the network alone does not.
+        self.assertIn(self.model["symmetric"], (True, False))
+        sym_dir = os.path.join(self.dir, "symmetric")
+        os.makedirs(sym_dir, exist_ok=True)
+        for name in ("encoder.onnx", "policy.onnx"):
+            if not os.path.exists(os.path.join(sym_dir, name)):
+                os.symlink(os.path.join(self.dir, name), os.path.join(sym_dir, name))
+        model = dict(self.model, symmetric=True)
+        with open(os.path.join(sym_dir, "model.yaml"), "w") as f:
+            yaml.safe_dump(model, f)
+        sym, plain = fly_onnx.Policy(sym_dir), fly_onnx.Policy(self.dir)
+        self.assertTrue(sym.symmetric)
+        s = np.load(os.path.join(self.dir, "samples.npz"))
+        sign = np.array(self.model["mirror"]["state_sign"], np.float32)
+        action_sign = np.array(self.model["mirror"]["action_sign"], np.float32)
+        np.testing.assert_array_equal(action_sign, [1, 1, -1])
+        max_range = self.model["camera"]["max_range_m"]
+        plain_gap = 0.0
+        for i in range(8):
+            depth_m = np.where(s["depth"][i, 0] >= 1.0, np.nan, s["depth"][i, 0] * max_range)
+            depth_m = np.maximum(depth_m, 1e-3).astype(np.float32)
+            state, state_m = s["state"][i], s["state"][i] * sign
+            a, a_m = sym.command(depth_m, state), sym.command(depth_m[:, ::-1], state_m)
+            np.testing.assert_allclose(a_m, action_sign * a, atol=1e-5)
+            b, b_m = plain.command(depth_m, state), plain.command(depth_m[:, ::-1], state_m)
+            plain_gap = max(plain_gap, float(np.max(np.abs(b_m - action_sign * b))))
+        self.assertGreater(plain_gap, 1e-3)
+
     def test_deployment_example_refuses_a_depth_image_of_the_wrong_size(self):
         p = fly_onnx.Policy(self.dir)
         with self.assertRaisesRegex(ValueError, "expected"):
