@@ -68,9 +68,9 @@ struct EvalOptions {
   // The evaluated worlds' sim.obstacle_cap_m, whatever the run's; < 0: this command line's
   // (--set sim.obstacle_cap_m, default 0).
   double obstacle_cap_m = -1;
-  // Fly the policy symmetrised, (pi(o) + S pi(M o)) / 2 (make_policy_controller): 1 on, 0 off,
-  // -1 as the checkpoint's policy.symmetric says.
-  int symmetric = -1;
+  // Fly the policy symmetrised, (pi(o) + S pi(M o)) / 2 (make_policy_controller), or the
+  // network alone; neither: as the checkpoint's policy.symmetric says.
+  bool symmetric = false, no_symmetric = false;
   std::string config_file;  // the parent's effective config, for the workers
 };
 
@@ -159,7 +159,7 @@ std::string controller_label(const std::string& planner) {
 // Whether the checkpoint's policy flies symmetrised: --symmetric / --no-symmetric, else its
 // run's policy.symmetric.
 bool flies_symmetric(const EvalOptions& o, const Loaded& l) {
-  return !scripted(o) && (o.symmetric >= 0 ? o.symmetric == 1 : l.policy.config.policy.symmetric);
+  return !scripted(o) && (o.symmetric || (!o.no_symmetric && l.policy.config.policy.symmetric));
 }
 
 Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoint) {
@@ -213,6 +213,9 @@ std::unique_ptr<EvalController> controller(const EvalOptions& o, const Config& c
 
 // --straight is --planner straight.
 EvalOptions normalised(EvalOptions o) {
+  if (o.symmetric && o.no_symmetric) {
+    throw std::runtime_error("eval: --symmetric and --no-symmetric exclude each other");
+  }
   if (o.straight) {
     if (!o.planner.empty() && o.planner != "straight") {
       throw std::runtime_error("eval: --straight and --planner " + o.planner +
@@ -248,7 +251,8 @@ std::vector<std::string> worker_args(const EvalOptions& o, const std::string& ch
   a.insert(a.end(), {"--seed", std::to_string(o.seed), "--jitter", std::to_string(o.jitter),
                      "--batch", std::to_string(o.batch)});
   if (!o.obstacle_height.empty()) a.insert(a.end(), {"--obstacle-height", o.obstacle_height});
-  if (o.symmetric >= 0) a.push_back(o.symmetric == 1 ? "--symmetric" : "--no-symmetric");
+  if (o.symmetric) a.push_back("--symmetric");
+  if (o.no_symmetric) a.push_back("--no-symmetric");
   if (o.obstacle_cap_m > 0) {
     std::ostringstream cap;
     cap << std::setprecision(17) << o.obstacle_cap_m;
@@ -734,9 +738,9 @@ int run_eval(const Config& cfg, EvalOptions o) {
             "gains over flying straight is the navigation\n"
          << "- command: `navrl eval"
          << (scripted(o) ? " --planner " + o.planner : " --checkpoint " + o.checkpoint)
-         << (o.symmetric == 1   ? " --symmetric"
-             : o.symmetric == 0 ? " --no-symmetric"
-                                : "")
+         << (o.symmetric      ? " --symmetric"
+             : o.no_symmetric ? " --no-symmetric"
+                              : "")
          << " --episodes " << o.episodes << " --seed " << o.seed << "`\n\n";
   // The baselines, once per layout on the nominal study's episodes (a row's own planner is
   // its own baseline on the nominal study).
@@ -842,11 +846,11 @@ void add_eval_options(CLI::App& cmd, EvalOptions& o) {
                  "(default: --set sim.obstacle_cap_m, else 0: obstacles end at the height "
                  "bound); every episode has the cap [m]")
       ->check(CLI::Range(0.0, 10.0));
-  cmd.add_flag("--symmetric{1}", o.symmetric,
+  cmd.add_flag("--symmetric", o.symmetric,
                "fly the policy symmetrised (policy.symmetric): the mean of its action on the "
                "observation and, mirrored back, on the observation's mirror image, so a mirrored "
                "world is flown as the mirrored flight (twice the encoder and policy work)");
-  cmd.add_flag("--no-symmetric{0}", o.symmetric,
+  cmd.add_flag("--no-symmetric", o.no_symmetric,
                "fly the policy itself, whatever its run's policy.symmetric says");
   cmd.add_option("--batch", o.batch, "envs per worker stepped together")
       ->check(CLI::Range(1, 1024));

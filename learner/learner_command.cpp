@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "cli/app.h"
+#include "config/config_io.h"
 #include "config/resume.h"
 #include "learner/log_feed.h"
 #include "learner/vae_trainer.h"
@@ -90,6 +91,7 @@ void register_learner_command(cli::CommandRegistry& registry) {
 void register_policy_file_command(cli::CommandRegistry& registry) {
   struct Options {
     std::string input, output;
+    std::vector<std::string> edits;  // KEY=VALUE of the file's run configuration
   };
   auto o = std::make_shared<Options>();
   CLI::App& cmd = registry.add(
@@ -99,6 +101,16 @@ void register_policy_file_command(cli::CommandRegistry& registry) {
       "commits; navrl eval --checkpoint and train --init-from read it)",
       [o](const Config&) {
         nets::PolicyFile p = nets::read_policy_file(o->input);
+        if (!o->edits.empty()) {
+          // The run's configuration with the edits, checked as any configuration is.
+          Config run;
+          config::Fields fields;
+          run.describe(fields);
+          config::apply_yaml_text(p.config_yaml, o->input + " (config)", fields);
+          for (const std::string& e : o->edits) config::apply_override(e, fields);
+          run.validate();
+          p.config_yaml = to_yaml(run);
+        }
         write_file_atomic(o->output, nets::encode_policy_file(p));
         std::cerr << "policy-file: " << o->output << " from " << o->input << " (iteration "
                   << p.counters["iteration"] << ", level " << p.counters["level"] << ", "
@@ -110,6 +122,9 @@ void register_policy_file_command(cli::CommandRegistry& registry) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd.add_option("-o,--output", o->output, "the policy file to write")->required();
+  cmd.add_option("--edit", o->edits,
+                 "KEY=VALUE: change a key of the run configuration the file carries, e.g. "
+                 "policy.symmetric=true (how eval and export fly it); repeatable");
 }
 
 }  // namespace navrl::learner

@@ -67,7 +67,8 @@ add_executable(navrl_training_tests integration/training_test.cpp
     integration/record_replay_test.cpp)
 target_link_libraries(navrl_training_tests PRIVATE navrl_actors navrl_warnings GTest::gtest_main
                       SQLite::SQLite3)
-target_compile_definitions(navrl_training_tests PRIVATE NAVRL_BINARY="$<TARGET_FILE:navrl>")
+target_compile_definitions(navrl_training_tests PRIVATE NAVRL_BINARY="$<TARGET_FILE:navrl>"
+                           NAVRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(navrl_training_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(navrl_training_tests navrl)
 gtest_discover_tests(navrl_training_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 400)

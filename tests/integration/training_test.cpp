@@ -22,6 +22,7 @@
 #include "learner/learner.h"
 #include "messages/experience_layout.h"
 #include "messages/weights_codec.h"
+#include "nets/policy_file.h"
 #include "nets/policy_inference.h"
 #include "nets/vae_inference.h"
 #include "support/run_files.h"
@@ -738,6 +739,42 @@ TEST(Training, EvalOfATrainedPolicyWritesEveryOutput) {
   EXPECT_EQ(bad->wait(60s).value_or(-1), 1);
   EXPECT_NE(slurp(dir + "/bad.log").find("expected 'policy/"), std::string::npos)
       << slurp(dir + "/bad.log");
+}
+
+// navrl policy-file --edit changes a key of the configuration a policy file carries and keeps
+// the rest; eval then flies the file as its configuration says (policy.symmetric), unless
+// told otherwise. A key that does not exist or a bad value is refused, naming it.
+TEST(Training, PolicyFileEditsItsRunConfigurationAndEvalFliesItSo) {
+  const std::string dir = tmp_dir("policyfile");
+  const std::string in = std::string(NAVRL_SOURCE_DIR) + "/deploy/models/policy_128x72.ckpt";
+  const std::string sym = dir + "/symmetric.ckpt";
+  auto p =
+      start({"policy-file", in, "-o", sym, "--edit", "policy.symmetric=true"}, dir + "/edit.log");
+  ASSERT_EQ(p->wait(60s).value_or(-1), 0) << slurp(dir + "/edit.log");
+  const nets::PolicyFile before = nets::read_policy_file(in), after = nets::read_policy_file(sym);
+  EXPECT_EQ(after.policy, before.policy);
+  EXPECT_EQ(after.trainer, before.trainer);
+  EXPECT_EQ(after.counters, before.counters);
+  EXPECT_EQ(before.config_yaml.find("symmetric: true"), std::string::npos);
+  EXPECT_NE(after.config_yaml.find("symmetric: true"), std::string::npos);
+  for (const char* flag : {"", "--no-symmetric"}) {
+    const std::string out = dir + "/eval" + flag;
+    std::vector<std::string> args{"eval", "--checkpoint", sym, "--episodes",    "2",  "--layouts",
+                                  "easy", "--workers",    "1", "--no-baseline", "-o", out};
+    if (*flag) args.push_back(flag);
+    auto e = start(args, out + ".log");
+    ASSERT_EQ(e->wait(120s).value_or(-1), 0) << slurp(out + ".log");
+    EXPECT_EQ(slurp(out + "/report.md").find("mu latent; symmetrised") != std::string::npos, !*flag)
+        << "eval " << flag;
+  }
+  for (const auto& [edit, named] : std::vector<std::pair<std::string, std::string>>{
+           {"policy.no_such=1", "no_such"}, {"policy.symmetric=maybe", "maybe"}}) {
+    auto bad =
+        start({"policy-file", in, "-o", dir + "/bad.ckpt", "--edit", edit}, dir + "/bad.log");
+    EXPECT_NE(bad->wait(60s).value_or(-1), 0) << edit;
+    EXPECT_NE(slurp(dir + "/bad.log").find(named), std::string::npos) << slurp(dir + "/bad.log");
+    EXPECT_FALSE(fs::exists(dir + "/bad.ckpt"));
+  }
 }
 
 }  // namespace
