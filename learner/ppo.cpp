@@ -300,7 +300,10 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   PpoStats stats;
   if (n == 0) return stats;
   const bool mirror = m.cfg.mirror_coef > 0;
-  check_batch(batch, m.net->rnn_units(), mirror || m.symmetric);
+  // The batch carries each row's mirror image (and a GRU's start state on it) for the mirror
+  // loss or the symmetrised policy.
+  const bool mirror_images = mirror || m.symmetric;
+  check_batch(batch, m.net->rnn_units(), mirror_images);
 
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   auto view = [&](const std::vector<float>& v, std::int64_t cols) {
@@ -308,7 +311,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   };
   const torch::Tensor obs = view(batch.obs, kObsDim);
   const torch::Tensor obs_mirror =
-      mirror || m.symmetric ? view(batch.obs_mirror, kObsDim) : torch::Tensor();
+      mirror_images ? view(batch.obs_mirror, kObsDim) : torch::Tensor();
   const torch::Tensor action_mirror_sign =
       torch::tensor(std::vector<float>(kActionMirrorSign.begin(), kActionMirrorSign.end()));
   const torch::Tensor action = view(batch.action, kActionDim);
@@ -348,7 +351,7 @@ PpoStats PpoTrainer::update(const PpoBatch& batch) {
   torch::Tensor h0_all, h0_mirror_all, reset_all;
   if (H > 0) {
     h0_all = torch::from_blob(const_cast<float*>(batch.rnn_h0.data()), {items, H}, f32);
-    if (mirror || m.symmetric) {
+    if (mirror_images) {
       h0_mirror_all =
           torch::from_blob(const_cast<float*>(batch.rnn_h0_mirror.data()), {items, H}, f32);
     }
