@@ -40,6 +40,7 @@ EnvParams make_env_params(const SimConfig& s) {
   p.curriculum.spawn_z_max_m = s.spawn_z_max_m;
   p.curriculum.wall_fraction = s.wall_fraction;
   p.curriculum.wall_opening_to_side_m = s.wall_opening_to_side_m;
+  p.curriculum.wall_opening_off_line_m = s.wall_opening_off_line_m;
   // Obstacle heights: the level table, unless sim.obstacle_height forces one for all.
   const auto levels = parse_level_obstacle_heights(s.level_obstacle_height);
   if (!levels) {

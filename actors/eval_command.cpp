@@ -186,6 +186,7 @@ Loaded load(const EvalOptions& o, const Config& cfg, const std::string& checkpoi
   // So do the walls of random worlds (sim.wall_fraction): the command line's.
   l.sim.wall_fraction = cfg.sim.wall_fraction;
   l.sim.wall_opening_to_side_m = cfg.sim.wall_opening_to_side_m;
+  l.sim.wall_opening_off_line_m = cfg.sim.wall_opening_off_line_m;
   // The sensor describes the study, not the policy: the stereo parameters and the latency
   // come from this command line (--set sim.stereo_*=...), the model from the study.
   l.sim.stereo_edge_jump = cfg.sim.stereo_edge_jump;

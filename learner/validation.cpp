@@ -21,7 +21,8 @@ Validator::Validator(const Config& cfg, fs::path run_dir)
       levels_(parse_levels(cfg.learner.validate_levels).value_or(std::vector<int>{})),
       seed_(cfg.learner.validate_seed),
       wall_fraction_(cfg.sim.wall_fraction),
-      wall_to_side_m_(cfg.sim.wall_opening_to_side_m) {
+      wall_to_side_m_(cfg.sim.wall_opening_to_side_m),
+      wall_off_line_m_(cfg.sim.wall_opening_off_line_m) {
   // The run's worlds: without caps, with them, or both when only part of the episodes has them.
   if (cfg.sim.obstacle_cap_m <= 0) {
     caps_ = {0.0};
@@ -102,7 +103,8 @@ void Validator::start_pass() {
   // The run's share of wall worlds, drawn per world as in training.
   if (wall_fraction_ > 0) {
     argv.insert(argv.end(), {"--set", "sim.wall_fraction=" + cap_text(wall_fraction_, 17), "--set",
-                             "sim.wall_opening_to_side_m=" + cap_text(wall_to_side_m_, 17)});
+                             "sim.wall_opening_to_side_m=" + cap_text(wall_to_side_m_, 17), "--set",
+                             "sim.wall_opening_off_line_m=" + cap_text(wall_off_line_m_, 17)});
   }
   SpawnOptions o;
   o.log_file = (dir_ / "eval.log").string();

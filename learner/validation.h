@@ -76,8 +76,9 @@ class Validator {
   std::vector<int> levels_;
   std::vector<double> caps_;
   std::int64_t seed_;
-  double wall_fraction_;   // sim.wall_fraction, passed on to each pass
-  double wall_to_side_m_;  // sim.wall_opening_to_side_m, likewise
+  double wall_fraction_;    // sim.wall_fraction, passed on to each pass
+  double wall_to_side_m_;   // sim.wall_opening_to_side_m, likewise
+  double wall_off_line_m_;  // sim.wall_opening_off_line_m, likewise
   std::unique_ptr<ChildProcess> child_;
   std::uint64_t running_iteration_ = 0;
   std::size_t pass_ = 0;            // index into caps_ of the running pass

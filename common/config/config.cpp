@@ -140,6 +140,11 @@ void SimConfig::describe(config::Fields& f) {
   f.add("wall_opening_to_side_m", wall_opening_to_side_m, range(0, 2),
         "the least distance from a wall's opening to the side walls (0: a door or gap may "
         "lie against one); navrl eval flies the command line's [m]");
+  f.add("wall_opening_off_line_m", wall_opening_off_line_m, range(0, 8),
+        "the least distance from a wall's opening to where the straight spawn-goal line "
+        "crosses the wall, so that much wall blocks the line (0: anywhere; where the width "
+        "leaves no room, the opening goes to the end farther from the line); navrl eval flies "
+        "the command line's [m]");
   f.add("level_obstacle_height", level_obstacle_height, config::any(),
         "obstacle height of curriculum levels 0-7 under auto: asset or ceiling, one value "
         "for all or 8 comma-separated");

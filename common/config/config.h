@@ -109,6 +109,9 @@ struct SimConfig {
   double wall_fraction = 0.0;
   // The least distance from a wall's opening to the side walls; 0: openings may touch them.
   double wall_opening_to_side_m = 1.0;
+  // The least distance from a wall's opening to where the straight spawn-goal line crosses
+  // the wall (so that much wall blocks the line); 0: anywhere.
+  double wall_opening_off_line_m = 0.0;
   // Curriculum worlds are regenerated until a conservative 3-D search at this grid size
   // proves them solvable (sim/solvability.h); 0 turns the check off.
   double world_check_resolution_m = 0.2;

@@ -86,6 +86,7 @@ void check_params(const CurriculumParams& p, const LevelSpec& spec) {
                   to_side_max_m, spec.size_y_m, kWallGapMax_m, p.wall_opening_to_side_m);
     require(false, what);
   }
+  require(p.wall_opening_off_line_m >= 0, "wall_opening_off_line_m must be >= 0");
 }
 
 ObstacleSpec random_obstacle(std::mt19937_64& rng, const CurriculumParams& p) {
@@ -302,13 +303,32 @@ void add_fence_run(std::vector<ObstacleSpec>& out, double x, double a, double b,
 }
 
 // A wall across the enclosure at a random x in [-band, band], with one opening; returns its x.
-double add_wall(WorldLayout& l, std::mt19937_64& rng, double band, double to_side_m) {
+double add_wall(WorldLayout& l, std::mt19937_64& rng, double band, double to_side_m,
+                double off_line_m) {
   const double hy = 0.5 * l.size_y_m;
   const double x = uniform(rng, -band + kWallClear_m, band - kWallClear_m);
   const bool door = uniform(rng, 0, 1) < 0.5;
   const double width = door ? kWallPieceWidth_m : uniform(rng, kWallGapMin_m, kWallGapMax_m);
   const double reach = hy - 0.5 * width - to_side_m;
-  const double y = uniform(rng, -reach, reach);
+  double y = 0;
+  if (off_line_m <= 0) {
+    y = uniform(rng, -reach, reach);
+  } else {
+    // The opening's centre keeps off_line + width/2 from the line's crossing y_line: uniform
+    // over what is left of [-reach, reach] on both sides, one draw as above.
+    const double t = (x - l.p_WB_spawn.x()) / (l.p_WG.x() - l.p_WB_spawn.x());
+    const double y_line = l.p_WB_spawn.y() + t * (l.p_WG.y() - l.p_WB_spawn.y());
+    const double keep = off_line_m + 0.5 * width;
+    const double below = std::max(0.0, (y_line - keep) - (-reach));  // room on the -y side
+    const double above = std::max(0.0, reach - (y_line + keep));     // and on the +y side
+    const double u = uniform(rng, 0, 1);
+    if (below + above <= 0) {
+      y = y_line >= 0 ? -reach : reach;  // no room: the end farther from the line
+    } else {
+      const double s = u * (below + above);
+      y = s < below ? -reach + s : y_line + keep + (s - below);
+    }
+  }
   add_fence_run(l.obstacles, x, -hy, y - 0.5 * width, true);
   add_fence_run(l.obstacles, x, y + 0.5 * width, hy, false);
   if (door) {
@@ -378,7 +398,7 @@ WorldLayout generate_level(int level, std::mt19937_64& rng, const CurriculumPara
   // Drawn only when walls are on, so runs without them keep their random streams.
   if (level >= kWallMinLevel && params.wall_fraction > 0 &&
       uniform(rng, 0, 1) < params.wall_fraction) {
-    wall_x = add_wall(l, rng, band, params.wall_opening_to_side_m);
+    wall_x = add_wall(l, rng, band, params.wall_opening_to_side_m, params.wall_opening_off_line_m);
     obstacles = std::max(0, obstacles - kWallObstacles);
   }
   for (int k = 0; k < obstacles; ++k) {

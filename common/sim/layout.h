@@ -67,6 +67,11 @@ struct CurriculumParams {
   // The least distance from a wall's opening to the side walls (sim.wall_opening_to_side_m):
   // 0 lets a door or gap lie against a side wall.
   double wall_opening_to_side_m = 1.0;
+  // The least distance from a wall's opening (a door's whole arch) to where the straight
+  // spawn-goal line crosses the wall (sim.wall_opening_off_line_m), so that the line meets
+  // at least this much wall; 0: anywhere. Where the width leaves no room on either side, the
+  // opening lies at the end farther from the line.
+  double wall_opening_off_line_m = 0;
   // Per level 0-7 (sim.level_obstacle_height): ceiling everywhere by default, so a policy
   // must learn to go around.
   std::array<ObstacleHeight, kNumLevels> obstacle_height = {
@@ -90,7 +95,8 @@ struct CurriculumParams {
 // at x = +X/2 - spawn_inset. With probability wall_fraction a world of level 3-7 also gets a
 // wall: fences (yaw 0, scale 1) across the whole width at a random x in the band, with one
 // opening, a gap 1.4-2.6 m wide or a U-arch door (even odds), at a random y at least
-// wall_opening_to_side_m from the side walls; it stands in for 4 of the level's obstacles, and the
+// wall_opening_to_side_m from the side walls and wall_opening_off_line_m from the spawn-goal
+// line; it stands in for 4 of the level's obstacles, and the
 // others keep 1 m off its line. Nothing here checks that the world can be solved:
 // generate_solvable_level (sim/solvability.h) does, and regenerates. Throws
 // std::invalid_argument for a level outside 0-7.

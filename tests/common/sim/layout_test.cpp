@@ -356,6 +356,80 @@ TEST(GenerateLevel, WallOpeningsMayTouchTheSideWallsWhenAllowed) {
   EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
 }
 
+// sim.wall_opening_off_line_m = d: the straight spawn-goal line meets at least d of wall on
+// either side of where it crosses, so the opening is off the line (wall-door's is 3 m off);
+// where the width leaves no room the opening lies against the side wall farther from the line.
+TEST(GenerateLevel, WallOpeningsKeepOffTheStraightLineWhenAsked) {
+  CurriculumParams p;
+  p.wall_fraction = 1;
+  p.wall_opening_to_side_m = 0;
+  p.wall_opening_off_line_m = 3;
+  check_walls(p);  // still one opening per wall, within the side distance
+  int placed = 0, at_far_end = 0, near_line_without = 0;
+  for (int level = 3; level < kNumLevels; ++level) {
+    for (std::uint64_t seed = 0; seed < 50; ++seed) {
+      SCOPED_TRACE("level " + std::to_string(level) + " seed " + std::to_string(seed));
+      std::mt19937_64 rng(seed);
+      const WorldLayout l = generate_level(level, rng, p);
+      const std::optional<Wall> w = wall_of(l);
+      ASSERT_TRUE(w);
+      const double hy = 0.5 * l.size_y_m;
+      const double t = (w->x - l.p_WB_spawn.x()) / (l.p_WG.x() - l.p_WB_spawn.x());
+      const double y_line = l.p_WB_spawn.y() + t * (l.p_WG.y() - l.p_WB_spawn.y());
+      // The opening [lo, hi]: the arch's whole width, or the gap between the pieces.
+      double lo = -hy, hi = hy;
+      for (const ObstacleSpec* o : w->pieces) {
+        if (o->type == AssetType::kUArch) {
+          lo = o->p_WO.y() - 1;
+          hi = o->p_WO.y() + 1;
+          break;
+        }
+      }
+      if (lo == -hy && hi == hy) {
+        // Gap: the largest stretch of y no piece covers.
+        std::vector<std::pair<double, double>> spans;
+        for (const ObstacleSpec* o : w->pieces) spans.push_back({o->p_WO.y() - 1, o->p_WO.y() + 1});
+        std::sort(spans.begin(), spans.end());
+        double covered = -hy, best = 0;
+        for (const auto& [a, b] : spans) {
+          if (a - covered > best) best = a - covered, lo = covered, hi = a;
+          covered = std::max(covered, b);
+        }
+        if (hy - covered > best) lo = covered, hi = hy;
+      }
+      const double off = std::max({lo - y_line, y_line - hi, 0.0});
+      if (off >= 3 - 1e-9) {
+        ++placed;
+      } else {
+        // No room on either side: against the side wall farther from the line.
+        ++at_far_end;
+        if (y_line >= 0) {
+          EXPECT_NEAR(lo, -hy, 1e-9) << "y_line " << y_line << " opening " << lo << ".." << hi;
+        } else {
+          EXPECT_NEAR(hi, hy, 1e-9) << "y_line " << y_line << " opening " << lo << ".." << hi;
+        }
+      }
+      // The same world without the option: how often its opening was within 3 m of the line.
+      CurriculumParams q = p;
+      q.wall_opening_off_line_m = 0;
+      std::mt19937_64 plain(seed);
+      const WorldLayout m = generate_level(level, plain, q);
+      const std::optional<Wall> mw = wall_of(m);
+      ASSERT_TRUE(mw);
+      near_line_without +=
+          std::any_of(mw->pieces.begin(), mw->pieces.end(), [&](const ObstacleSpec* o) {
+            return o->type == AssetType::kUArch && std::abs(o->p_WO.y() - y_line) < 4;
+          });
+    }
+  }
+  EXPECT_GT(placed, 100);            // most of the 250 walls have room
+  EXPECT_GT(at_far_end, 0);          // and the narrow levels' doors on the line do not
+  EXPECT_GT(near_line_without, 20);  // without the option many doors sit near the line
+  std::mt19937_64 rng(1);
+  p.wall_opening_off_line_m = -1;
+  EXPECT_THROW(generate_level(3, rng, p), std::invalid_argument);
+}
+
 TEST(GenerateLevel, WallsComeInTheirShareOfWorldsAndNeverBelowLevelThree) {
   CurriculumParams p;
   p.wall_fraction = 0.3;
