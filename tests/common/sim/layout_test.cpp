@@ -258,12 +258,10 @@ std::optional<Wall> wall_of(const WorldLayout& l) {
   return std::nullopt;
 }
 
-// Every wall of 250 worlds (levels 3-7, 50 seeds each) drawn with `p`: one opening, `to_side`
-// from the side walls or more; returns the least distance seen from an opening to a side wall.
-double check_walls(const CurriculumParams& p) {
-  const double to_side = p.wall_opening_to_side_m;
-  double nearest_side = 1e9;
-  int doors = 0, gaps = 0;
+// Calls visit(level, seed, world, its wall) for the 250 worlds (levels 3-7, 50 seeds each)
+// drawn with `p`; a world without a wall is a failure.
+template <class Visit>
+void for_each_wall_world(const CurriculumParams& p, Visit visit) {
   for (int level = 3; level < kNumLevels; ++level) {
     for (std::uint64_t seed = 0; seed < 50; ++seed) {
       SCOPED_TRACE("level " + std::to_string(level) + " seed " + std::to_string(seed));
@@ -274,56 +272,68 @@ double check_walls(const CurriculumParams& p) {
         ADD_FAILURE() << "no wall";
         continue;
       }
-      const double hy = 0.5 * l.size_y_m, band = 0.5 * l.size_x_m - p.end_zone_m;
-      EXPECT_LE(std::abs(w->x), band - 1.0);
-      // What the pieces leave open along y in [-hy, hy] (a piece spans y +-1 m).
-      std::vector<std::pair<double, double>> open;
-      double covered_to = -hy;
-      const ObstacleSpec* arch = nullptr;
-      for (const ObstacleSpec* o : w->pieces) {
-        if (o->type == AssetType::kUArch) {
-          EXPECT_EQ(arch, nullptr) << "one door";
-          arch = o;
-        }
-        if (o->p_WO.y() - 1.0 > covered_to + 1e-9) open.push_back({covered_to, o->p_WO.y() - 1});
-        covered_to = std::max(covered_to, o->p_WO.y() + 1.0);
-        // Inside, or (a run shorter than one fence, next to an opening near the side wall)
-        // sticking out through the side wall, never into the opening.
-        EXPECT_LT(std::abs(o->p_WO.y()), hy + 1.0 - 1e-9);
-        if (to_side >= 1.0) EXPECT_LE(std::abs(o->p_WO.y()), hy + 1e-9);
-      }
-      if (covered_to < hy - 1e-9) open.push_back({covered_to, hy});
-      if (arch) {
-        ++doors;
-        EXPECT_TRUE(open.empty()) << "the door is the only way through";
-        EXPECT_GE(arch->p_WO.y() - 1.0, -hy + to_side - 1e-9);
-        EXPECT_LE(arch->p_WO.y() + 1.0, hy - to_side + 1e-9);
-        nearest_side = std::min(nearest_side, hy - std::abs(arch->p_WO.y()) - 1.0);
-      } else {
-        ++gaps;
-        if (open.size() != 1u) {
-          ADD_FAILURE() << open.size() << " openings";
-          continue;
-        }
-        const double width = open[0].second - open[0].first;
-        EXPECT_GE(width, 1.4 - 1e-9);
-        EXPECT_LE(width, 2.6 + 1e-9);
-        EXPECT_GE(open[0].first, -hy + to_side - 1e-9);
-        EXPECT_LE(open[0].second, hy - to_side + 1e-9);
-        nearest_side = std::min({nearest_side, open[0].first + hy, hy - open[0].second});
-      }
-      // The level's obstacles less four, 1 m off the wall's line.
-      const int others = static_cast<int>(l.obstacles.size() - w->pieces.size());
-      std::mt19937_64 plain_rng(seed);
-      const int level_obstacles =
-          static_cast<int>(generate_level(level, plain_rng).obstacles.size());
-      EXPECT_EQ(others, std::max(0, level_obstacles - 4));
-      for (const ObstacleSpec& o : l.obstacles) {
-        const bool piece = std::find(w->pieces.begin(), w->pieces.end(), &o) != w->pieces.end();
-        if (!piece) EXPECT_GE(std::abs(o.p_WO.x() - w->x), 1.0 - 1e-9);
-      }
+      visit(level, seed, l, *w);
     }
   }
+}
+
+// Every wall of the 250 worlds drawn with `p`: one opening, `to_side` from the side walls or
+// more; returns the least distance seen from an opening to a side wall.
+double check_walls(const CurriculumParams& p) {
+  const double to_side = p.wall_opening_to_side_m;
+  double nearest_side = 1e9;
+  int doors = 0, gaps = 0;
+  for_each_wall_world(p, [&](int level, std::uint64_t seed, const WorldLayout& l,
+                             const Wall& wall) {
+    const Wall* w = &wall;
+    const double hy = 0.5 * l.size_y_m, band = 0.5 * l.size_x_m - p.end_zone_m;
+    EXPECT_LE(std::abs(w->x), band - 1.0);
+    // What the pieces leave open along y in [-hy, hy] (a piece spans y +-1 m).
+    std::vector<std::pair<double, double>> open;
+    double covered_to = -hy;
+    const ObstacleSpec* arch = nullptr;
+    for (const ObstacleSpec* o : w->pieces) {
+      if (o->type == AssetType::kUArch) {
+        EXPECT_EQ(arch, nullptr) << "one door";
+        arch = o;
+      }
+      if (o->p_WO.y() - 1.0 > covered_to + 1e-9) open.push_back({covered_to, o->p_WO.y() - 1});
+      covered_to = std::max(covered_to, o->p_WO.y() + 1.0);
+      // Inside, or (a run shorter than one fence, next to an opening near the side wall)
+      // sticking out through the side wall, never into the opening.
+      EXPECT_LT(std::abs(o->p_WO.y()), hy + 1.0 - 1e-9);
+      if (to_side >= 1.0) EXPECT_LE(std::abs(o->p_WO.y()), hy + 1e-9);
+    }
+    if (covered_to < hy - 1e-9) open.push_back({covered_to, hy});
+    if (arch) {
+      ++doors;
+      EXPECT_TRUE(open.empty()) << "the door is the only way through";
+      EXPECT_GE(arch->p_WO.y() - 1.0, -hy + to_side - 1e-9);
+      EXPECT_LE(arch->p_WO.y() + 1.0, hy - to_side + 1e-9);
+      nearest_side = std::min(nearest_side, hy - std::abs(arch->p_WO.y()) - 1.0);
+    } else {
+      ++gaps;
+      if (open.size() != 1u) {
+        ADD_FAILURE() << open.size() << " openings";
+        return;
+      }
+      const double width = open[0].second - open[0].first;
+      EXPECT_GE(width, 1.4 - 1e-9);
+      EXPECT_LE(width, 2.6 + 1e-9);
+      EXPECT_GE(open[0].first, -hy + to_side - 1e-9);
+      EXPECT_LE(open[0].second, hy - to_side + 1e-9);
+      nearest_side = std::min({nearest_side, open[0].first + hy, hy - open[0].second});
+    }
+    // The level's obstacles less four, 1 m off the wall's line.
+    const int others = static_cast<int>(l.obstacles.size() - w->pieces.size());
+    std::mt19937_64 plain_rng(seed);
+    const int level_obstacles = static_cast<int>(generate_level(level, plain_rng).obstacles.size());
+    EXPECT_EQ(others, std::max(0, level_obstacles - 4));
+    for (const ObstacleSpec& o : l.obstacles) {
+      const bool piece = std::find(w->pieces.begin(), w->pieces.end(), &o) != w->pieces.end();
+      if (!piece) EXPECT_GE(std::abs(o.p_WO.x() - w->x), 1.0 - 1e-9);
+    }
+  });
   EXPECT_GT(doors, 50);  // even odds over 250 worlds
   EXPECT_GT(gaps, 50);
   return nearest_side;
@@ -366,62 +376,58 @@ TEST(GenerateLevel, WallOpeningsKeepOffTheStraightLineWhenAsked) {
   p.wall_opening_off_line_m = 3;
   check_walls(p);  // still one opening per wall, within the side distance
   int placed = 0, at_far_end = 0, near_line_without = 0;
-  for (int level = 3; level < kNumLevels; ++level) {
-    for (std::uint64_t seed = 0; seed < 50; ++seed) {
-      SCOPED_TRACE("level " + std::to_string(level) + " seed " + std::to_string(seed));
-      std::mt19937_64 rng(seed);
-      const WorldLayout l = generate_level(level, rng, p);
-      const std::optional<Wall> w = wall_of(l);
-      ASSERT_TRUE(w);
-      const double hy = 0.5 * l.size_y_m;
-      const double t = (w->x - l.p_WB_spawn.x()) / (l.p_WG.x() - l.p_WB_spawn.x());
-      const double y_line = l.p_WB_spawn.y() + t * (l.p_WG.y() - l.p_WB_spawn.y());
-      // The opening [lo, hi]: the arch's whole width, or the gap between the pieces.
-      double lo = -hy, hi = hy;
-      for (const ObstacleSpec* o : w->pieces) {
-        if (o->type == AssetType::kUArch) {
-          lo = o->p_WO.y() - 1;
-          hi = o->p_WO.y() + 1;
-          break;
+  for_each_wall_world(
+      p, [&](int level, std::uint64_t seed, const WorldLayout& l, const Wall& wall) {
+        const Wall* w = &wall;
+        const double hy = 0.5 * l.size_y_m;
+        const double t = (w->x - l.p_WB_spawn.x()) / (l.p_WG.x() - l.p_WB_spawn.x());
+        const double y_line = l.p_WB_spawn.y() + t * (l.p_WG.y() - l.p_WB_spawn.y());
+        // The opening [lo, hi]: the arch's whole width, or the gap between the pieces.
+        double lo = -hy, hi = hy;
+        for (const ObstacleSpec* o : w->pieces) {
+          if (o->type == AssetType::kUArch) {
+            lo = o->p_WO.y() - 1;
+            hi = o->p_WO.y() + 1;
+            break;
+          }
         }
-      }
-      if (lo == -hy && hi == hy) {
-        // Gap: the largest stretch of y no piece covers.
-        std::vector<std::pair<double, double>> spans;
-        for (const ObstacleSpec* o : w->pieces) spans.push_back({o->p_WO.y() - 1, o->p_WO.y() + 1});
-        std::sort(spans.begin(), spans.end());
-        double covered = -hy, best = 0;
-        for (const auto& [a, b] : spans) {
-          if (a - covered > best) best = a - covered, lo = covered, hi = a;
-          covered = std::max(covered, b);
+        if (lo == -hy && hi == hy) {
+          // Gap: the largest stretch of y no piece covers.
+          std::vector<std::pair<double, double>> spans;
+          for (const ObstacleSpec* o : w->pieces)
+            spans.push_back({o->p_WO.y() - 1, o->p_WO.y() + 1});
+          std::sort(spans.begin(), spans.end());
+          double covered = -hy, best = 0;
+          for (const auto& [a, b] : spans) {
+            if (a - covered > best) best = a - covered, lo = covered, hi = a;
+            covered = std::max(covered, b);
+          }
+          if (hy - covered > best) lo = covered, hi = hy;
         }
-        if (hy - covered > best) lo = covered, hi = hy;
-      }
-      const double off = std::max({lo - y_line, y_line - hi, 0.0});
-      if (off >= 3 - 1e-9) {
-        ++placed;
-      } else {
-        // No room on either side: against the side wall farther from the line.
-        ++at_far_end;
-        if (y_line >= 0) {
-          EXPECT_NEAR(lo, -hy, 1e-9) << "y_line " << y_line << " opening " << lo << ".." << hi;
+        const double off = std::max({lo - y_line, y_line - hi, 0.0});
+        if (off >= 3 - 1e-9) {
+          ++placed;
         } else {
-          EXPECT_NEAR(hi, hy, 1e-9) << "y_line " << y_line << " opening " << lo << ".." << hi;
+          // No room on either side: against the side wall farther from the line.
+          ++at_far_end;
+          if (y_line >= 0) {
+            EXPECT_NEAR(lo, -hy, 1e-9) << "y_line " << y_line << " opening " << lo << ".." << hi;
+          } else {
+            EXPECT_NEAR(hi, hy, 1e-9) << "y_line " << y_line << " opening " << lo << ".." << hi;
+          }
         }
-      }
-      // The same world without the option: how often its opening was within 3 m of the line.
-      CurriculumParams q = p;
-      q.wall_opening_off_line_m = 0;
-      std::mt19937_64 plain(seed);
-      const WorldLayout m = generate_level(level, plain, q);
-      const std::optional<Wall> mw = wall_of(m);
-      ASSERT_TRUE(mw);
-      near_line_without +=
-          std::any_of(mw->pieces.begin(), mw->pieces.end(), [&](const ObstacleSpec* o) {
-            return o->type == AssetType::kUArch && std::abs(o->p_WO.y() - y_line) < 4;
-          });
-    }
-  }
+        // The same world without the option: how often its opening was within 3 m of the line.
+        CurriculumParams q = p;
+        q.wall_opening_off_line_m = 0;
+        std::mt19937_64 plain(seed);
+        const WorldLayout m = generate_level(level, plain, q);
+        const std::optional<Wall> mw = wall_of(m);
+        ASSERT_TRUE(mw);
+        near_line_without +=
+            std::any_of(mw->pieces.begin(), mw->pieces.end(), [&](const ObstacleSpec* o) {
+              return o->type == AssetType::kUArch && std::abs(o->p_WO.y() - y_line) < 4;
+            });
+      });
   EXPECT_GT(placed, 100);            // most of the 250 walls have room
   EXPECT_GT(at_far_end, 0);          // and the narrow levels' doors on the line do not
   EXPECT_GT(near_line_without, 20);  // without the option many doors sit near the line
