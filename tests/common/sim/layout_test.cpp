@@ -537,7 +537,10 @@ const EvalEnv kEvalEnvs[] = {
     {"funnel", 7, 20, 10, 160},
     {"staggered", 10, 20, 10, 160},
     {"wall-gap", 5, 20, 10, 160, false, {-7, 0.5, 1.3}, {7, -0.5, 1.7}},
-    {"wall-door-wide", 8, 24, 12, 200, false, {-9, 0.5, 1.2}, {9, -0.5, 1.8}}};
+    {"wall-door-wide", 8, 24, 12, 200, false, {-9, 0.5, 1.2}, {9, -0.5, 1.8}},
+    {"door-right-2m", 5, 20, 10, 160},
+    {"slanted-wall", 5, 20, 10, 160, false, {-7, -1, 1.5}, {7, 1, 1.5}},
+    {"two-walls-same-side", 10, 20, 10, 160, false, {-7, 0.5, 1.5}, {7, 0.5, 1.5}}};
 
 TEST(EvaluationLayouts, EveryFileLoadsWithItsDocumentedCountSizeAndEnds) {
   for (const EvalEnv& env : kEvalEnvs) {

@@ -296,8 +296,9 @@ TEST(ShippedLayouts, TheStraightLineIsBlockedIn3DInEvery20x10Layout) {
     ++checked;
   }
   // easy, medium, hard, hard-swapped, wall-door, slalom, forest, pillars, diagonal,
-  // arch-gate, clusters, funnel, staggered, wall-gap
-  EXPECT_EQ(checked, 14);
+  // arch-gate, clusters, funnel, staggered, wall-gap, door-right-2m, slanted-wall,
+  // two-walls-same-side
+  EXPECT_EQ(checked, 17);
 }
 
 // Hands out `seeds` worlds of each level from `first_level` at both obstacle heights, with
