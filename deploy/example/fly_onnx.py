@@ -82,9 +82,9 @@ class Policy:
 
     def reset(self):
         """Call when a flight (episode) starts: a GRU policy forgets what it saw."""
-        zeros = np.zeros((1, self.rnn_units), np.float32) if self.rnn_units else None
-        self.hidden = zeros
-        self.mirror_hidden = None if zeros is None else zeros.copy()
+        # One recurrent state per stream: [0] the policy, [1] a symmetric policy's mirror stream.
+        self.hidden = [np.zeros((1, self.rnn_units), np.float32) if self.rnn_units else None
+                       for _ in range(2)]
 
     def preprocess(self, depth_m):
         """z-depth [m] (H x W, NaN/0/inf = no return) -> the encoder's [1,1,H,W] input."""
@@ -103,21 +103,17 @@ class Policy:
         self.encoder.setInput(depth_input, "depth")
         return self.encoder.forward("mu")
 
-    def act(self, state, mu, mirror=False):
-        """action_mean [3] in policy units and the critic's value; mirror: the symmetric
-        policy's second stream (its own recurrent state)."""
+    def act(self, state, mu, stream=0):
+        """action_mean [3] in policy units and the critic's value; stream 1: the symmetric
+        policy's mirror stream (its own recurrent state)."""
         self.policy.setInput(np.asarray(state, np.float32).reshape(1, -1), "state")
         self.policy.setInput(mu, "latent")
-        hidden = self.mirror_hidden if mirror else self.hidden
-        if hidden is None:
+        if self.hidden[stream] is None:
             mean, value = self.policy.forward(["action_mean", "value"])
         else:
-            self.policy.setInput(hidden, "hidden")
+            self.policy.setInput(self.hidden[stream], "hidden")
             mean, value, hidden = self.policy.forward(["action_mean", "value", "hidden_out"])
-            if mirror:
-                self.mirror_hidden = hidden.reshape(1, -1).copy()
-            else:
-                self.hidden = hidden.reshape(1, -1).copy()
+            self.hidden[stream] = hidden.reshape(1, -1).copy()
         return mean.reshape(-1), float(value.reshape(-1)[0])
 
     def command(self, depth_m, state):
@@ -127,13 +123,14 @@ class Policy:
         if self.symmetric:
             flipped = np.ascontiguousarray(x[..., ::-1])
             mirrored, _ = self.act(np.asarray(state, np.float32) * self.state_sign,
-                                   self.latent(flipped), mirror=True)
+                                   self.latent(flipped), stream=1)
             mean = 0.5 * (mean + self.action_sign * mirrored)
         return np.clip(mean, -1.0, 1.0) * self.limits
 
 
 def recorded_stream(path, min_range_m, max_range_m):
-    """(depth_m, state, navrl's action_mean or None) per step of an .npz file."""
+    """(depth_m, state, navrl's action_mean or None, the recurrent state the step started
+    from or None) per step of an .npz file."""
     data = np.load(path)
     if "depth_m" in data:
         depth_m = data["depth_m"]
@@ -148,8 +145,10 @@ def recorded_stream(path, min_range_m, max_range_m):
     if "state" not in data:
         raise ValueError(f"{path}: no 'state' array")
     ref = data["action_mean"] if "action_mean" in data else None
+    hidden = data["hidden"] if "hidden" in data else None
     for i in range(depth_m.shape[0]):
-        yield depth_m[i], data["state"][i], None if ref is None else ref[i]
+        yield (depth_m[i], data["state"][i], None if ref is None else ref[i],
+               None if hidden is None else hidden[i])
 
 
 def main(argv=None):
@@ -162,11 +161,20 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     policy = Policy(args.export_dir)
+    if args.check and policy.symmetric:
+        # samples.npz records the network itself (one stream), so that is what --check flies;
+        # the symmetrised command is the mean of two such streams (Policy.command).
+        print("symmetric policy: --check flies the network alone, as samples.npz recorded it",
+              file=sys.stderr)
+        policy.symmetric = False
     worst = 0.0
     steps = 0
-    for depth_m, state, ref in recorded_stream(
+    for depth_m, state, ref, hidden in recorded_stream(
             args.input or os.path.join(args.export_dir, "samples.npz"), policy.min_range_m,
             policy.max_range_m):
+        if args.check and hidden is not None and policy.hidden[0] is not None:
+            # The samples come from several flights: each step starts from its recorded state.
+            policy.hidden[0] = np.asarray(hidden, np.float32).reshape(1, -1)
         cmd = policy.command(depth_m, state)
         print(f"step {steps:4d}  u={cmd[0]:+.3f} m/s  w={cmd[1]:+.3f} m/s  "
               f"r={cmd[2]:+.3f} rad/s")

@@ -95,7 +95,7 @@ class ExportTest(unittest.TestCase):
         self.assertIn(self.model["symmetric"], (True, False))
         sym_dir = os.path.join(self.dir, "symmetric")
         os.makedirs(sym_dir, exist_ok=True)
-        for name in ("encoder.onnx", "policy.onnx"):
+        for name in ("encoder.onnx", "policy.onnx", "samples.npz"):
             if not os.path.exists(os.path.join(sym_dir, name)):
                 os.symlink(os.path.join(self.dir, name), os.path.join(sym_dir, name))
         model = dict(self.model, symmetric=True)
@@ -118,6 +118,20 @@ class ExportTest(unittest.TestCase):
             b, b_m = plain.command(depth_m, state), plain.command(depth_m[:, ::-1], state_m)
             plain_gap = max(plain_gap, float(np.max(np.abs(b_m - action_sign * b))))
         self.assertGreater(plain_gap, 1e-3)
+        # --check on a symmetric export replays the recorded network (one stream).
+        self.assertEqual(fly_onnx.main([sym_dir, "--check", "--tolerance", "1e-4"]), 0)
+
+    def test_deployment_example_reproduces_the_symmetric_gru_files_network(self):
+        # The committed GRU file (policy.symmetric): --check replays the recorded network, each
+        # sample from its recorded recurrent state, within the export's tolerance.
+        with tempfile.TemporaryDirectory() as out:
+            gru = os.path.join(SOURCE, "deploy", "models", "policy_128x72_gru.ckpt")
+            run = subprocess.run([NAVRL, "export", "--checkpoint", gru, "-o", out, "--samples",
+                                  "16"], capture_output=True, text=True, timeout=300)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            with open(os.path.join(out, "model.yaml")) as f:
+                self.assertTrue(yaml.safe_load(f)["symmetric"])
+            self.assertEqual(fly_onnx.main([out, "--check", "--tolerance", "1e-4"]), 0)
 
     def test_deployment_example_refuses_a_depth_image_of_the_wrong_size(self):
         p = fly_onnx.Policy(self.dir)
